@@ -1,11 +1,13 @@
 """Hypothesis strategies shared by the tests: random valid joint limits.
 
 Ranges cover asymmetric limits, joints too short to reach their velocity cap before braking,
-and reduced-speed joints with strong drives.
+reduced-speed joints with strong drives, and (:func:`wild_joint_limits`) limits over many
+orders of magnitude with large offsets, as an adversary would pick them.
 """
 
 from __future__ import annotations
 
+import numpy as np
 from hypothesis import strategies as st
 
 from viability.limits import JointLimits
@@ -35,3 +37,21 @@ def short_joint_limits(draw: st.DrawFn) -> JointLimits:
     q_range = v_max**2 / (2 * a) * draw(st.floats(min_value=0.01, max_value=0.9))
     return JointLimits(q_min=lim.q_min, q_max=lim.q_min + q_range, v_min=-v_max * 0.7,
                        v_max=v_max, a_min=-a, a_max=a * 1.3)
+
+
+@st.composite
+def wild_joint_limits(draw: st.DrawFn) -> JointLimits:
+    """Adversarial limits: ranges 1e-4…10 rad at offsets up to ±1e3 rad, speeds 1e-3…10 and
+    accelerations 1e-1…1e3 over many orders of magnitude, asymmetric by up to 100×."""
+    q_range = 10 ** draw(st.floats(-4.0, 1.0))
+    offset = draw(st.sampled_from([0.0, 1.0, -1.0])) * 10 ** draw(st.floats(-2.0, 3.0))
+    v_max = 10 ** draw(st.floats(-3.0, 1.0))
+    a_max = 10 ** draw(st.floats(-1.0, 3.0))
+    ratio = st.floats(-2.0, 2.0).map(lambda e: 10**e)
+    return JointLimits(q_min=offset - q_range / 2, q_max=offset + q_range / 2,
+                       v_min=-v_max * draw(ratio), v_max=v_max,
+                       a_min=-a_max * draw(ratio), a_max=a_max)
+
+
+#: Sampling periods of the adversarial campaigns [s].
+wild_periods = st.floats(-3.0, np.log10(0.2)).map(lambda e: float(10**e))

@@ -18,6 +18,7 @@ from viability.certify import (
     maximal_interval,
     position_interval,
     sampled_peak,
+    tolerance,
     upper_position_bound,
 )
 from viability.errors import SetError
@@ -244,6 +245,11 @@ def test_interval_next_to_a_limit_is_the_exact_stopping_bound() -> None:
     """
     lim = JointLimits(q_min=0.0, q_max=3.0, v_min=-0.0025, v_max=0.02, a_min=-9.0, a_max=9.0)
     d, v = 1.192092896e-07 * 3.0, -0.0025
-    lo, hi = (float(a) for a in admissible_interval(optimal_polygon(lim, 2), lim, [d, v], 0.001))
+    poly = optimal_polygon(lim, 2)
+    lo, hi = (float(a) for a in admissible_interval(poly, lim, [d, v], 0.001, tol=0))
     assert lo == pytest.approx(v**2 / (2 * d), rel=1e-9)
     assert lo <= hi
+    # The runtime interval keeps the position ε_q / 2 inside the limit instead.
+    eps = tolerance(lim, 0.001)
+    lo, hi = (float(a) for a in admissible_interval(poly, lim, [d, v], 0.001))
+    assert lo == pytest.approx(v**2 / (2 * (d - 0.5 * eps.q)), rel=1e-9)

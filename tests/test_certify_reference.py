@@ -34,20 +34,29 @@ def min_position(q: np.ndarray, v: np.ndarray, u: np.ndarray, T: float) -> np.nd
 
 
 def lp_interval(poly: ConvexPolygon | None, lim: JointLimits, x: np.ndarray, T: float,
-                between: bool = True) -> tuple[float, float] | None:
+                between: bool = True, integration: str = "acceleration"
+                ) -> tuple[float, float] | None:
     """Admissible u for one state by two LPs; the inter-sample bound on a grid of GRID times.
 
-    ``between=False`` keeps only the sampling instants (what a naive check would do).
+    ``between=False`` keeps only the sampling instants (what a naive check would do); the
+    velocity scheme (``q⁺ = q + T v⁺``) is affine between samples, so only they count there.
     Returns None when the LP is infeasible.
     """
     q, v = float(x[0]), float(x[1])
+    gq = 0.5 * T**2 if integration == "acceleration" else T**2
     rows, rhs = [], []
     if poly is not None:
         A, b = np.asarray(poly.A), np.asarray(poly.b)
-        rows += list(T * (A[:, 0] * T / 2 + A[:, 1]))
+        rows += list(A[:, 0] * gq + A[:, 1] * T)
         rhs += list(b - A[:, 0] * (q + T * v) - A[:, 1] * v)
-    ts = np.linspace(0.0, T, GRID)[1:] if between else np.array([T])
-    rows += list(0.5 * ts**2) + list(-0.5 * ts**2)
+    if integration == "acceleration":
+        ts = np.linspace(0.0, T, GRID)[1:] if between else np.array([T])
+        gains = 0.5 * ts**2
+    else:
+        ts, gains = np.array([T]), np.array([gq])
+    if not lim.q_min <= q <= lim.q_max:
+        return None
+    rows += list(gains) + list(-gains)
     rhs += list(lim.q_max - q - ts * v) + list(-(lim.q_min - q - ts * v))
     rows += [T, -T]
     rhs += [lim.v_max - v, -(lim.v_min - v)]

@@ -1,4 +1,4 @@
-"""The QP of Eq. 34 as built, checked without any solver."""
+"""The condensed QP of Eq. 34 as built, checked without any solver."""
 
 from __future__ import annotations
 
@@ -7,160 +7,168 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.strategies import wild_joint_limits, wild_periods
+from viability.certify import StepBounds, braking_acceleration, sampled_polygon, tolerance
 from viability.errors import SetError
-from viability.limits import JointLimits
-from viability.mpc import MPCConfig, build_joint_qp, build_qp, joint_sets, stack_qps
-from viability.mpc.build import condensed_model
-from viability.mpc.screen import Screen
+from viability.limits import JointLimits, RobotLimits
+from viability.mpc import MPCConfig, build_qp, horizon_maps, joint_sets
+from viability.mpc.build import first_bounds
 from viability.paper import ur10_limits
-from viability.sets import linear_set, optimal_polygon
+from viability.sets import optimal_polygon
 
-JOINT = JointLimits.symmetric(3.0, 2.0, 3.0)
+LIM = RobotLimits.symmetric(q=[3.0, 1.5], v=[2.0, 1.0], a=[3.0, 5.0])
 T = 0.008
 
 
-def rollout(q0: float, v0: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    q, v, qs, vs = q0, v0, [], []
-    for a in u:
-        q, v = q + T * v + 0.5 * T * T * a, v + T * a
+def rollout(x0: np.ndarray, u: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """States at steps 1..N of each joint, (N, n) each, for inputs u (n, N)."""
+    n = u.shape[0]
+    q, v, qs, vs = x0[:n].copy(), x0[n:].copy(), [], []
+    for k in range(u.shape[1]):
+        q, v = q + T * v + 0.5 * T * T * u[:, k], v + T * u[:, k]
         qs.append(q)
         vs.append(v)
     return np.array(qs), np.array(vs)
 
 
-def test_dynamics_rows_hold_exactly_for_the_double_integrator_rollout() -> None:
-    qp = build_joint_qp(JOINT, MPCConfig(position_mode="none"))
+def test_predictions_are_the_double_integrator_rollout() -> None:
+    qp = build_qp(LIM, MPCConfig(position_mode="none"))
     rng = np.random.default_rng(0)
-    u = rng.uniform(-3, 3, 20)
-    q, v = rollout(0.3, -0.5, u)
-    z = qp.pack(u[:, None], q[:, None], v[:, None])
-    _, lo, up = qp.vectors([0.3, -0.5], np.zeros((20, 1)))
-    eq = lo == up
-    assert eq.sum() == 40
-    np.testing.assert_allclose((qp.A @ z)[eq], lo[eq], atol=1e-12)
-    assert qp.violation(z, lo, up).item() <= 1e-12
+    u = rng.uniform(-3, 3, (2, 20))
+    x0 = np.array([0.3, -0.2, -0.5, 0.1])
+    q, v = qp.predict(x0, u)
+    q_ref, v_ref = rollout(x0, u, T)
+    np.testing.assert_allclose(q, q_ref, atol=1e-14)
+    np.testing.assert_allclose(v, v_ref, atol=1e-14)
+    Gq, _, t = horizon_maps(T, 20)
+    np.testing.assert_allclose(qp.Gq, Gq)
+    assert t[-1] == pytest.approx(0.16)
 
 
-def test_unconstrained_kkt_solution_matches_the_condensed_gain() -> None:
-    cfg = MPCConfig(position_mode="none")
-    qp = build_joint_qp(JOINT, cfg)
-    ref = np.linspace(0.0, 0.2, 20)[:, None]
-    c, lo, up = qp.vectors([0.1, 0.4], ref)
-    eq = lo == up
-    Aeq = qp.A.toarray()[eq]
-    P = qp.P.toarray()
-    kkt = np.block([[P, Aeq.T], [Aeq, np.zeros((eq.sum(), eq.sum()))]])
-    z = np.linalg.solve(kkt, np.concatenate([-c, lo[eq]]))[:qp.shape[1]]
-    u, q, _ = condensed_model(cfg).unconstrained(np.array([0.1, 0.4]), ref)
-    np.testing.assert_allclose(qp.unpack(z)[2], u, rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(qp.unpack(z)[0], q, atol=1e-12)
+def test_unconstrained_minimiser_minimises_the_cost_of_eq_34() -> None:
+    cfg = MPCConfig(position_mode="none", lam=1e-6)
+    qp = build_qp(LIM, cfg)
+    x0 = np.array([0.1, 0.2, 0.4, -0.3])
+    ref = np.stack([np.linspace(0.0, 0.2, 20), np.full(20, -0.1)], axis=1)
+    z = qp.unconstrained(x0, ref)
+    u = z * qp.a_scale[:, None]
+    for i in range(2):  # least squares on [Gq; sqrt(λ) I] u = [ref - free; 0]
+        free = x0[i] + qp.t * x0[2 + i]
+        M = np.vstack([qp.Gq, np.sqrt(cfg.lam) * np.eye(20)])
+        rhs = np.concatenate([ref[:, i] - free, np.zeros(20)])
+        np.testing.assert_allclose(u[i], np.linalg.lstsq(M, rhs, rcond=None)[0], rtol=1e-6,
+                                   atol=1e-6)
 
 
-def test_polygon_rows_sit_on_every_predicted_state_tightened_by_the_margin() -> None:
-    poly = optimal_polygon(JOINT, 4)
-    cfg = MPCConfig(sides=4, margin=1e-5)
-    qp = build_joint_qp(JOINT, cfg, poly)
-    finite_lo = np.isfinite(qp.lower)
-    assert (~finite_lo).sum() == 20 * poly.n_edges
-    np.testing.assert_allclose(np.sort(qp.upper[~finite_lo])[:20], np.sort(poly.b - 1e-5)[0])
+def test_every_row_is_the_constraint_it_stands_for_on_a_rollout() -> None:
+    cfg = MPCConfig(sides=4)
+    sets = joint_sets(LIM, cfg)
+    qp = build_qp(LIM, cfg, sets)
+    rng = np.random.default_rng(1)
+    x0 = np.array([0.5, -0.2, 0.3, 0.1])
+    u = rng.uniform(-3, 3, (2, 20))
+    vec = qp.vectors(x0, np.zeros((20, 2)))
+    z = u / qp.a_scale[:, None]
+    gz = np.matmul(qp.G, z[:, :, None])[:, :, 0]
+    q, v = rollout(x0, u, T)
+    for i, s in enumerate(sets):
+        assert s is not None
+        j = LIM.joint(i)
+        eps = tolerance(j, T)
+        nrm_v = T * qp.a_scale[i] * np.sqrt(np.arange(1, 21))  # ‖Gv[k]‖ a_s
+        # Rows 0..19: velocity at steps 1..20, tightened by ε_v / 2.
+        np.testing.assert_allclose((gz[i, :20] - vec.ru[i, :20]) * nrm_v,
+                                   v[:, i] - (j.v_max - 0.5 * eps.v), atol=1e-12)
+        # Then the set rows, stage-major, relaxed by 1.5 h.
+        A, b = s.A, s.b + 1.5 * eps.rows(s.A)
+        m = len(b)
+        block = (gz[i, 20:20 + 20 * m] - vec.ru[i, 20:20 + 20 * m]).reshape(20, m)
+        direct = np.stack([q[:, i], v[:, i]], axis=1) @ A.T - b
+        assert np.array_equal(np.sign(np.round(block, 12)), np.sign(np.round(direct, 12)))
+        # Then the mid-period positions of periods 1..19.
+        mid = q[:-1, i] + 0.5 * T * v[:-1, i] + T * T / 8 * u[i, 1:]
+        rows = slice(20 + 20 * m, 20 + 20 * m + 19)
+        g = qp.G[i, rows]
+        scale = np.linalg.norm(g, axis=1)
+        assert np.all(np.isfinite(scale))
+        val = (gz[i, rows] - vec.ru[i, rows])
+        np.testing.assert_array_equal(val > 0, mid > j.q_max - 0.5 * eps.q)
 
 
 def test_terminal_only_puts_the_set_on_the_last_state_and_the_box_on_all() -> None:
-    poly = optimal_polygon(JOINT, 3)
-    qp = build_joint_qp(JOINT, MPCConfig(sides=3, terminal_only=True), poly)
-    assert (~np.isfinite(qp.lower)).sum() == poly.n_edges
-    d = MPCConfig().margin_for(-3.0, 3.0)
-    assert np.isclose(qp.lower, -3.0 + d, rtol=0, atol=1e-12).sum() == 20
+    every = build_qp(LIM, MPCConfig(sides=3))
+    last = build_qp(LIM, MPCConfig(sides=3, terminal_only=True))
+    m = optimal_polygon(LIM.joint(0), 3).n_edges
+    assert every.rows[0] == 20 + 20 * m + 19
+    assert last.rows[0] == 20 + 20 + m + 19  # velocity, box, set once, mid-period
 
 
-def test_acceleration_rows_are_not_tightened_and_use_the_scaled_input() -> None:
-    qp = build_joint_qp(JOINT, MPCConfig(position_mode="none"))
-    assert np.isclose(qp.upper, 3.0 * T).sum() == 20
-    assert np.isclose(qp.lower, -3.0 * T).sum() == 20
+def test_first_input_bound_is_the_exact_admissible_interval() -> None:
+    cfg = MPCConfig(sides=4)
+    sets = joint_sets(LIM, cfg)
+    qp = build_qp(LIM, cfg, sets)
+    sb = StepBounds([s for s in sets if s is not None], LIM, T)
+    vertex = sets[0].vertices[2]  # on the upper braking chain: braking binds there
+    x0 = np.array([vertex[0], 0.0, vertex[1], 0.2])
+    first = first_bounds(sb, LIM, x0)
+    vec = qp.vectors(x0, np.zeros((20, 2)), first)
+    np.testing.assert_allclose(vec.ub[:, 0] * qp.a_scale, first[1])
+    np.testing.assert_allclose(vec.lb[:, 0] * qp.a_scale, first[0])
+    assert first[1][0] < 0.0  # the joint on its braking chain must brake
+    none = first_bounds(None, LIM, x0)
+    assert none[0].tolist() == [-3.0, -5.0] and none[1].tolist() == [3.0, 5.0]
 
 
-def test_stack_puts_joint_blocks_on_the_diagonal() -> None:
-    one = build_joint_qp(JOINT, MPCConfig(position_mode="eq8"), linear_set(JOINT))
-    two = stack_qps([one, one])
-    assert two.shape == (2 * one.shape[0], 2 * one.shape[1])
-    assert two.A[: one.shape[0], one.shape[1]:].nnz == 0
-    np.testing.assert_array_equal(two.row_offsets, [0, one.shape[0], 2 * one.shape[0]])
+def test_receding_horizon_shift_moves_every_constraint_one_stage() -> None:
+    qp = build_qp(LIM, MPCConfig(sides=3, horizon=5))
+    N = 5
+    assert qp.shift[0, :N].tolist() == [1, 2, 3, 4, 4]
+    assert qp.shift[0, N:N + 5].tolist() == [N + 1, N + 2, N + 3, N + 4, N + 4]  # velocity rows
 
 
-def test_build_qp_splits_per_joint_or_stacks() -> None:
-    lim = ur10_limits()
-    assert len(build_qp(lim, MPCConfig())) == 6
-    assert len(build_qp(lim, MPCConfig(split="stacked"))) == 1
-
-
-def test_joint_sets_follow_the_mode() -> None:
-    lim = ur10_limits()
-    assert joint_sets(lim, MPCConfig(position_mode="box")) == (None,) * 6
-    eq8 = joint_sets(lim, MPCConfig(position_mode="eq8"))
-    np.testing.assert_allclose(eq8[0].b, linear_set(lim.joint(0)).b)
-    user = joint_sets(lim, MPCConfig(polygons=[optimal_polygon(j, 5) for j in lim]))
-    assert user[2].n_edges == 12
-
-
-def test_shift_maps_move_every_step_one_step_earlier() -> None:
-    qp = build_joint_qp(JOINT, MPCConfig(position_mode="eq8"), linear_set(JOINT))
-    np.testing.assert_array_equal(qp.x_shift[qp.q_idx[:-1, 0]], qp.q_idx[1:, 0])
-    assert qp.x_shift[qp.q_idx[-1, 0]] == qp.q_idx[-1, 0]
-
-
-@pytest.mark.parametrize(("kwargs", "message"), [
-    ({"period": -1.0}, "period must be > 0, got -1.0"),
-    ({"horizon": 0}, "horizon must be in [1, 10000], got 0"),
-    ({"lam": -1e-3}, "lam must be >= 0, got -0.001"),
-    ({"position_mode": "circle"}, "position_mode must be one of none, box, eq8, polygon, "
-                                  "got 'circle'"),
-    ({"split": "x"}, "split must be one of joint, stacked, got 'x'"),
-    ({"sides": 1}, "sides must be in [2, 2000], got 1"),
-    ({"margin": -1.0}, "margin must be >= 0, got -1.0"),
-    ({"polygons": [1.0]}, "polygons[0] must be a ConvexPolygon, got float"),
-])
-def test_config_rejects_bad_values_with_the_parameter_name(kwargs: dict, message: str) -> None:
-    with pytest.raises(SetError) as e:
-        MPCConfig(**kwargs)
-    assert str(e.value) == message
-
-
-def test_joint_sets_need_one_user_polygon_per_joint() -> None:
-    with pytest.raises(SetError, match="polygons must hold one polygon per joint \\(6\\), got 1"):
-        joint_sets(ur10_limits(), MPCConfig(polygons=[optimal_polygon(JOINT, 3)]))
-
-
-def test_default_margin_is_an_eighth_of_a_braking_step() -> None:
-    assert MPCConfig().margin_for(-3.0, 3.0) == pytest.approx(0.125 * 3.0 * T * T)
-
-
-@settings(max_examples=40, deadline=None)
-@given(q0=st.floats(-2.9, 2.9), v0=st.floats(-1.9, 1.9), target=st.floats(-3.5, 3.5),
-       mode=st.sampled_from(["none", "box", "eq8", "h3", "h6"]),
+@settings(max_examples=30, deadline=None)
+@given(lim=wild_joint_limits(), T=wild_periods, h=st.integers(2, 8), seed=st.integers(0, 2**31),
        terminal=st.booleans())
-def test_screen_accepts_exactly_the_plans_that_satisfy_every_qp_row(
-        q0: float, v0: float, target: float, mode: str, terminal: bool) -> None:
-    cfg = (MPCConfig(position_mode="polygon", sides=int(mode[1:]), terminal_only=terminal)
-           if mode.startswith("h") else MPCConfig(position_mode=mode, terminal_only=terminal))
-    lim = ur10_limits()
-    sets = joint_sets(lim, cfg)
-    scr = Screen(lim, cfg, sets)
-    x = np.concatenate([np.full(6, q0), np.full(6, v0)])
-    ref = np.tile(np.linspace(q0, target, 20)[:, None], (1, 6))
-    u, q, v, ok = scr.plan(x, ref)
-    qps = build_qp(lim, cfg, sets)
-    for i, qp in enumerate(qps):
-        z = qp.pack(u[:, [i]], q[:, [i]], v[:, [i]])
-        _, lo, up = qp.vectors([x[i], x[6 + i]], ref[:, [i]])
-        viol = qp.violation(z, lo, up).item()
-        assert (viol <= 1e-9) == bool(ok[i]) or abs(viol) < 1e-9
+def test_the_braking_rollout_is_feasible_for_the_qp_from_every_certified_state(
+        lim: JointLimits, T: float, h: int, seed: int, terminal: bool) -> None:
+    """Recursive feasibility, directly: the certificate's rollout meets every row."""
+    robot = RobotLimits.from_joints([lim])
+    cfg = MPCConfig(period=T, horizon=12, sides=h, terminal_only=terminal)
+    try:
+        poly = sampled_polygon(lim, h, T)
+    except SetError:
+        return
+    qp = build_qp(robot, cfg, [poly])
+    rng = np.random.default_rng(seed)
+    V = poly.vertices
+    for x in [V[int(rng.integers(len(V)))], rng.dirichlet(np.full(len(V), 0.3)) @ V]:
+        sb = StepBounds([poly], robot, T)
+        first = first_bounds(sb, robot, np.asarray(x))
+        vec = qp.vectors(np.asarray(x), np.zeros((12, 1)), first)
+        q, v, us = float(x[0]), float(x[1]), []
+        for _ in range(12):
+            u = float(braking_acceleration(poly, lim, [q, v], T))
+            us.append(u)
+            q, v = q + T * v + 0.5 * T * T * u, v + T * u
+        z = np.array(us)[None, :] / qp.a_scale[:, None]
+        assert qp.violation(z, vec)[0] <= 1e-9
 
 
-@pytest.mark.parametrize("module", ["viability.mpc", "viability.sim", "viability.plots",
-                                    "viability.report", "viability.mpc.screen"])
-def test_every_exported_name_resolves(module: str) -> None:
-    import importlib
+def test_sets_that_are_not_viable_at_the_period_are_refused_at_construction() -> None:
+    slow = RobotLimits.symmetric(q=1.0, v=0.05, a=20.0, names=("slow",))
+    with pytest.raises(SetError, match=r"^joint 0 \(slow\): the continuous-time polygon is not "
+                                       r"viable at T = 0.008 s \(no admissible acceleration"):
+        joint_sets(slow, MPCConfig(sides=4, polygon_kind="continuous"))
+    user = [optimal_polygon(slow.joint(0), 4)]
+    with pytest.raises(SetError, match=r"^joint 0 \(slow\): the user polygon is not viable at "
+                                       r"T = 0.008 s .*use position_mode='polygon' with "
+                                       r"polygon_kind='sampled'"):
+        joint_sets(slow, MPCConfig(polygons=user))
+    assert joint_sets(slow, MPCConfig(sides=4))[0] is not None  # sampled: certified
 
-    mod = importlib.import_module(module)
-    for name in mod.__all__:
-        assert hasattr(mod, name), name
+
+def test_the_paper_robot_builds_one_padded_qp() -> None:
+    qp = build_qp(ur10_limits(), MPCConfig(sides=4))
+    assert qp.G.shape == (6, 239, 20) and qp.H.shape == (6, 20, 20)
+    assert np.allclose(np.linalg.norm(qp.G[0, :239], axis=1), 1.0)
+    assert np.all(np.linalg.eigvalsh(qp.H) > 0)

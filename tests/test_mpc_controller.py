@@ -1,23 +1,34 @@
-"""The receding-horizon controller: statuses, fallbacks, recovery, and viability over long runs."""
+"""The receding-horizon controller: statuses, faults, fallbacks, recovery, long runs."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import pytest
 
-from viability.certify import admissible_interval, braking_acceleration
-from viability.errors import LimitsError
-from viability.mpc import JointSpaceMPC, MPCConfig, stop_braking
-from viability.mpc.osqp_ import OSQPSolver
+from viability.certify import StepBounds, braking_acceleration, inside, sampled_polygon
+from viability.errors import LimitsError, SetError, SolverError
+from viability.limits import RobotLimits
+from viability.mpc import (
+    BatchSolution,
+    JointSpaceMPC,
+    MPCConfig,
+    QPBackend,
+    load_backend,
+    stop_braking,
+)
+from viability.mpc.build import CondensedQP, QPVectors
 from viability.paper import Q_END, Q_START, ur10_limits
-from viability.sets import linear_set, optimal_polygon
 from viability.sim import LineReference
+from viability.sim.campaign import FaultyBackend, excursion
 
 LIM = ur10_limits()
 T, N = 0.008, 20
 
 
-def advance(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+def advance(x: np.ndarray, u: np.ndarray, T: float = T) -> np.ndarray:
     n = len(u)
     return np.concatenate([x[:n] + T * x[n:] + 0.5 * T * T * u, x[n:] + T * u])
 
@@ -32,34 +43,57 @@ def back_and_forth(K: int) -> np.ndarray:
     return np.where((c % 2 == 0)[:, None], fw(tau)[0], bw(tau)[0])
 
 
+class Scripted:
+    """A backend that answers what the test says (a factory of it is passed to the MPC)."""
+
+    name = "scripted"
+
+    def __init__(self, qp: CondensedQP, answer: Any) -> None:
+        self.qp, self.answer = qp, answer
+
+    def reset(self, joints: Any = None) -> None:
+        pass
+
+    def solve(self, joints: np.ndarray, vec: QPVectors) -> BatchSolution:
+        return self.answer(joints, vec)  # type: ignore[no-any-return]
+
+
+def scripted(answer: Any) -> Any:
+    return lambda qp, settings: Scripted(qp, answer)
+
+
 def test_step_returns_the_documented_fields() -> None:
     mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8"))
     res = mpc.step(np.zeros(12), np.full((N, 6), 0.05))
     assert res.status == "solved" and not res.fallback and not res.infeasible
     assert res.u.shape == (6,) and res.predicted_q.shape == (N, 6)
-    assert res.solve_time_s > 0 and res.iterations >= 0
+    assert res.step_time_s > 0 and res.iterations >= 0 and len(res.joint_status) == 6
+    assert res.plan_violation.shape == (6,) and res.error is None
     np.testing.assert_array_less(np.abs(res.u), 3.0 + 1e-12)
 
 
-def test_screened_step_equals_the_osqp_solution() -> None:
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_screened_and_solved_steps_agree_on_both_backends(solver: str) -> None:
     x = np.concatenate([Q_START, np.zeros(6)])
     ref = LineReference(Q_START, Q_END, 2.65, 0.3)(T * np.arange(1, N + 1))[0]
-    fast = JointSpaceMPC(LIM, MPCConfig(sides=4)).step(x, ref)
-    slow = JointSpaceMPC(LIM, MPCConfig(sides=4, screen=False, eps_abs=1e-8,
-                                        eps_rel=1e-8)).step(x, ref)
-    assert fast.n_osqp == 0 and slow.n_osqp == 6
-    np.testing.assert_allclose(fast.u, slow.u, atol=1e-3)
-    np.testing.assert_allclose(fast.predicted_q, slow.predicted_q, atol=1e-7)
+    fast = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver)).step(x, ref)
+    slow = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver, screen=False)).step(x, ref)
+    assert fast.n_solved == 0 and set(fast.joint_status) == {"screened"}
+    assert slow.n_solved == 6 and set(slow.joint_status) == {"solved"}
+    np.testing.assert_allclose(fast.u, slow.u, atol=1e-6)
+    np.testing.assert_allclose(fast.predicted_q, slow.predicted_q, atol=1e-9)
 
 
 def test_active_constraint_is_met_and_the_plan_stays_in_the_set() -> None:
     mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8"))
     x = np.concatenate([np.full(6, 2.0), np.full(6, 0.9)])
     res = mpc.step(x, np.full((N, 6), 3.5))
-    assert res.status == "solved" and res.n_osqp == 6
+    assert res.status == "solved" and res.n_solved == 6
+    assert np.all(res.plan_violation <= 1e-9)
     for i, poly in enumerate(mpc.sets):
+        assert poly is not None
         pred = np.stack([res.predicted_q[:, i], res.predicted_qd[:, i]], axis=1)
-        assert poly.margin(pred).max() <= 0.0
+        assert inside(poly, LIM.joint(i), pred, T).all()
 
 
 def test_box_mode_reports_infeasibility_then_brakes_at_full_deceleration() -> None:
@@ -73,47 +107,86 @@ def test_box_mode_reports_infeasibility_then_brakes_at_full_deceleration() -> No
     assert later.status == "braking" and later.fallback
 
 
-def test_failed_viable_qp_uses_the_certified_fallback() -> None:
-    mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8", max_iter=1, screen=False,
-                                       polish=False))
-    x = np.concatenate([np.full(6, 2.0), np.full(6, 1.0)])
-    res = mpc.step(x, np.full((N, 6), 3.5))
-    assert res.fallback and res.status == "fallback"
-    assert set(res.qp_status) == {"maximum iterations reached"}
-    for i, poly in enumerate(mpc.sets):
-        lo, hi = admissible_interval(poly, LIM.joint(i), np.array([x[i], x[6 + i]]), T)
-        assert lo - 1e-12 <= res.u[i] <= hi + 1e-12
+@pytest.mark.parametrize("fault", ["nan", "iteration_limit", "infeasible", "garbage", "raise"])
+def test_every_solver_fault_is_a_status_and_the_state_never_leaves_its_set(fault: str) -> None:
+    base = load_backend("daqp")
 
+    def factory(qp: CondensedQP, settings: Mapping[str, Any]) -> QPBackend:
+        return FaultyBackend(base(qp, settings), fault, 1.0, np.random.default_rng(0))
 
-def test_fallback_alone_keeps_every_joint_in_its_set() -> None:
-    mpc = JointSpaceMPC(LIM, MPCConfig(sides=3, max_iter=1, screen=False, polish=False))
-    refs = back_and_forth(250)
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4), backend=factory)
+    assert mpc.bounds is not None
+    refs = back_and_forth(300)
     x = np.concatenate([Q_START, np.zeros(6)])
-    for k in range(250):
+    statuses = set()
+    for k in range(300):
         res = mpc.step(x, refs[k + 1:k + N + 1])
+        statuses.update(res.joint_status)
+        lo, hi = mpc.bounds.acceleration_box(x)
+        assert np.all((lo <= res.u) & (res.u <= hi))  # the first input is always admissible
         x = advance(x, res.u)
-        assert mpc.margins(x).max() <= 1e-12
+        assert mpc.bounds.inside(x).all()
+    expected = {"nan": "plan_check", "iteration_limit": "iteration_limit",
+                "infeasible": "infeasible", "raise": "error"}
+    if fault in expected:
+        assert expected[fault] in statuses
+    else:  # garbage inside the bounds: rejected by the plan check, or harmlessly feasible
+        assert statuses <= {"plan_check", "solved", "screened"}
+
+
+def test_a_solved_first_input_that_would_peak_past_q_max_is_never_applied() -> None:
+    """Issue reproducer: u = -10 marked solved from (0.49946982, 0.12647983), T = 20 ms."""
+    robot = RobotLimits.symmetric(q=0.5, v=0.2, a=50.0)
+    cfg = MPCConfig(period=0.02, horizon=10, sides=6)
+
+    def answer(joints: np.ndarray, vec: QPVectors) -> BatchSolution:
+        z = np.full((len(joints), 10), -10.0 / 50.0)
+        return BatchSolution(z=z, status=("solved",) * len(joints),
+                             iterations=np.zeros(len(joints), int), solve_time_s=0.0)
+
+    mpc = JointSpaceMPC(robot, cfg, backend=scripted(answer))
+    x = np.array([0.49946982, 0.12647983])
+    assert mpc.bounds is not None and mpc.bounds.inside(x).all()
+    res = mpc.step(x, np.full((10, 1), 0.6))
+    peak, _ = excursion(float(x[0]), float(x[1]), float(res.u[0]), 0.02, "acceleration")
+    assert peak <= 0.5
+    assert float(excursion(float(x[0]), float(x[1]), -10.0, 0.02, "acceleration")[0]) > 0.5
+    assert res.u[0] < -10.0 and res.joint_status[0] == "plan_check"
+
+
+def test_an_exception_in_the_backend_is_a_status_with_the_certified_fallback() -> None:
+    def answer(joints: np.ndarray, vec: QPVectors) -> BatchSolution:
+        raise MemoryError("out of workspace")
+
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4, screen=False), backend=scripted(answer))
+    x = np.concatenate([np.full(6, 2.0), np.full(6, 0.9)])
+    res = mpc.step(x, np.full((N, 6), 3.5))
+    assert res.status == "fallback" and set(res.joint_status) == {"error"}
+    assert res.error == "MemoryError: out of workspace"
+    np.testing.assert_allclose(res.u, mpc.braking_law(x))
 
 
 def test_start_outside_the_set_is_reported_and_recovered() -> None:
     mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8"))
+    assert mpc.bounds is not None
     x = np.concatenate([[2.95], np.zeros(5), [1.5], np.zeros(5)])
-    assert mpc.margins(x)[0] > 0
+    assert not mpc.bounds.inside(x)[0]
     ref = np.zeros((N, 6))
     ref[:, 0] = 2.9
     res = mpc.step(x, ref)
     assert res.outside and res.status == "outside" and res.joint_fallback[0]
-    np.testing.assert_allclose(
-        res.u[0], braking_acceleration(linear_set(LIM.joint(0)), LIM.joint(0), x[[0, 6]], T))
+    s0 = mpc.sets[0]
+    assert s0 is not None
+    np.testing.assert_allclose(res.u[0], braking_acceleration(s0, LIM.joint(0), x[[0, 6]], T))
     statuses = []
     for _ in range(200):
         x = advance(x, res.u)
         res = mpc.step(x, ref)
         statuses.append(res.status)
-    assert statuses[-1] == "solved" and mpc.margins(x).max() <= 0.0
+    assert statuses[-1] == "solved" and mpc.bounds.inside(x).all()
 
 
-def test_bad_shapes_raise_with_the_expected_shape() -> None:
+def test_bad_inputs_raise_with_the_expected_shape_and_unknown_solvers_by_name() -> None:
     mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="none"))
     with pytest.raises(LimitsError, match=r"x0 must have shape \(12,\), got \(6,\)"):
         mpc.step(np.zeros(6), np.zeros((N, 6)))
@@ -123,67 +196,96 @@ def test_bad_shapes_raise_with_the_expected_shape() -> None:
         mpc.step(np.full(12, np.nan), np.zeros((N, 6)))
     with pytest.raises(LimitsError, match="limits must be a RobotLimits, got JointLimits"):
         JointSpaceMPC(LIM.joint(0))  # type: ignore[arg-type]
+    with pytest.raises(SolverError, match=r"^solver must name a backend module "
+                                          r"viability/mpc/<name>_.py \(shipped: daqp, osqp\), "
+                                          r"got 'gurobi'$"):
+        JointSpaceMPC(LIM, MPCConfig(solver="gurobi"))
+    with pytest.raises(SetError, match=r"^solver must be a backend name"):
+        MPCConfig(solver="not a name")
 
 
 def test_user_polygons_and_terminal_only_runs_keep_the_limits() -> None:
-    polys = [optimal_polygon(j, 6) for j in LIM]
+    polys = [sampled_polygon(j, 6, T) for j in LIM]
     for cfg in (MPCConfig(polygons=polys), MPCConfig(sides=4, terminal_only=True)):
         mpc = JointSpaceMPC(LIM, cfg)
+        assert mpc.bounds is not None
         refs = back_and_forth(300)
         x = np.concatenate([Q_START, np.zeros(6)])
         for k in range(300):
             res = mpc.step(x, refs[k + 1:k + N + 1])
-            assert not res.infeasible
+            assert not res.infeasible and not res.fallback
             x = advance(x, res.u)
-            assert np.abs(x[:6]).max() <= 3.0
+            assert mpc.bounds.inside(x).all()
 
 
-def test_warm_start_cuts_the_iterations_of_a_repeated_solve() -> None:
-    mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8", polish=False))
-    qp = mpc.qps[0]
-    solver = OSQPSolver(qp, polish=False)
-    vecs = qp.vectors([2.0, 1.0], np.full((N, 1), 3.5))
-    cold = solver.solve(*vecs)
-    warm = solver.solve(*vecs, shift=False)
-    assert cold.ok and warm.ok and warm.iterations < cold.iterations
+def test_the_shifted_hot_start_cuts_the_iterations_of_a_binding_run() -> None:
+    iters = {}
+    for shift in (True, False):
+        mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8", screen=False,
+                                           solver_settings={"shift": shift}))
+        refs = back_and_forth(200)
+        x = np.concatenate([Q_START, np.zeros(6)])
+        total = 0
+        for k in range(200):
+            res = mpc.step(x, refs[k + 1:k + N + 1])
+            total += int(res.joint_iterations.sum())
+            x = advance(x, res.u)
+        iters[shift] = total
+    assert iters[True] < iters[False]
 
 
-def test_experiment_1_with_h11_at_eps_1e7_has_no_infeasible_step() -> None:
-    """The configuration that once gave 3 infeasible steps (issue 4): now none, no violation."""
-    from viability.sim import run_experiment
-
-    r = run_experiment("exp1", "h11", eps_abs=1e-7, eps_rel=1e-7, polish=False)
-    m = r.metrics()
-    assert m["infeasible_steps"] == 0 and m["max_violation"] == 0.0
-    margins = [p.margin(np.stack([r.q_mpc[:, i], r.qd_mpc[:, i]], 1)).max()
-               for i, p in enumerate(r.sets) if p is not None]
-    assert max(margins) <= 1e-12
+def test_a_short_joint_with_a_long_period_gets_margins_that_fit_it() -> None:
+    """Issue reproducer: a tightening larger than the joint made every QP infeasible."""
+    robot = RobotLimits(q_min=[0.0], q_max=[1e-4], v_min=[-8.75], v_max=[8.75],
+                        a_min=[-36.0], a_max=[2.19])
+    mpc = JointSpaceMPC(robot, MPCConfig(period=0.2, horizon=10, sides=4))
+    assert mpc.bounds is not None
+    x = np.array([5e-5, 0.0])
+    for k in range(100):
+        res = mpc.step(x, np.full((10, 1), 1.0 if (k // 20) % 2 else -1.0))
+        assert not res.infeasible and not res.fallback, res.joint_status
+        x = advance(x, res.u, 0.2)
+        assert mpc.bounds.inside(x).all() and 0.0 <= x[0] <= 1e-4
 
 
 @pytest.fixture(scope="module")
 def long_runs() -> dict[str, dict[str, float]]:
-    """800 steps (6.4 s) of the back-and-forth line, every predicted state in the set."""
+    """800 steps (6.4 s) of the back-and-forth line."""
     out = {}
     K = 800
     refs = back_and_forth(K)
-    for name, cfg in {"eq8": MPCConfig(position_mode="eq8"), "h4": MPCConfig(sides=4)}.items():
+    for name, cfg in {"eq8": MPCConfig(position_mode="eq8"), "h4": MPCConfig(sides=4),
+                      "h4-osqp": MPCConfig(sides=4, solver="osqp")}.items():
         mpc = JointSpaceMPC(LIM, cfg)
+        assert mpc.bounds is not None
         x = np.concatenate([Q_START, np.zeros(6)])
-        worst, inf, q_max = -np.inf, 0, 0.0
+        outside, inf, fb, q_max = 0, 0, 0, 0.0
         for k in range(K):
             res = mpc.step(x, refs[k + 1:k + N + 1])
             inf += res.infeasible
+            fb += res.fallback
             x = advance(x, res.u)
-            worst = max(worst, float(mpc.margins(x).max()))
+            outside += int(not mpc.bounds.inside(x).all())
             q_max = max(q_max, float(np.abs(x[:6]).max()))
-        out[name] = {"worst_margin": worst, "infeasible": inf, "q_max": q_max}
+        out[name] = {"outside": outside, "infeasible": inf, "fallback": fb, "q_max": q_max}
     return out
 
 
-@pytest.mark.parametrize("case", ["eq8", "h4"])
+@pytest.mark.parametrize("case", ["eq8", "h4", "h4-osqp"])
 def test_long_runs_are_never_infeasible_and_never_leave_the_set(
         long_runs: dict[str, dict[str, float]], case: str) -> None:
     r = long_runs[case]
-    assert r["infeasible"] == 0
-    assert r["worst_margin"] <= 1e-12
-    assert r["q_max"] <= 3.0
+    assert r["infeasible"] == 0 and r["outside"] == 0 and r["q_max"] <= 3.0
+    # OSQP meets the plan check's 1e-9 only when its polishing succeeds: where it does not
+    # (or it stops at its iteration cap) the joint falls back, safely; DAQP never needs to.
+    assert r["fallback"] == 0 if case != "h4-osqp" else r["fallback"] < 200
+
+
+def test_step_bounds_of_the_mpc_are_the_certified_sets_intervals() -> None:
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4))
+    sets = [s for s in mpc.sets if s is not None]
+    sb = StepBounds(sets, LIM, T)
+    x = np.concatenate([np.full(6, 2.5), np.full(6, 0.5)])
+    assert mpc.bounds is not None
+    for a, b in zip(mpc.bounds.acceleration_box(x), sb.acceleration_box(x), strict=True):
+        np.testing.assert_array_equal(a, b)

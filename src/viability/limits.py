@@ -10,6 +10,15 @@ A joint is a double integrator with state ``(q, q̇)`` and input ``q̈``, bounde
 (paper Eqs. 1–3). Limits may be asymmetric; the velocity and acceleration intervals must
 contain zero strictly (a joint must be able to stand still and to brake both ways).
 
+**Supported range.** Every magnitude the geometry depends on — the range ``q_max - q_min``,
+``|q̇_min|``, ``q̇_max``, ``|q̈_min|``, ``q̈_max`` — must lie in ``[1e-9, 1e9]`` (in the joint's
+units), the position limits within ``±1e9``, and the range must span at least ``2^20`` units
+in the last place of ``max(|q_min|, |q_max|)`` (about six significant digits of the range
+survive at that offset: 1 mrad at 1e6 rad is fine, 1e-12 rad at 1e3 rad is not). Outside it,
+squares and ratios of the limits over- or underflow double precision; such limits are
+rejected with one :class:`~viability.errors.LimitsError` naming the field
+(:data:`SUPPORTED`).
+
 Example:
     >>> from viability.limits import JointLimits
     >>> j = JointLimits.symmetric(q=3.14, v=2.16, a=6.0)
@@ -23,7 +32,8 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+import math
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,10 +43,39 @@ from numpy.typing import ArrayLike, NDArray
 from viability._validate import check_real
 from viability.errors import LimitsError
 
-__all__ = ["FIELDS", "JointLimits", "RobotLimits"]
+__all__ = ["FIELDS", "SUPPORTED", "JointLimits", "RobotLimits", "as_joint_limits"]
 
 #: The six limit fields, in the order used by arrays and serialisation.
 FIELDS: tuple[str, ...] = ("q_min", "q_max", "v_min", "v_max", "a_min", "a_max")
+
+#: The supported numeric range (see the module docstring): smallest and largest magnitude of
+#: the range, speeds and accelerations, largest ``|q|``, and the fewest units in the last
+#: place of ``max(|q_min|, |q_max|)`` that the range must span.
+SUPPORTED: dict[str, float] = {"min_magnitude": 1e-9, "max_magnitude": 1e9,
+                               "max_position": 1e9, "min_range_ulps": float(2**20)}
+
+
+def _range_error(get: Any, label: Any = str) -> str | None:
+    """The first message for a value outside :data:`SUPPORTED`, or None."""
+    lo, hi = SUPPORTED["min_magnitude"], SUPPORTED["max_magnitude"]
+    for name in ("q_min", "q_max"):
+        if abs(get(name)) > SUPPORTED["max_position"]:
+            return (f"{label(name)} must be within ±{SUPPORTED['max_position']:g} (the supported "
+                    f"range), got {get(name)!r}")
+    span = get("q_max") - get("q_min")
+    offset = max(abs(get("q_min")), abs(get("q_max")))
+    if not lo <= span <= hi:
+        return (f"{label('q_max')} - {label('q_min')} must be in [{lo:g}, {hi:g}] (the supported "
+                f"range), got {span!r}")
+    if span < SUPPORTED["min_range_ulps"] * math.ulp(offset):
+        return (f"{label('q_max')} - {label('q_min')} = {span!r} is below the resolution of "
+                f"double precision at |q| = {offset:g} (it must span at least 2^20 units in the "
+                f"last place, {SUPPORTED['min_range_ulps'] * math.ulp(offset):.3g})")
+    for name in ("v_min", "v_max", "a_min", "a_max"):
+        if not lo <= abs(get(name)) <= hi:
+            return (f"{label(name)} must have a magnitude in [{lo:g}, {hi:g}] (the supported "
+                    f"range), got {get(name)!r}")
+    return None
 
 
 def _order_errors(get: Any, label: Any = str) -> str | None:
@@ -79,7 +118,8 @@ class JointLimits:
     def __post_init__(self) -> None:
         for f in FIELDS:
             object.__setattr__(self, f, check_real(f, getattr(self, f), LimitsError))
-        msg = _order_errors(lambda f: getattr(self, f))
+        msg = _order_errors(lambda f: getattr(self, f)) or _range_error(
+            lambda f: getattr(self, f))
         if msg is not None:
             raise LimitsError(msg)
 
@@ -113,6 +153,39 @@ class JointLimits:
         """Mid-range position ``(q_max + q_min) / 2`` [rad] (the paper's ``q_mean``)."""
         return 0.5 * (self.q_max + self.q_min)
 
+    def inset(self, dq: float, dv: float) -> JointLimits:
+        """The limits moved inwards (accelerations kept), e.g. to leave a round-off allowance.
+
+        Each position limit moves by ``dq`` [rad], each velocity limit by ``dv`` [rad/s].
+
+        Args:
+            dq: Position inset [rad], ``>= 0`` and less than half the range.
+            dv: Velocity inset [rad/s], ``>= 0`` and less than each velocity limit.
+
+        Returns:
+            The inset limits (the supported-range check is not repeated for them).
+
+        Raises:
+            LimitsError: When the inset empties a range.
+
+        Example:
+            >>> JointLimits.symmetric(1.0, 2.0, 3.0).inset(0.25, 0.5).as_array().tolist()
+            [-0.75, 0.75, -1.5, 1.5, -3.0, 3.0]
+        """
+        vals = {"q_min": self.q_min + dq, "q_max": self.q_max - dq,
+                "v_min": self.v_min + dv, "v_max": self.v_max - dv,
+                "a_min": self.a_min, "a_max": self.a_max}
+        if not (dq >= 0 and dv >= 0):
+            raise LimitsError(f"dq and dv must be >= 0, got dq={dq!r}, dv={dv!r}")
+        msg = _order_errors(vals.__getitem__)
+        if msg is not None:
+            raise LimitsError(f"the inset (dq={dq:.3g}, dv={dv:.3g}) leaves no room: {msg}")
+        out = object.__new__(JointLimits)
+        for f, val in vals.items():
+            object.__setattr__(out, f, float(val))
+        object.__setattr__(out, "name", self.name)
+        return out
+
     def braking_distance(self, v: ArrayLike) -> NDArray[np.float64]:
         """Distance [rad] needed to stop from velocity ``v`` [rad/s] at full braking.
 
@@ -139,6 +212,30 @@ class JointLimits:
         if missing:
             raise LimitsError(f"limits dict is missing {', '.join(missing)}")
         return cls(**{f: data[f] for f in FIELDS}, name=str(data.get("name", "")))
+
+
+def as_joint_limits(value: Any, name: str = "limits") -> JointLimits:
+    """``value`` as :class:`JointLimits`: itself, or built from a dict of the six fields.
+
+    Raises:
+        LimitsError: Anything else, naming ``name`` and the type received.
+
+    Example:
+        >>> as_joint_limits({"q_min": -1, "q_max": 1, "v_min": -1, "v_max": 1, "a_min": -1,
+        ...                  "a_max": 1}).q_max
+        1.0
+        >>> as_joint_limits(None)
+        Traceback (most recent call last):
+        ...
+        viability.errors.LimitsError: limits must be a JointLimits (or a dict with q_min, q_max, \
+v_min, v_max, a_min, a_max), got NoneType
+    """
+    if isinstance(value, JointLimits):
+        return value
+    if isinstance(value, Mapping):
+        return JointLimits.from_dict(dict(value))
+    raise LimitsError(f"{name} must be a JointLimits (or a dict with {', '.join(FIELDS)}), got "
+                      f"{type(value).__name__}")
 
 
 def _as_field(name: str, value: ArrayLike, n: int | None) -> NDArray[np.float64]:
@@ -190,8 +287,8 @@ class RobotLimits:
             raise LimitsError(f"names must have {n} entries, got {len(names)}")
         object.__setattr__(self, "names", names)
         for i in range(n):
-            msg = _order_errors(lambda f, i=i: float(getattr(self, f)[i]),
-                                lambda f, i=i: f"{f}[{i}]")
+            get, label = (lambda f, i=i: float(getattr(self, f)[i])), (lambda f, i=i: f"{f}[{i}]")
+            msg = _order_errors(get, label) or _range_error(get, label)
             if msg is not None:
                 raise LimitsError(f"{msg} (joint {names[i]!r})")
 

@@ -5,6 +5,13 @@ and ``q̇ = q̇_min``; position plays no part, so checking one state on each lin
 (the admissible interval of ``u`` is affine in ``q̇`` and independent of ``q``). In discrete
 time (period ``T``) the admissible ``u`` keep ``q̇ + u T`` in the band; in continuous time
 (Nagumo) ``u`` must point inwards (``u <= 0`` on the top line, ``u >= 0`` on the bottom one).
+Either integration scheme gives the same velocity update, so the certificate covers both.
+
+Given the joint's ``limits``, the discrete check uses the round-off allowance of
+:mod:`viability.certify.tolerance`: the lines moved out by ``2.125 ε_v`` must reach the band
+widened by ``ε_v`` within the velocity limits tightened by ``ε_v``, which holds for the band
+of :func:`sampled_band` (the velocity limits moved in by ``4 ε_v``). Without ``limits`` the
+band is checked exactly against its own lines.
 """
 
 from __future__ import annotations
@@ -15,11 +22,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability._validate import check_positive
 from viability.certify.certificate import _verdict_dict
+from viability.certify.tolerance import (
+    CERT_LAND,
+    CERT_LIMIT,
+    CERT_STATES,
+    REL_TOL,
+    SHRINK,
+    check_period,
+    tolerance,
+)
+from viability.errors import SetError
+from viability.limits import JointLimits, as_joint_limits
 from viability.sets.band import VelocityBand
 
-__all__ = ["BandCertificate", "certify_band"]
+__all__ = ["BandCertificate", "certify_band", "sampled_band"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,21 +100,39 @@ class BandCertificate:
                              in_maximal=self.in_maximal, margins=[float(m) for m in margins])
 
 
-def certify_band(band: VelocityBand, a_min: float, a_max: float,
-                 period: float | None) -> BandCertificate:
+def sampled_band(limits: JointLimits, period: float, tol: float = REL_TOL) -> VelocityBand:
+    """The velocity band of a continuous joint, inside its limits by ``4 ε_v`` (certifiable).
+
+    Example:
+        >>> from viability.limits import JointLimits
+        >>> lim = JointLimits.symmetric(1.0, 2.0, 3.0)
+        >>> band = sampled_band(lim, 0.008)
+        >>> band.v_max < 2.0, certify_band(band, -3.0, 3.0, 0.008, limits=lim).viable
+        (True, True)
+    """
+    lim = as_joint_limits(limits)
+    eps = tolerance(lim, check_period(period), tol)
+    return VelocityBand(lim.v_min + SHRINK * eps.v, lim.v_max - SHRINK * eps.v)
+
+
+def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float | None, *,
+                 limits: JointLimits | None = None, tol: float = REL_TOL) -> BandCertificate:
     """Certify a velocity band for accelerations in ``[a_min, a_max]`` [rad/s²].
 
     Args:
         band: The band.
         a_min: Lower acceleration limit [rad/s²].
         a_max: Upper acceleration limit [rad/s²].
-        period: Sampling period ``T`` [s] > 0, or None for continuous time.
+        period: Sampling period ``T`` [s], or None for continuous time.
+        limits: The joint's limits, for the check with the round-off allowance (module
+            docstring); None checks the band exactly against its own lines.
+        tol: Relative tolerance of the allowance (used with ``limits``).
 
     Returns:
         The certificate (see :class:`BandCertificate`).
 
     Raises:
-        SetError: ``period`` not a finite number > 0 (nor None).
+        SetError: ``period`` not a supported number (nor None).
 
     Example:
         >>> from viability.sets import VelocityBand
@@ -105,12 +140,26 @@ def certify_band(band: VelocityBand, a_min: float, a_max: float,
         >>> c.viable, c.worst_margin
         (True, 3.0)
     """
+    if not isinstance(band, VelocityBand):
+        raise SetError(f"band must be a VelocityBand, got {type(band).__name__}")
     v = np.array([band.v_max, band.v_min])
     if period is None:  # tangent cone: u <= 0 on the top line, u >= 0 on the bottom one
         lo = np.array([a_min, max(a_min, 0.0)])
         hi = np.array([min(a_max, 0.0), a_max])
+        return BandCertificate(viable=bool(np.all(hi >= lo)), lo=lo, hi=hi, period=period)
+    T = check_period(period)
+    v_lo, v_hi = band.v_min, band.v_max
+    if limits is not None:
+        lim = as_joint_limits(limits)
+        ev = tolerance(lim, T, tol).v
+        v = v + np.array([CERT_STATES, -CERT_STATES]) * ev
+        v_lo = max(v_lo - CERT_LAND * ev, lim.v_min + CERT_LIMIT * ev)
+        v_hi = min(v_hi + CERT_LAND * ev, lim.v_max - CERT_LIMIT * ev)
+        inside_lim = bool(np.all((v >= lim.v_min + CERT_LIMIT * ev)
+                                 & (v <= lim.v_max - CERT_LIMIT * ev)))
     else:
-        T = check_positive("period", period)
-        lo = np.maximum(a_min, (band.v_min - v) / T)
-        hi = np.minimum(a_max, (band.v_max - v) / T)
-    return BandCertificate(viable=bool(np.all(hi >= lo)), lo=lo, hi=hi, period=period)
+        inside_lim = True
+    lo = np.maximum(a_min, (v_lo - v) / T)
+    hi = np.minimum(a_max, (v_hi - v) / T)
+    return BandCertificate(viable=inside_lim and bool(np.all(hi >= lo)), lo=lo, hi=hi,
+                           period=T)

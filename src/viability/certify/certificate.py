@@ -1,30 +1,36 @@
 """Exact viability certificates for convex polygons, in discrete and in continuous time.
 
-**Discrete time** (sampling period ``T``, acceleration held over each period). Let ``G`` be the
-set of pairs ``(x, u)`` such that ``u ∈ [q̈_min, q̈_max]``, the next state ``x⁺`` lies in the
-polygon ``P = {A x ≤ b}`` with its velocity within limits, and ``q(t) ∈ [q_min, q_max]`` for
-every ``t ∈ [0, T]``. Each requirement is a half-space in ``(x, u)`` (the inter-sample one is a
-family of half-spaces, one per ``t``), so ``G`` is convex. ``P`` is viable for the sampled
-system iff every ``x ∈ P`` has some ``u`` with ``(x, u) ∈ G``. If each vertex ``x_j`` has such
-a ``u_j``, a point ``x = Σ λ_j x_j`` (convex weights) gets ``u = Σ λ_j u_j`` and
-``(x, u) = Σ λ_j (x_j, u_j) ∈ G`` by convexity; the converse is trivial. So checking the
-vertices is exact, and at a vertex the admissible ``u`` form an interval in closed form
-(:mod:`viability.certify.intervals`): no LP is needed. The polygon must also lie inside the
-position and velocity limits (a state outside them is not admissible).
+**Discrete time** (sampling period ``T``, input held over each period, either integration
+scheme of :mod:`viability.certify.scheme`). Let ``G`` be the set of pairs ``(x, u)`` such that
+``u ∈ [q̈_min, q̈_max]``, the next state ``x⁺`` lies in a polygon ``{A x ≤ b'}`` with its
+velocity within limits, and the position stays within its limits over the period. Each
+requirement is a half-space in ``(x, u)`` (the inter-sample one of the acceleration scheme is
+a family of half-spaces, one per ``t``), so ``G`` is convex. A polygon ``S`` has an admissible
+input at every point iff every vertex ``s_j`` has some ``u_j`` with ``(s_j, u_j) ∈ G``: a point
+``x = Σ λ_j s_j`` (convex weights) gets ``u = Σ λ_j u_j`` and ``(x, u) ∈ G`` by convexity; the
+converse is trivial. So checking the vertices is exact, and at a vertex the admissible ``u``
+form an interval in closed form (:mod:`viability.certify.intervals`): no LP is needed.
+
+**With the round-off allowance** (:mod:`viability.certify.tolerance`, default): the vertices
+checked are those of ``{A x ≤ b + 2.125h}`` (a little more than the certified set
+``S = {A x ≤ b + 2h}``), and each must reach
+``{A x⁺ ≤ b + h}`` while keeping its position and velocity within the limits tightened by
+``ε``. That is the statement the runtime interval, the braking law and the MPC's guard rely
+on, so that round-off never breaks the guarantee in closed loop. With ``tol=0`` the check is
+the exact mathematical one (``S = P``, target ``P``, the true limits).
 
 **Continuous time** (Nagumo / Aubin viability theorem, the dynamics ``ẋ = (q̇, u)`` being
 Lipschitz with a convex compact input set): ``P`` is viable iff at every boundary point some
 ``u`` points into the tangent cone. At a vertex the cone is ``{d : n_i · d ≤ 0}`` for its two
 edges' outward normals ``n_i``; along an edge the condition ``n_q q̇ + min_u n_q̇ u ≤ 0`` is
-affine in ``x``, so the vertices decide it again.
+affine in ``x``, so the vertices decide it again. This check is about the paper's
+continuous-time object; there ``tol`` (relative) *loosens* the limits, so that a polygon
+touching them after a round trip through text is not rejected for a ``1e-15`` excess.
 
 **Margin** of a vertex: the width ``u_hi - u_lo`` [rad/s²] of its admissible interval;
 negative when no ``u`` exists (then ``u_lo - u_hi`` is how far apart the conflicting
-requirements are), ``-inf`` for a vertex outside the position or velocity limits or one whose
-velocity alone carries it out (through an edge that no acceleration can act on). A polygon is
-viable iff every margin is ``≥ -tol (q̈_max - q̈_min)``, with the position and velocity limits
-widened by ``tol`` (relative) for the check, so the rounding of a polygon read back from JSON
-(a vertex 1e-15 past ``q_min``) does not reject it; ``tol=0`` makes the check exact.
+requirements are), ``-inf`` for a vertex outside the (tightened) position or velocity limits.
+In discrete time a polygon is viable iff every margin is ``≥ 0``.
 """
 
 from __future__ import annotations
@@ -38,26 +44,38 @@ import numpy as np
 from numpy.typing import NDArray
 
 from viability.certify.intervals import (
-    _period,
+    GROUPS,
     constraint_intervals,
+    offset_vertices,
     sampled_peak,
 )
+from viability.certify.scheme import check_integration
+from viability.certify.tolerance import (
+    CERT_LAND,
+    CERT_LIMIT,
+    CERT_STATES,
+    REL_TOL,
+    Tolerance,
+    check_period,
+    check_tol,
+    tolerance,
+)
 from viability.errors import SetError
-from viability.limits import JointLimits
+from viability.limits import JointLimits, as_joint_limits
 from viability.sets.geometry import ConvexPolygon
 from viability.sets.maximal import MaximalSet
 
-__all__ = ["Certificate", "Witness", "certify_polygon", "contained_in_maximal", "worst_margin"]
-
-_TOL = 1e-9
+__all__ = ["Certificate", "Witness", "certify_polygon", "contained_in_maximal", "greedy_peak",
+           "worst_margin"]
 
 
 @dataclass(frozen=True)
 class Witness:
-    """A state of the polygon from which no admissible acceleration exists, and why.
+    """A state of the certified set from which no admissible input exists, and why.
 
     Attributes:
-        state: The vertex ``(q, q̇)`` [rad, rad/s].
+        state: The state checked ``(q, q̇)`` [rad, rad/s]: the polygon's vertex, moved out by
+            the round-off allowance unless ``tol=0``.
         reason: Human-readable explanation naming the conflicting requirements.
         vertex: Index of the vertex in ``polygon.vertices``.
     """
@@ -77,18 +95,21 @@ class Certificate:
     """The verdict of :func:`certify_polygon`, with its evidence.
 
     Attributes:
-        viable: Whether the polygon is viable (every vertex has an admissible acceleration).
+        viable: Whether the polygon is viable (every vertex has an admissible input).
         margins: Per-vertex margin [rad/s²], shape (m,) (see the module docstring).
         lo: Lower ends of the vertices' admissible intervals [rad/s²], shape (m,).
         hi: Upper ends [rad/s²], shape (m,); ``lo > hi`` at a failing vertex.
-        vertices: The vertices checked, shape (m, 2), as in ``polygon.vertices``.
+        vertices: The states checked, shape (m, 2): the polygon's vertices, moved out by the
+            round-off allowance in discrete time (``vertices[k]`` belongs to vertex ``k``).
         worst_vertex: Index of the vertex with the smallest margin.
         witness: None when viable, else the worst vertex and the reason it fails.
         period: The sampling period [s], or None for the continuous-time (Nagumo) check.
         in_maximal: Whether every vertex lies in the maximal set (Eq. 7 for continuous time,
-            the discrete-time one of :func:`~viability.certify.intervals.maximal_interval`
-            otherwise) — a necessary condition for viability, reported as a cross-check.
+            the discrete-time one of the scheme otherwise) — a necessary condition for
+            viability, reported as a cross-check.
         tol: Relative tolerance used.
+        integration: The integration scheme certified (``"acceleration"`` or ``"velocity"``).
+        tolerance: The round-off allowance ``ε`` (zero for ``tol=0`` and continuous time).
     """
 
     viable: bool
@@ -100,7 +121,9 @@ class Certificate:
     witness: Witness | None
     period: float | None
     in_maximal: bool
-    tol: float = field(default=_TOL)
+    tol: float = REL_TOL
+    integration: str = "acceleration"
+    tolerance: Tolerance = field(default_factory=lambda: Tolerance(0.0, 0.0))
 
     def __post_init__(self) -> None:
         for name in ("margins", "lo", "hi", "vertices"):
@@ -135,28 +158,37 @@ class Certificate:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: viable, worst_margin (None if infinite), vertices_checked, witness.
 
-        Also ``worst_vertex``, ``mode``, ``period``, ``in_maximal`` and ``margins``.
+        Also ``worst_vertex``, ``mode``, ``period``, ``in_maximal``, ``margins``,
+        ``integration`` and ``tolerance`` (``{"q": ε_q, "v": ε_v}``).
         """
 
         def fin(x: float) -> float | None:
             return float(x) if math.isfinite(x) else None
 
-        return _verdict_dict(
+        out = _verdict_dict(
             viable=self.viable, worst_margin=fin(self.worst_margin),
             vertices_checked=self.vertices_checked,
             witness=None if self.witness is None else self.witness.to_dict(),
             worst_vertex=self.worst_vertex, period=self.period, in_maximal=self.in_maximal,
             margins=[fin(float(m)) for m in self.margins])
+        out.update(integration=self.integration,
+                   tolerance={"q": self.tolerance.q, "v": self.tolerance.v})
+        return out
 
     def __str__(self) -> str:
         what = ("continuous time (Nagumo)" if self.period is None
-                else f"sampling period T = {self.period:g} s")
+                else f"sampling period T = {self.period:g} s, {self.integration} integration")
         head = f"{'VIABLE' if self.viable else 'NOT VIABLE'} for {what}"
         q, v = self.worst_state
         maximal = "maximal set (Eq. 7)" if self.period is None else "discrete-time maximal set"
-        lines = [head, f"  vertices checked: {self.vertices_checked}",
-                 f"  worst margin: {self.worst_margin:.6g} rad/s^2 at vertex "
-                 f"{self.worst_vertex} (q = {q:.6g} rad, qd = {v:.6g} rad/s)",
+        checked = f"  vertices checked: {self.vertices_checked}"
+        if not self.tolerance.is_zero:
+            checked += (f" (each moved out by the round-off allowance {self.tolerance.q:.3g} "
+                        f"rad, {self.tolerance.v:.3g} rad/s)")
+        margin = self.worst_margin
+        lines = [head, checked,
+                 f"  worst margin: {_fmt(margin) if math.isfinite(margin) else 'none'} "
+                 f"rad/s^2 at vertex {self.worst_vertex} (q = {q:.6g} rad, qd = {v:.6g} rad/s)",
                  f"  inside the {maximal}: {'yes' if self.in_maximal else 'no'}"]
         if self.witness is not None:
             lines.append(f"  witness: {self.witness.reason}")
@@ -217,41 +249,47 @@ def _fmt(x: float) -> str:
     return f"{x:.6g}"
 
 
-def _outside_reason(k: int, x: NDArray[np.float64], limits: JointLimits) -> str:
+def _outside_reason(k: int, x: NDArray[np.float64], limits: JointLimits, moved: bool) -> str:
     q, v = float(x[0]), float(x[1])
     if not limits.q_min <= q <= limits.q_max:
         what = f"position limits [{_fmt(limits.q_min)}, {_fmt(limits.q_max)}] rad"
     else:
         what = f"velocity limits [{_fmt(limits.v_min)}, {_fmt(limits.v_max)}] rad/s"
-    return f"vertex {k} (q = {_fmt(q)}, qd = {_fmt(v)}) lies outside the {what}"
+    extra = (" once moved out by its round-off allowance (limits tightened by it too; "
+             "a certified polygon must keep a few allowances from the limits, as "
+             "sampled_polygon does, or certify with tol=0 for the exact check)" if moved else "")
+    return f"vertex {k} (q = {_fmt(q)}, qd = {_fmt(v)}) lies outside the {what}{extra}"
 
 
-def _discrete_reason(k: int, x: NDArray[np.float64], polygon: ConvexPolygon,
-                     limits: JointLimits, period: float) -> str:
-    groups = constraint_intervals(polygon, limits, x, period)
-    names = list(groups)
-    los = [float(groups[n][0]) for n in names]
-    his = [float(groups[n][1]) for n in names]
+def _discrete_reason(k: int, groups: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+                     x: NDArray[np.float64], polygon: ConvexPolygon, limits: JointLimits,
+                     period: float, integration: str) -> str:
+    los = [float(groups[n][0][k]) for n in GROUPS]
+    his = [float(groups[n][1][k]) for n in GROUPS]
     eps = 1e-9 * (1.0 + limits.a_max - limits.a_min)
     # On ties name the physical limit first (groups are ordered: acceleration, velocity, ...).
     i_lo = next(i for i, val in enumerate(los) if val >= max(los) - eps)
     i_hi = next(i for i, val in enumerate(his) if val <= min(his) + eps)
+    names = list(GROUPS)
+    if integration == "velocity":
+        names[2] = "position limits at the next sample"
     lo_name, hi_name = names[i_lo], names[i_hi]
-    if "set constraints at the next sample" in (lo_name, hi_name):
-        rows = _binding_rows(polygon, x, period)
+    if GROUPS[3] in (lo_name, hi_name):
+        rows = _binding_rows(polygon, x[k], period, integration)
         lo_name = lo_name.replace("set constraints", f"constraints of edge {rows[0]}")
         hi_name = hi_name.replace("set constraints", f"constraints of edge {rows[1]}")
-    return (f"no admissible acceleration at vertex {k} (q = {_fmt(float(x[0]))}, "
-            f"qd = {_fmt(float(x[1]))}): the {lo_name} require u >= {_fmt(los[i_lo])} but "
+    return (f"no admissible acceleration at vertex {k} (q = {_fmt(float(x[k, 0]))}, "
+            f"qd = {_fmt(float(x[k, 1]))}): the {lo_name} require u >= {_fmt(los[i_lo])} but "
             f"the {hi_name} require u <= {_fmt(his[i_hi])} rad/s^2")
 
 
-def _binding_rows(polygon: ConvexPolygon, x: NDArray[np.float64],
-                  period: float) -> tuple[int, int]:
+def _binding_rows(polygon: ConvexPolygon, x: NDArray[np.float64], period: float,
+                  integration: str) -> tuple[int, int]:
     """Rows of ``A`` giving the polygon's lower and upper bounds on ``u`` at state ``x``."""
     T = period
+    gq = 0.5 * T * T if integration == "acceleration" else T * T
     A, b = np.asarray(polygon.A), np.asarray(polygon.b)
-    c = T * (A[:, 0] * T / 2.0 + A[:, 1])
+    c = A[:, 0] * gq + A[:, 1] * T
     r = b - A[:, 0] * (x[0] + T * x[1]) - A[:, 1] * x[1]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = r / c
@@ -304,88 +342,140 @@ def _nagumo_reason(k: int, x: NDArray[np.float64], polygon: ConvexPolygon,
                     f"[{_fmt(limits.a_min)}, {_fmt(limits.a_max)}]")
 
 
+def greedy_peak(q: NDArray[np.float64], v: NDArray[np.float64], decel: float, v_back: float,
+                period: float, integration: str = "acceleration") -> NDArray[np.float64]:
+    """Lowest reachable peak position [rad] moving towards a bound (the bound's frame).
+
+    For the acceleration scheme this is :func:`~viability.certify.intervals.sampled_peak`.
+    For the velocity scheme the position moves by ``T v_k`` per step with the greedy speeds
+    ``v_k = v - k a T`` (``k ≥ 1``) while they are positive, so the peak is
+    ``q + T (K v - a T K (K + 1) / 2)`` with ``K = ⌊v / (a T)⌋`` (and ``q`` for ``v ≤ 0``).
+    """
+    if integration == "acceleration":
+        return sampled_peak(q, v, decel, v_back, period)
+    aT = decel * period
+    K = np.floor(np.maximum(v, 0.0) / aT)
+    return np.asarray(q + period * (K * v - aT * K * (K + 1) / 2.0), dtype=float)
+
+
 def contained_in_maximal(polygon: ConvexPolygon, limits: JointLimits, period: float | None = None,
-                         tol: float = _TOL) -> bool:
+                         tol: float = 0.0, integration: str = "acceleration") -> bool:
     """Whether the polygon lies inside the maximal viable set (a necessary condition).
 
     For ``period=None`` the set is the paper's Eq. 7; otherwise the discrete-time maximal set
-    (greedy-braking peaks within the position limits, see
-    :func:`~viability.certify.intervals.maximal_interval`). Both sets are convex, so the
-    vertices decide.
+    of the scheme (greedy-braking peaks within the position limits, :func:`greedy_peak`).
+    Both sets are convex, so the vertices decide.
 
     Args:
         polygon: Any convex polygon.
         limits: Joint limits.
         period: Sampling period [s] or None.
-        tol: Relative tolerance.
+        tol: Relative loosening of the limits (for rounding).
+        integration: ``"acceleration"`` or ``"velocity"``.
 
     Returns:
         True when every vertex is inside.
     """
     x = np.asarray(polygon.vertices, dtype=float)
-    lim = _relax(limits, tol)
+    lim = _relax(as_joint_limits(limits), tol)
     if _outside(x, lim).any():
         return False
     if period is None:
         return bool(np.all(MaximalSet(lim).margin(x) <= 0))
-    T = _period(period)
+    T = check_period(period)
     q, v = x[:, 0], x[:, 1]
-    up = sampled_peak(q, v, -lim.a_min, -lim.v_min, T)
-    down = -sampled_peak(-q, -v, lim.a_max, lim.v_max, T)
+    up = greedy_peak(q, v, -lim.a_min, -lim.v_min, T, integration)
+    down = -greedy_peak(-q, -v, lim.a_max, lim.v_max, T, integration)
     return bool(np.all(up <= lim.q_max) and np.all(down >= lim.q_min))
 
 
-def _vertex_intervals(polygon: ConvexPolygon, limits: JointLimits, x: NDArray[np.float64],
-                      period: float | None,
-                      tol: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    if period is None:
-        return _nagumo(polygon, limits, x, tol)
-    groups = constraint_intervals(polygon, limits, x, period)
-    return (np.maximum.reduce([g[0] for g in groups.values()]),
-            np.minimum.reduce([g[1] for g in groups.values()]))
+@dataclass(frozen=True)
+class _Check:
+    """The raw outcome of the vertex check (shared by the certificate and the fast margin)."""
+
+    points: NDArray[np.float64]
+    margins: NDArray[np.float64]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+    out: NDArray[np.bool_]
+    limits: JointLimits
+    eps: Tolerance
+    groups: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None
+    note: str | None = None
 
 
-def _margins(polygon: ConvexPolygon, limits: JointLimits, period: float | None,
-             tol: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                                  NDArray[np.bool_]]:
+def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: float,
+                    integration: str) -> _Check:
+    eps = tolerance(limits, T, tol)
+    tight = eps.inset(limits, CERT_LIMIT)  # fits: see viability.limits.SUPPORTED
+    A = np.asarray(polygon.A, dtype=float)
+    try:
+        pts = offset_vertices(polygon, CERT_STATES * eps.rows(A))
+    except SetError:  # so thin that its moved-out edges cannot be intersected in doubles
+        n = len(polygon.vertices)
+        inf = np.full(n, -np.inf)
+        return _Check(np.asarray(polygon.vertices, dtype=float), inf, inf, inf,
+                      np.ones(n, bool), tight, eps, None,
+                      note="the polygon is too thin for its edges, moved out by the round-off "
+                           "allowance, to be intersected in double precision")
+    groups = constraint_intervals(polygon, limits, pts, T, integration=integration, eps=eps,
+                                  land=CERT_LAND, limit=CERT_LIMIT)
+    lo = np.maximum.reduce([g[0] for g in groups.values()])
+    hi = np.minimum.reduce([g[1] for g in groups.values()])
+    out = _outside(pts, tight)
+    with np.errstate(invalid="ignore"):
+        margins = np.where(out, -np.inf, hi - lo)
+    margins = np.where(np.isnan(margins), -np.inf, margins)
+    return _Check(pts, margins, lo, hi, out, tight, eps, groups)
+
+
+def _continuous_check(polygon: ConvexPolygon, limits: JointLimits, tol: float) -> _Check:
     x = np.asarray(polygon.vertices, dtype=float)
     relaxed = _relax(limits, tol)
     out = _outside(x, relaxed)
-    lo, hi = _vertex_intervals(polygon, relaxed, x, period, tol)
+    lo, hi = _nagumo(polygon, relaxed, x, tol)
     with np.errstate(invalid="ignore"):
         margins = np.where(out, -np.inf, hi - lo)
-    return np.where(np.isnan(margins), -np.inf, margins), lo, hi, out
+    margins = np.where(np.isnan(margins), -np.inf, margins)
+    return _Check(x, margins, lo, hi, out, relaxed, Tolerance(0.0, 0.0), None)
 
 
 def worst_margin(polygon: ConvexPolygon, limits: JointLimits, period: float | None,
-                 tol: float = _TOL) -> float:
+                 tol: float = REL_TOL, integration: str = "acceleration") -> float:
     """The certificate's worst margin [rad/s²] alone (no witness, no cross-checks): fast.
 
     Args:
         polygon: Any convex polygon.
         limits: Joint limits.
-        period: Sampling period [s] > 0, or None for continuous time.
-        tol: Relative tolerance on the position and velocity limits (module docstring).
+        period: Sampling period [s], or None for continuous time.
+        tol: Relative tolerance (module docstring).
+        integration: ``"acceleration"`` or ``"velocity"``.
 
     Returns:
         ``min`` over the vertices of the admissible-interval width.
     """
-    T = None if period is None else _period(period)
-    return float(np.min(_margins(polygon, limits, T, tol)[0]))
+    lim = as_joint_limits(limits)
+    if period is None:
+        return float(np.min(_continuous_check(polygon, lim, check_tol(tol)).margins))
+    return float(np.min(_discrete_check(polygon, lim, check_period(period), check_tol(tol),
+                                        check_integration(integration)).margins))
 
 
 def certify_polygon(polygon: ConvexPolygon, limits: JointLimits, period: float | None = 0.008,
-                    tol: float = _TOL) -> Certificate:
+                    tol: float = REL_TOL, *, integration: str = "acceleration") -> Certificate:
     """Certify that a convex polygon is viable for the sampled (or continuous) joint.
 
-    Exact, by the vertex argument of the module docstring.
+    Exact, by the vertex argument of the module docstring, for the certified set with its
+    round-off allowance (``tol=0``: the polygon itself, no allowance).
 
     Args:
         polygon: Any :class:`~viability.sets.ConvexPolygon` ``A [q, q̇] ≤ b`` (ours or a
             user's), in the joint's phase plane.
         limits: The joint's limits.
-        period: Sampling period ``T`` [s] > 0; None for the continuous-time (Nagumo) check.
-        tol: Relative tolerance (see the module docstring), >= 0.
+        period: Sampling period ``T`` [s]; None for the continuous-time (Nagumo) check.
+        tol: Relative tolerance in ``[0, 1e-3]`` (module docstring).
+        integration: ``"acceleration"`` (constant acceleration over a period, the position
+            checked between samples) or ``"velocity"`` (``q⁺ = q + T q̇⁺``, pink and mink).
 
     Returns:
         The :class:`Certificate`.
@@ -393,36 +483,45 @@ def certify_polygon(polygon: ConvexPolygon, limits: JointLimits, period: float |
     Example:
         >>> from viability.limits import JointLimits
         >>> from viability.sets import optimal_polygon
+        >>> from viability.certify import sampled_polygon
         >>> lim = JointLimits.symmetric(3.14, 2.16, 6.0)
-        >>> cert = certify_polygon(optimal_polygon(lim, 4), lim, 0.008)
+        >>> cert = certify_polygon(sampled_polygon(lim, 4, 0.008), lim, 0.008)
         >>> cert.viable, cert.vertices_checked, cert.witness
         (True, 10, None)
+        >>> certify_polygon(optimal_polygon(lim, 4), lim, 0.008, tol=0).viable  # exact check
+        True
         >>> slow = JointLimits.symmetric(1.0, 0.05, 20.0)
-        >>> certify_polygon(optimal_polygon(slow, 4), slow, 0.008).viable
+        >>> certify_polygon(optimal_polygon(slow, 4), slow, 0.008, tol=0).viable
         False
     """
     if not isinstance(polygon, ConvexPolygon):
         raise SetError(f"polygon must be a ConvexPolygon, got {type(polygon).__name__}")
-    if not (isinstance(tol, (int, float)) and 0 <= tol < 1):
-        raise SetError(f"tol must be in [0, 1), got {tol!r}")
-    x = np.asarray(polygon.vertices, dtype=float)
-    T = None if period is None else _period(period)
-    margins, lo, hi, out = _margins(polygon, limits, T, tol)
-    relaxed = _relax(limits, tol)
-    worst = int(np.argmin(margins))
-    viable = bool(margins[worst] >= -tol * (limits.a_max - limits.a_min))
+    lim = as_joint_limits(limits)
+    rho = check_tol(tol)
+    scheme = check_integration(integration)
+    T = None if period is None else check_period(period)
+    chk = (_continuous_check(polygon, lim, rho) if T is None
+           else _discrete_check(polygon, lim, T, rho, scheme))
+    worst = int(np.argmin(chk.margins))
+    if T is None:
+        viable = bool(chk.margins[worst] >= -rho * (lim.a_max - lim.a_min))
+    else:
+        viable = bool(chk.margins[worst] >= 0.0)
     witness = None
     if not viable:
-        if out[worst]:
-            reason = _outside_reason(worst, x[worst], limits)
+        x = chk.points
+        if chk.note is not None:
+            reason = chk.note
+        elif chk.out[worst]:
+            reason = _outside_reason(worst, x[worst], chk.limits, not chk.eps.is_zero)
         elif T is None:
-            reason = _nagumo_reason(worst, x[worst], polygon, limits)
+            reason = _nagumo_reason(worst, x[worst], polygon, lim)
         else:
-            # Name the conflict with the user's limits unless rounding put x past them.
-            strict = not _outside(x[worst:worst + 1], limits)[0]
-            reason = _discrete_reason(worst, x[worst], polygon, limits if strict else relaxed, T)
+            assert chk.groups is not None
+            reason = _discrete_reason(worst, chk.groups, x, polygon, lim, T, scheme)
         witness = Witness(state=(float(x[worst, 0]), float(x[worst, 1])), reason=reason,
                           vertex=worst)
-    return Certificate(viable=viable, margins=margins, lo=lo, hi=hi, vertices=x,
-                       worst_vertex=worst, witness=witness, period=T,
-                       in_maximal=contained_in_maximal(polygon, limits, T, tol), tol=tol)
+    in_max = contained_in_maximal(polygon, lim, T, rho if T is None else 0.0, scheme)
+    return Certificate(viable=viable, margins=chk.margins, lo=chk.lo, hi=chk.hi,
+                       vertices=chk.points, worst_vertex=worst, witness=witness, period=T,
+                       in_maximal=in_max, tol=rho, integration=scheme, tolerance=chk.eps)

@@ -10,8 +10,18 @@ and braking less lets the position peak above the chain or ``q_max`` between sam
 the case of a reduced-speed joint with a strong drive (``|q̇| ≤ 0.05`` rad/s, ``a = 20``
 rad/s², ``T = 8`` ms: ``a T = 0.16`` rad/s).
 
-**Construction.** If the continuous-time polygon is certified for ``T`` it is returned as it
-is (area cost 0). Otherwise the largest of three certified candidates is returned:
+**Round-off allowance.** Every candidate is built for the limits moved inwards by ``4 ε``
+(:data:`~viability.certify.tolerance.SHRINK` times the joint's allowance, a few 1e-9 of the
+range) and certified with the allowance against the true limits
+(:mod:`viability.certify.tolerance`), so the certified set ``A x ≤ b + 2h`` fits inside the
+limits and every closed loop built on the runtime interval stays inside for ever.
+
+**Construction.** For ``h`` sides, if the continuous-time polygon is certified for ``T`` it
+is returned as it is (it dominates every member of the family with ``h`` or fewer sides).
+Otherwise the largest certified member of the family below is returned, searched over every
+``h' ≤ h`` (so more sides never give a smaller set; a candidate count ``h'`` is skipped once
+the best found is at least the continuous-time optimum with ``h'`` sides, which bounds
+every member with ``h'`` sides or fewer):
 
 1. *Lower braking decelerations* ``a' ≤ a`` on each side, same ``h``. The argument above then
    holds with ``a'``: from every vertex of the upper chain, braking at ``a'`` keeps the next
@@ -30,15 +40,15 @@ is (area cost 0). Otherwise the largest of three certified candidates is returne
    thin box around ``q̇ = 0``, which is viable). Since area grows with ``a'``, a bisection on
    ``log a'`` (both sides together, then each alone) moves them from the start towards ``a``,
    keeping only candidates whose certificate margin is ``≥ 0`` (not merely within tolerance).
-2. *Fewer sides*: the continuous-time polygon with the largest ``h' < h`` found to be certified
-   (steps of 1, 2, 4, … down from ``h``, then bisection). Many sides put the lowest chain
-   vertices at speeds below ``a T``, where braking for a whole period overshoots; fewer sides
-   keep the chain's first breakpoint higher.
-3. Candidate 1 built for the smallest failing ``h'`` of candidate 2.
+2. *Fewer sides*: the continuous-time polygon with ``h' < h`` sides, when certified. Many
+   sides put the lowest chain vertices at speeds below ``a T``, where braking for a whole
+   period overshoots; fewer sides keep the chain's first breakpoint higher.
 
 Every candidate is checked by the exact certificate :func:`~viability.certify.certify_polygon`
-with the default tolerance — nothing uncertified is returned. The result is the best of this
-family, not a proven optimum over all ``h``-sided polygons.
+with the allowance — nothing uncertified is returned. The result is the best of this family,
+not a proven optimum over all ``h``-sided polygons. A joint whose range cannot hold its
+no member can be certified for (it cannot brake within its range at this period) is a
+:class:`~viability.errors.SetError` saying so, at construction.
 
 **Cost.** The chain's excluded area is ``v_top³ E / a'``, so lowering ``a'`` costs little
 when ``v_top`` is small (the reduced-speed case) and more when ``a T`` is large against
@@ -51,13 +61,16 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from functools import lru_cache
 
 import numpy as np
 
 from viability._validate import check_int, check_positive
 from viability.certify.certificate import certify_polygon, worst_margin
+from viability.certify.scheme import check_integration
+from viability.certify.tolerance import REL_TOL, SHRINK, check_period, check_tol, tolerance
 from viability.errors import SetError
-from viability.limits import JointLimits
+from viability.limits import JointLimits, as_joint_limits
 from viability.sets.chain import BrakingChain, optimal_chain
 from viability.sets.geometry import ConvexPolygon
 from viability.sets.polygon import MAX_SIDES, ViablePolygon, optimal_polygon
@@ -113,21 +126,28 @@ def _safe_pair(limits: JointLimits, h: int, T: float) -> tuple[float, float]:
     return d_up, d_lo
 
 
-def sampled_polygon(limits: JointLimits, sides: int, period: float) -> ViablePolygon:
+def sampled_polygon(limits: JointLimits, sides: int, period: float, *,
+                    integration: str = "acceleration", tol: float = REL_TOL) -> ViablePolygon:
     """The largest braking-chain polygon certified viable for the sampling period ``T``.
 
     See the module docstring for the construction. The result always satisfies
-    ``certify_polygon(poly, limits, period).viable``.
+    ``certify_polygon(poly, limits, period, tol, integration=integration).viable``, and its
+    area never decreases with ``sides``. Results are cached (limits are immutable).
 
     Args:
         limits: Joint limits (asymmetric allowed).
         sides: ``h >= 2`` edges per bound, as in :func:`~viability.sets.optimal_polygon`.
-        period: Sampling period ``T`` [s], > 0.
+        period: Sampling period ``T`` [s].
+        integration: ``"acceleration"`` or ``"velocity"`` (:mod:`viability.certify.scheme`).
+        tol: Relative tolerance of the round-off allowance (0: exact, no margin).
 
     Returns:
         A :class:`~viability.sets.ViablePolygon` with ``.period == period`` and the original
         ``limits``; its chains' ``decel`` fields give the decelerations it was built for, and
-        ``sides`` may be smaller than requested (candidate 2) when that gives more area.
+        ``sides`` may be smaller than requested when that gives more area.
+
+    Raises:
+        SetError: Bad arguments, or no certifiable polygon (module docstring).
 
     Example:
         >>> from viability.certify import certify_polygon
@@ -137,66 +157,65 @@ def sampled_polygon(limits: JointLimits, sides: int, period: float) -> ViablePol
         >>> p.period, certify_polygon(p, slow, 0.008).viable
         (0.008, True)
     """
+    lim = as_joint_limits(limits)
     h = check_int("sides", sides, 2, MAX_SIDES)
-    T = check_positive("period", period)
-
-    cont = optimal_polygon(limits, h)
-    if _certified(cont, limits, T):
-        return dataclasses.replace(cont, period=T)
-    cands = [_reduced_decel(limits, h, T)]
-    h_pass, h_fail = _fewer_sides(limits, h, T)
-    if h_pass is not None:
-        cands.append(dataclasses.replace(optimal_polygon(limits, h_pass), period=T))
-    if h_fail < h:
-        cands.append(_reduced_decel(limits, h_fail, T))
-    return max(cands, key=lambda p: p.area)
+    return _sampled(lim, h, check_period(period), check_integration(integration),
+                    check_tol(tol))
 
 
-def _certified(poly: ConvexPolygon | None, limits: JointLimits, T: float) -> bool:
-    return poly is not None and certify_polygon(poly, limits, T).viable
+@lru_cache(maxsize=1024)
+def _sampled(lim: JointLimits, h: int, T: float, scheme: str, rho: float) -> ViablePolygon:
+    # Within the supported range (viability.limits.SUPPORTED) the range spans at least 2^20
+    # ulps and the allowance at most max(64 ulps, 1e-3 of the range): the inset always fits.
+    inner = tolerance(lim, T, rho).inset(lim, SHRINK)
+    ok = _Judge(lim, T, scheme, rho)
+    best: ViablePolygon | None = None
+    for hh in range(h, 1, -1):
+        cont = optimal_polygon(inner, hh)
+        if best is not None and best.area >= cont.area:
+            break  # nothing with hh sides or fewer can beat it
+        if ok(cont):
+            best = cont
+            break  # it dominates every member with hh sides or fewer
+        cand = _reduced_decel(inner, hh, T, ok)
+        if cand is not None and (best is None or cand.area > best.area):
+            best = cand
+    if best is None:
+        eps = tolerance(lim, T, rho)
+        witness = certify_polygon(optimal_polygon(inner, 2), lim, T, rho,
+                                  integration=scheme).witness
+        why = f" (Eq. 8: {witness.reason})" if witness is not None else ""
+        raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "
+                       f"period {T:g} s with {scheme} integration: in one period its "
+                       f"accelerations can neither brake it within its range nor undo its "
+                       f"round-off allowance ({eps.q:.3g} rad, {eps.v:.3g} rad/s){why}")
+    return dataclasses.replace(best, limits=lim, period=T)
 
 
-def _fewer_sides(limits: JointLimits, h: int, T: float) -> tuple[int | None, int]:
-    """Largest ``h' < h`` whose continuous-time polygon is certified, and the next one up.
+class _Judge:
+    """The certificate's verdict on a candidate (strict: margin >= 0), for one joint and T."""
 
-    Steps down by 1, 2, 4, … then bisects (certification is not proven monotone in ``h'``, so
-    this finds *a* passing ``h'`` with a failing ``h' + 1``, not necessarily the largest).
-    """
-    fail, step = h, 1
-    while True:
-        cand = max(2, h - step)
-        if _certified(optimal_polygon(limits, cand), limits, T):
-            break
-        fail = cand
-        if cand == 2:
-            return None, 2
-        step *= 2
-    good = cand
-    while fail - good > 1:
-        mid = (fail + good) // 2
-        if _certified(optimal_polygon(limits, mid), limits, T):
-            good = mid
-        else:
-            fail = mid
-    return good, fail
+    def __init__(self, limits: JointLimits, T: float, scheme: str, rho: float) -> None:
+        self.args = (limits, T, rho, scheme)
+
+    def __call__(self, poly: ConvexPolygon | None) -> bool:
+        lim, T, rho, scheme = self.args
+        return poly is not None and worst_margin(poly, lim, T, rho, scheme) >= 0.0
 
 
-def _reduced_decel(limits: JointLimits, h: int, T: float) -> ViablePolygon:
+def _reduced_decel(limits: JointLimits, h: int, T: float,
+                   ok: Callable[[ConvexPolygon | None], bool]) -> ViablePolygon | None:
     """The chain polygon with ``h`` sides and the largest certified braking decelerations."""
-
-    def strict(poly: ConvexPolygon | None) -> bool:
-        return poly is not None and worst_margin(poly, limits, T) >= 0.0
-
     a_up, a_lo = -limits.a_min, limits.a_max
     s_up, s_lo = _safe_pair(limits, h, T)
     base = _try_chain(limits, h, s_up, s_lo, T)
     for _ in range(_MAX_HALVINGS):
-        if _certified(base, limits, T):
+        if ok(base):
             break
         s_up, s_lo = s_up / 2, s_lo / 2
         base = _try_chain(limits, h, s_up, s_lo, T)
-    if base is None or not _certified(base, limits, T):  # pragma: no cover - a' -> 0 works
-        raise SetError(f"no certified polygon found for period {T!r} and limits {limits}")
+    if base is None or not ok(base):
+        return None
     best: ViablePolygon = base
 
     def at(frac: float, lo_val: float, hi_val: float) -> float:
@@ -208,9 +227,8 @@ def _reduced_decel(limits: JointLimits, h: int, T: float) -> ViablePolygon:
         for _ in range(steps):
             mid = 0.5 * (lo_f + hi_f)
             cand = make(mid)
-            if strict(cand):
+            if cand is not None and ok(cand):
                 lo_f = mid
-                assert cand is not None
                 if cand.area > best.area:
                     best = cand
             else:
@@ -233,12 +251,14 @@ def _try_chain(limits: JointLimits, h: int, decel_up: float, decel_lo: float,
         return None
 
 
-def sampling_cost(limits: JointLimits, sides: int, period: float) -> float:
+def sampling_cost(limits: JointLimits, sides: int, period: float, *,
+                  integration: str = "acceleration") -> float:
     """Area of :func:`sampled_polygon` over that of :func:`~viability.sets.optimal_polygon`.
 
     Example:
         >>> from viability.paper import ur10_joint1
-        >>> sampling_cost(ur10_joint1(), 4, 0.008)
+        >>> round(sampling_cost(ur10_joint1(), 4, 0.008), 6)
         1.0
     """
-    return sampled_polygon(limits, sides, period).area / optimal_polygon(limits, sides).area
+    return (sampled_polygon(limits, sides, period, integration=integration).area
+            / optimal_polygon(limits, sides).area)

@@ -1,4 +1,10 @@
-"""Joint-space MPC of the paper's Eq. 34: pure QP build, one OSQP adapter, the controller.
+"""Joint-space MPC of the paper's Eq. 34: pure condensed QP build, QP backends, the controller.
+
+* :mod:`viability.mpc.build` — the condensed per-joint QPs, built once (no solver).
+* :mod:`viability.mpc.backend` — the backend protocol; :mod:`viability.mpc.daqp_` (default)
+  and :mod:`viability.mpc.osqp_`, one file each.
+* :mod:`viability.mpc.controller` — :class:`JointSpaceMPC`: build vectors → solve → check →
+  fall back.
 
 Example:
     >>> import numpy as np
@@ -10,21 +16,27 @@ Example:
     ('solved', (20, 6))
 """
 
-from viability.mpc.build import QPMatrices, build_joint_qp, build_qp, joint_sets, stack_qps
-from viability.mpc.config import POLYGON_KINDS, POSITION_MODES, SPLITS, MPCConfig
-from viability.mpc.controller import JointSpaceMPC, StepResult, stop_braking
+from viability.mpc.backend import STATUSES, BatchSolution, QPBackend, Screened, load_backend
+from viability.mpc.build import CondensedQP, QPVectors, build_qp, horizon_maps, joint_sets
+from viability.mpc.config import POLYGON_KINDS, POSITION_MODES, MPCConfig
+from viability.mpc.controller import PLAN_TOL, JointSpaceMPC, StepResult, stop_braking
 
 __all__ = [
+    "PLAN_TOL",
     "POLYGON_KINDS",
     "POSITION_MODES",
-    "SPLITS",
+    "STATUSES",
+    "BatchSolution",
+    "CondensedQP",
     "JointSpaceMPC",
     "MPCConfig",
-    "QPMatrices",
+    "QPBackend",
+    "QPVectors",
+    "Screened",
     "StepResult",
-    "build_joint_qp",
     "build_qp",
+    "horizon_maps",
     "joint_sets",
-    "stack_qps",
+    "load_backend",
     "stop_braking",
 ]

@@ -1,383 +1,380 @@
-r"""Pure construction of the QP of the paper's Eq. 34 (no solver imported here).
+r"""Pure construction of the condensed, per-joint QP of the paper's Eq. 34 (no solver here).
 
-Each joint is a double integrator sampled at ``T`` with the acceleration held over a period.
-We use the **sparse** (state-and-input) formulation: per joint the variables are, step-major,
+Each joint is a double integrator sampled at ``T`` with the acceleration held over a period;
+the joints are decoupled, so each has its own QP. The decision of joint ``i`` is its ``N``
+accelerations, scaled to ``z = u / a_s`` (``a_s = max(|q̈_min|, q̈_max)``, so the simple
+bounds are of order one); the states are eliminated (*condensed*):
 
 .. math::
 
-    z = (w_0, q_1, \dot q_1,\ w_1, q_2, \dot q_2,\ \dots,\ w_{N-1}, q_N, \dot q_N),
-    \qquad w_j = T \ddot q_j \ [\mathrm{rad/s}],
+    q = q_0 + t\,\dot q_0 + G_q u, \qquad \dot q = \dot q_0 + G_v u, \qquad
+    t = (1..N)\,T,\quad G_q[j-1, k] = T^2 (j - k - \tfrac12),\quad G_v[j-1, k] = T
+    \quad (k < j).
 
-with the dynamics as equality rows, ``q_{j+1} = q_j + T \dot q_j + T w_j / 2`` and
-``\dot q_{j+1} = \dot q_j + w_j``. Why sparse rather than condensed: every set row then acts
-on two variables (the condensed rows of step ``j`` would be dense in ``j`` inputs, so ``A`` would
-hold ``~N/2`` times as many non-zeros), the KKT matrix stays banded, and only two rows of the
-bounds change with the initial state. Scaling the input to ``w = T q̈`` keeps every entry of the
-matrices of order one (``T² ≈ 6e-5`` would otherwise sit next to ones).
+The cost of Eq. 34 is ``‖q_des - q‖² + λ‖u‖²``; as ``½ zᵀ H z + fᵀ z`` (divided by ``T⁴`` so
+that its entries are of order one, which changes no minimiser)
+``H = a_s² (G_qᵀ G_q + λ I) / (T⁴/2)`` — the same for every joint of the same ``a_s`` — and
+``f = a_s G_qᵀ (q_0 + t q̇_0 - q_des) / (T⁴/2)``.
 
-The cost of Eq. 34, halved, is ``½ zᵀ P z + cᵀ z`` with ``P = diag(1 on q, 0 on q̇, λ/T² on w)``
-and ``c = -q_des`` on the positions. The constraints are ``l <= A z <= u``: dynamics (the only
-rows that depend on the initial state), acceleration bounds, velocity bounds (Eq. 34), the
-position box (Eq. 35) and the set rows ``A_set (q_j, q̇_j) <= b_set`` (Eqs. 36–38). Every
-inequality except the acceleration bound is tightened by ``margin`` (see
-:class:`~viability.mpc.MPCConfig`).
+**Constraints** ``l ≤ G z ≤ u`` per joint, every row scaled to unit norm (so that one solver
+tolerance means the same on every row, in units of ``z``):
 
-The joints are decoupled: :func:`build_joint_qp` builds one joint, :func:`stack_qps` puts
-several on a block diagonal; :func:`build_qp` does either for a robot.
+* velocity limits at every predicted state;
+* the set's rows ``A (q_j, q̇_j) ≤ b`` on every predicted state (Eqs. 36–38), or on the last
+  one only (``terminal_only``, with the position box on every state);
+* the position box on every state (Eq. 35) in ``box`` mode;
+* in the viable modes, the position at the *middle* of every period ``j ≥ 1``
+  (``q_j + T q̇_j/2 + T² u_j/8``) within the limits: a necessary condition of the position
+  staying within them between samples (the first period is handled exactly, below).
+
+In the viable modes every bound is that of the *runtime* column of
+:mod:`viability.certify.tolerance` (set rows relaxed by ``1.5 h``, limits tightened by
+``ε/2``), and the first input's simple bound is the exact admissible interval of the state
+(:class:`~viability.certify.StepBounds`: inter-sample position, velocity, next state in the
+set). So the braking law's rollout is a feasible point of the QP from every state of the
+certified set (its inputs meet every one of these rows by construction): the QP is never
+infeasible there, and a first input within its bound keeps the joint in the set for ever.
+In ``none``/``box`` mode the rows are the paper's, exactly, and the first input is only
+bounded by the acceleration limits.
+
+All joints are padded to one row count (padding rows are free), so that every vector of a
+step is built for all joints at once: :meth:`CondensedQP.vectors`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from viability.certify import StepBounds, certify_polygon, sampled_polygon, tolerance
+from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK
 from viability.errors import SetError
-from viability.limits import JointLimits, RobotLimits
+from viability.limits import RobotLimits
 from viability.mpc.config import MPCConfig
 from viability.sets.geometry import ConvexPolygon
 from viability.sets.linear import linear_set
 from viability.sets.polygon import optimal_polygon
 
-__all__ = ["CondensedModel", "QPMatrices", "build_joint_qp", "build_qp", "condensed_model",
-           "joint_sets", "stack_qps"]
+__all__ = ["FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "joint_sets"]
 
-_INF = np.inf
+#: Magnitude of a bound that does not bind (padding rows, one-sided rows).
+FREE = 1e30
+
+
+def horizon_maps(period: float, horizon: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                      NDArray[np.float64]]:
+    """``(G_q, G_v, t)`` of the module docstring: shapes (N, N), (N, N), (N,).
+
+    Example:
+        >>> Gq, Gv, t = horizon_maps(1.0, 3)
+        >>> Gq.tolist(), t.tolist()
+        ([[0.5, 0.0, 0.0], [1.5, 0.5, 0.0], [2.5, 1.5, 0.5]], [1.0, 2.0, 3.0])
+    """
+    T, N = float(period), int(horizon)
+    j = np.arange(1, N + 1)[:, None]
+    k = np.arange(N)[None, :]
+    Gq = np.where(k < j, T * T * (j - k - 0.5), 0.0)
+    Gv = np.where(k < j, T, 0.0)
+    return Gq, Gv, T * np.arange(1, N + 1, dtype=float)
 
 
 @dataclass(frozen=True, eq=False)
-class QPMatrices:
-    """The QP ``min ½ zᵀPz + cᵀz  s.t.  l <= A z <= u`` of ``n`` joints, horizon ``N``.
+class QPVectors:
+    """The vectors of one step, for all joints.
 
-    Only ``c`` (the reference) and two bound rows per joint (the initial state) change from
-    one control step to the next: :meth:`vectors` returns them; ``P`` and ``A`` never change.
+    Each joint's QP is ``min ½zᵀHz + f_iᵀz`` s.t. ``lb ≤ z ≤ ub`` and ``rl ≤ G_i z ≤ ru``.
 
     Attributes:
-        P: Upper triangle of the cost Hessian, CSC, shape (nz, nz).
-        A: Constraint matrix, CSC, shape (m, nz).
-        lower: Lower bounds ``l`` with the initial-state rows at zero, shape (m,).
-        upper: Upper bounds ``u`` likewise, shape (m,).
-        q_idx: Index in ``z`` of ``q_j`` for step ``j = 1..N`` and joint ``i``, shape (N, n).
-        qd_idx: Index of ``q̇_j``, shape (N, n).
-        w_idx: Index of ``w_j = T q̈_j``, ``j = 0..N-1``, shape (N, n).
-        x0_rows: Rows whose bounds hold ``q_0 + T q̇_0`` (row 0) and ``q̇_0`` (row 1), shape
-            (2, n).
-        x_shift: ``z`` warm start index map: the shifted guess is ``z_prev[x_shift]``, (nz,).
-        y_shift: The same for the dual variables, shape (m,).
-        row_offsets: Joint ``i`` owns rows ``row_offsets[i]:row_offsets[i + 1]``, (n + 1,).
-        period: Sampling period ``T`` [s].
+        f: Linear costs, shape (n, N).
+        lb: Lower simple bounds on ``z``, shape (n, N).
+        ub: Upper simple bounds, shape (n, N).
+        rl: Lower row bounds, shape (n, m) (``-FREE`` where a row has none).
+        ru: Upper row bounds, shape (n, m).
     """
 
-    P: sp.csc_matrix
-    A: sp.csc_matrix
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    q_idx: NDArray[np.intp]
-    qd_idx: NDArray[np.intp]
-    w_idx: NDArray[np.intp]
-    x0_rows: NDArray[np.intp]
-    x_shift: NDArray[np.intp]
-    y_shift: NDArray[np.intp]
-    row_offsets: NDArray[np.intp]
-    period: float
+    f: NDArray[np.float64]
+    lb: NDArray[np.float64]
+    ub: NDArray[np.float64]
+    rl: NDArray[np.float64]
+    ru: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class CondensedQP:
+    """The condensed QPs of ``n`` joints over a horizon ``N`` (module docstring).
+
+    Rows of joint ``i``: ``rl ≤ G[i] z ≤ ru`` with ``ru = cu[i] - cq[i] q_0 - cv[i] q̇_0``
+    (likewise ``rl`` with ``cl``), so a step's bounds are one broadcast expression.
+
+    Attributes:
+        H: Cost Hessian per joint, shape (n, N, N) (positive definite).
+        F: ``f = F[i] @ (q_0 + t q̇_0 - q_des)``, shape (n, N, N).
+        G: Row matrices, unit rows, shape (n, m, N); padding rows are zero.
+        cl: Lower row offsets, shape (n, m) (``-FREE`` for a row without one).
+        cu: Upper row offsets, shape (n, m) (``FREE`` for a row without one).
+        cq: Row coefficients of ``q_0``, shape (n, m).
+        cv: Row coefficients of ``q̇_0``, shape (n, m).
+        rows: Real (non-padding) rows per joint, shape (n,).
+        a_scale: ``a_s`` per joint [rad/s²], shape (n,) (``u = a_s z``).
+        z_lo: Acceleration limits in ``z``, lower, shape (n,).
+        z_hi: Upper, shape (n,).
+        Gq: Position map, shape (N, N) [s²].
+        Gv: Velocity map, shape (N, N) [s].
+        t: Prediction times, shape (N,) [s].
+        K: Unconstrained minimiser ``z* = -K[i] @ (q_0 + t q̇_0 - q_des)``, shape (n, N, N).
+        shift: Receding-horizon map of the constraints (the ``N`` simple bounds, then the
+            ``m`` rows): constraint ``c`` of this step is constraint ``shift[i, c]`` of the
+            previous step one stage later (itself at the end of the horizon), shape
+            (n, N + m); for hot-starting an active set.
+    """
+
+    H: NDArray[np.float64]
+    F: NDArray[np.float64]
+    G: NDArray[np.float64]
+    cl: NDArray[np.float64]
+    cu: NDArray[np.float64]
+    cq: NDArray[np.float64]
+    cv: NDArray[np.float64]
+    rows: NDArray[np.intp]
+    a_scale: NDArray[np.float64]
+    z_lo: NDArray[np.float64]
+    z_hi: NDArray[np.float64]
+    Gq: NDArray[np.float64]
+    Gv: NDArray[np.float64]
+    t: NDArray[np.float64]
+    K: NDArray[np.float64]
+    shift: NDArray[np.intp]
+    _lb: NDArray[np.float64] = field(init=False, repr=False)
+    _ub: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ("lower", "upper", "q_idx", "qd_idx", "w_idx", "x0_rows", "x_shift", "y_shift",
-                     "row_offsets"):
+        for name in ("H", "F", "G", "cl", "cu", "cq", "cv", "rows", "a_scale", "z_lo", "z_hi",
+                     "Gq", "Gv", "t", "K", "shift"):
             getattr(self, name).setflags(write=False)
+        N = self.horizon
+        object.__setattr__(self, "_lb", np.repeat(self.z_lo[:, None], N, axis=1))
+        object.__setattr__(self, "_ub", np.repeat(self.z_hi[:, None], N, axis=1))
 
     @property
     def n(self) -> int:
         """Number of joints."""
-        return int(self.q_idx.shape[1])
+        return int(self.G.shape[0])
 
     @property
     def horizon(self) -> int:
         """Horizon ``N`` [steps]."""
-        return int(self.q_idx.shape[0])
+        return int(self.G.shape[2])
 
     @property
-    def shape(self) -> tuple[int, int]:
-        """``(m, nz)``: constraint rows and variables."""
-        return (int(self.A.shape[0]), int(self.A.shape[1]))
+    def m(self) -> int:
+        """Rows per joint (padded)."""
+        return int(self.G.shape[1])
 
-    def vectors(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[
-            NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """The step's vectors ``(c, l, u)`` for initial state ``x0`` and reference ``q_ref``.
+    def error(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``q_0 + t q̇_0 - q_des`` per joint, shape (n, N); ``x0`` (2 n,), ``q_ref`` (N, n)."""
+        n = self.n
+        return np.asarray(x0[:n, None] + self.t[None, :] * x0[n:, None] - q_ref.T, dtype=float)
+
+    def vectors(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64],
+                first: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                ) -> QPVectors:
+        """The step's vectors for ``x0`` (2 n,) and ``q_ref`` (N, n), all joints at once.
 
         Args:
-            x0: ``(q_1..q_n, q̇_1..q̇_n)`` [rad, rad/s], shape (2 n,).
-            q_ref: Desired positions at steps ``1..N`` [rad], shape (N, n).
+            x0: Stacked state ``(q_1..q_n, q̇_1..q̇_n)`` [rad, rad/s].
+            q_ref: Desired positions at steps ``1..N`` [rad].
+            first: Bounds ``(lo, hi)`` [rad/s²] of the first input per joint (each (n,)),
+                e.g. the exact admissible interval; default the acceleration limits.
 
         Returns:
-            ``c`` shape (nz,), ``l`` and ``u`` shape (m,).
+            The :class:`QPVectors`.
         """
         n = self.n
-        x = np.asarray(x0, dtype=float).reshape(2 * n)
-        ref = np.asarray(q_ref, dtype=float).reshape(self.horizon, n)
-        c = np.zeros(self.A.shape[1])
-        c[self.q_idx] = -ref
-        lo, up = self.lower.copy(), self.upper.copy()
-        rhs_q = x[:n] + self.period * x[n:]
-        lo[self.x0_rows[0]] = rhs_q
-        up[self.x0_rows[0]] = rhs_q
-        lo[self.x0_rows[1]] = x[n:]
-        up[self.x0_rows[1]] = x[n:]
-        return c, lo, up
+        e = self.error(x0, q_ref)
+        f = np.matmul(self.F, e[:, :, None])[:, :, 0]
+        off = self.cq * x0[:n, None]
+        off += self.cv * x0[n:, None]
+        ru, rl = self.cu - off, self.cl - off
+        lb, ub = self._lb.copy(), self._ub.copy()
+        if first is not None:
+            lb[:, 0] = first[0] / self.a_scale
+            ub[:, 0] = first[1] / self.a_scale
+        return QPVectors(f=f, lb=lb, ub=ub, rl=rl, ru=ru)
 
-    def vectors_into(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64],
-                     c: NDArray[np.float64], lo: NDArray[np.float64],
-                     up: NDArray[np.float64]) -> None:
-        """:meth:`vectors` written into buffers, changing only the entries that move.
+    def unconstrained(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]
+                      ) -> NDArray[np.float64]:
+        """The minimiser without any constraint, ``z*`` per joint, shape (n, N)."""
+        return np.asarray(-np.matmul(self.K, self.error(x0, q_ref)[:, :, None])[:, :, 0],
+                          dtype=float)
 
-        Args:
-            x0: ``(q_1..q_n, q̇_1..q̇_n)`` [rad, rad/s], shape (2 n,).
-            q_ref: Desired positions at steps ``1..N`` [rad], shape (N, n).
-            c: Shape (nz,), zero except at ``q_idx`` (e.g. the ``c`` of an earlier
-                :meth:`vectors` call); overwritten there.
-            lo: Shape (m,), equal to ``lower`` except on ``x0_rows``; overwritten there.
-            up: Shape (m,), equal to ``upper`` except on ``x0_rows``; overwritten there.
+    def violation(self, z: NDArray[np.float64], vec: QPVectors) -> NDArray[np.float64]:
+        """Largest violation of any bound or row of each joint's plan ``z`` (n, N), shape (n,).
+
+        In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
+        plan.
         """
+        return _violation(self.G, z, vec.rl, vec.ru, vec.lb, vec.ub)
+
+    def predict(self, x0: NDArray[np.float64], u: NDArray[np.float64]
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Predicted ``(q, q̇)`` at steps ``1..N``, each (N, n), from inputs ``u`` (n, N)."""
         n = self.n
-        c[self.q_idx] = -q_ref
-        qd0 = x0[n:]
-        rhs_q = x0[:n] + self.period * qd0
-        r0, r1 = self.x0_rows
-        lo[r0] = up[r0] = rhs_q
-        lo[r1] = up[r1] = qd0
-
-    def pack(self, qdd: ArrayLike, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]:
-        """Inverse of :meth:`unpack`: ``z`` from inputs and states, each shape (N, n)."""
-        z = np.empty(self.A.shape[1])
-        z[self.w_idx] = self.period * np.asarray(qdd, dtype=float)
-        z[self.q_idx] = q
-        z[self.qd_idx] = qd
-        return z
-
-    def violation(self, z: ArrayLike, lo: ArrayLike, up: ArrayLike) -> NDArray[np.float64]:
-        """Largest violation of ``lo <= A z <= up`` per joint (<= 0 when feasible), shape (n,)."""
-        az = self.A @ np.asarray(z, dtype=float)
-        v = np.maximum(az - np.asarray(up), np.asarray(lo) - az)
-        return np.maximum.reduceat(v, self.row_offsets[:-1])
-
-    def unpack(self, z: ArrayLike) -> tuple[NDArray[np.float64], ...]:
-        """Split a primal solution into ``(q, q̇, q̈)``, each shape (N, n) [rad, rad/s, rad/s²].
-
-        ``q`` and ``q̇`` are the predicted states at steps ``1..N``, ``q̈`` the inputs at
-        ``0..N-1``.
-        """
-        z = np.asarray(z, dtype=float)
-        return z[self.q_idx], z[self.qd_idx], z[self.w_idx] / self.period
+        q = x0[None, :n] + self.t[:, None] * x0[None, n:] + self.Gq @ u.T
+        return np.asarray(q, dtype=float), np.asarray(x0[None, n:] + self.Gv @ u.T, dtype=float)
 
 
-class _Rows:
-    """Accumulates constraint rows as COO triplets with their bounds and shift keys."""
-
-    def __init__(self) -> None:
-        self.r: list[int] = []
-        self.c: list[int] = []
-        self.v: list[float] = []
-        self.lo: list[float] = []
-        self.up: list[float] = []
-        self.key: list[tuple[int, int]] = []  # (step, role) for the dual shift
-
-    def add(self, cols: Sequence[int], vals: Sequence[float], lo: float, up: float,
-            key: tuple[int, int]) -> int:
-        row = len(self.lo)
-        self.r += [row] * len(cols)
-        self.c += list(cols)
-        self.v += list(vals)
-        self.lo.append(lo)
-        self.up.append(up)
-        self.key.append(key)
-        return row
-
-
-def _shift_map(keys: Sequence[tuple[int, int]]) -> NDArray[np.intp]:
-    """Index map taking each (step, role) item from (step + 1, role), or itself at the end."""
-    where = {k: i for i, k in enumerate(keys)}
-    return np.array([where.get((s + 1, r), i) for i, (s, r) in enumerate(keys)], dtype=np.intp)
-
-
-def build_joint_qp(limits: JointLimits, config: MPCConfig,
-                   polygon: ConvexPolygon | None = None) -> QPMatrices:
-    """The QP of one joint (see the module docstring for the variables and rows).
-
-    Args:
-        limits: The joint's limits.
-        config: Horizon, period, weight, mode, margin.
-        polygon: The set imposed on the predicted states (``None`` for modes ``none`` and
-            ``box``); rows ``A (q, q̇) <= b``.
-
-    Returns:
-        The joint's :class:`QPMatrices` (``n = 1``).
-
-    Example:
-        >>> from viability.limits import JointLimits
-        >>> qp = build_joint_qp(JointLimits.symmetric(3, 2, 3), MPCConfig(position_mode="none"))
-        >>> qp.shape, qp.P.shape
-        ((80, 60), (60, 60))
-    """
-    N, T = config.horizon, config.period
-    d = config.margin_for(limits.a_min, limits.a_max)
-    mode = config.position_mode
-    rows = _Rows()
-    x0_rows = [0, 0]
-    for j in range(N):
-        w, q, qd = 3 * j, 3 * j + 1, 3 * j + 2
-        if j == 0:
-            x0_rows[0] = rows.add([q, w], [1.0, -0.5 * T], 0.0, 0.0, (j, 0))
-            x0_rows[1] = rows.add([qd, w], [1.0, -1.0], 0.0, 0.0, (j, 1))
-        else:
-            pq, pqd = q - 3, qd - 3
-            rows.add([q, pq, pqd, w], [1.0, -1.0, -T, -0.5 * T], 0.0, 0.0, (j, 0))
-            rows.add([qd, pqd, w], [1.0, -1.0, -1.0], 0.0, 0.0, (j, 1))
-        rows.add([w], [1.0], T * limits.a_min, T * limits.a_max, (j, 2))
-        rows.add([qd], [1.0], limits.v_min + d, limits.v_max - d, (j, 3))
-        if mode == "box" or (config.terminal_only and polygon is not None):
-            rows.add([q], [1.0], limits.q_min + d, limits.q_max - d, (j, 4))
-        if polygon is not None and (not config.terminal_only or j == N - 1):
-            for e, (aq, av) in enumerate(polygon.A):
-                rows.add([q, qd], [aq, av], -_INF, polygon.b[e] - d, (j, 5 + e))
-    nz = 3 * N
-    A = sp.csc_matrix((rows.v, (rows.r, rows.c)), shape=(len(rows.lo), nz))
-    diag = np.tile([config.lam / T**2, 1.0, 0.0], N)
-    P = sp.triu(sp.diags(diag), format="csc")
-    var_keys = [(k // 3, k % 3) for k in range(nz)]
-    return QPMatrices(P=P, A=A, lower=np.array(rows.lo), upper=np.array(rows.up),
-                      q_idx=np.arange(1, nz, 3).reshape(N, 1),
-                      qd_idx=np.arange(2, nz, 3).reshape(N, 1),
-                      w_idx=np.arange(0, nz, 3).reshape(N, 1),
-                      x0_rows=np.array(x0_rows).reshape(2, 1),
-                      x_shift=_shift_map(var_keys), y_shift=_shift_map(rows.key),
-                      row_offsets=np.array([0, len(rows.lo)]), period=T)
-
-
-def stack_qps(qps: Sequence[QPMatrices]) -> QPMatrices:
-    """Put the QPs of several joints on a block diagonal (joint order kept).
-
-    Example:
-        >>> from viability.limits import JointLimits
-        >>> one = build_joint_qp(JointLimits.symmetric(3, 2, 3), MPCConfig(position_mode="none"))
-        >>> stack_qps([one, one]).shape
-        (160, 120)
-    """
-    if not qps:
-        raise SetError("qps must hold at least one QPMatrices, got 0")
-    nz_off = np.cumsum([0] + [q.shape[1] for q in qps])
-    m_off = np.cumsum([0] + [q.shape[0] for q in qps])
-    cat = np.concatenate
-
-    def cols(name: str) -> NDArray[np.intp]:
-        return np.hstack([getattr(q, name) + nz_off[i] for i, q in enumerate(qps)])
-
-    return QPMatrices(
-        P=sp.block_diag([q.P for q in qps], format="csc"),
-        A=sp.block_diag([q.A for q in qps], format="csc"),
-        lower=cat([q.lower for q in qps]), upper=cat([q.upper for q in qps]),
-        q_idx=cols("q_idx"), qd_idx=cols("qd_idx"), w_idx=cols("w_idx"),
-        x0_rows=np.hstack([q.x0_rows + m_off[i] for i, q in enumerate(qps)]),
-        x_shift=cat([q.x_shift + nz_off[i] for i, q in enumerate(qps)]),
-        y_shift=cat([q.y_shift + m_off[i] for i, q in enumerate(qps)]),
-        row_offsets=np.asarray(m_off, dtype=np.intp), period=qps[0].period)
+def _violation(G: NDArray[np.float64], z: NDArray[np.float64], rl: NDArray[np.float64],
+               ru: NDArray[np.float64], lb: NDArray[np.float64],
+               ub: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Largest violation of ``rl ≤ G z ≤ ru``, ``lb ≤ z ≤ ub`` per joint (``inf`` for NaN)."""
+    gz = np.matmul(G, z[:, :, None])[:, :, 0]
+    with np.errstate(invalid="ignore"):
+        worst = np.maximum(np.maximum(gz - ru, rl - gz).max(axis=1),
+                           np.maximum(z - ub, lb - z).max(axis=1))
+    return np.asarray(np.where(np.isnan(worst), np.inf, worst), dtype=float)
 
 
 def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | None, ...]:
-    """The set each joint's predicted states are held in (``None`` for ``none``/``box``).
+    """The certified set each joint's predicted states are held in (``None`` for none/box).
 
-    ``eq8`` gives :func:`~viability.sets.linear_set`; ``polygon`` gives the user's polygons,
-    or :func:`~viability.sets.optimal_polygon` (``polygon_kind="continuous"``, the paper's), or
-    :func:`viability.certify.sampled_polygon` at ``config.period`` (``"sampled"``).
+    ``polygon`` gives :func:`~viability.certify.sampled_polygon` (``polygon_kind="sampled"``,
+    the default), or the paper's continuous-time optimum (``"continuous"``), or the user's
+    ``polygons``; ``eq8`` gives :func:`~viability.sets.linear_set`. The last three are built
+    ``4 ε`` inside the limits where they are ours, and every set is certified for the
+    period with the round-off allowance: one that is not is a :class:`SetError` naming the
+    joint and the witness, here, at construction — never a silently infeasible QP later.
     """
     mode = config.position_mode
     if mode in ("none", "box"):
         return (None,) * limits.n
-    if mode == "eq8":
-        return tuple(linear_set(j) for j in limits)
+    T, rho = config.period, config.tol
     if config.polygons is not None:
         if len(config.polygons) != limits.n:
             raise SetError(f"polygons must hold one polygon per joint ({limits.n}), got "
                            f"{len(config.polygons)}")
-        return tuple(config.polygons)
-    if config.polygon_kind == "sampled":
-        from viability.certify import sampled_polygon
+        sets = list(config.polygons)
+    elif mode == "polygon" and config.polygon_kind == "sampled":
+        return tuple(sampled_polygon(j, config.sides, T, tol=rho) for j in limits)
+    else:
+        inner = [tolerance(j, T, rho).inset(j, SHRINK) for j in limits]
+        sets = [linear_set(j) if mode == "eq8" else optimal_polygon(j, config.sides)
+                for j in inner]
+    for i, (s, j) in enumerate(zip(sets, limits, strict=True)):
+        cert = certify_polygon(s, j, T, rho)
+        if not cert.viable:
+            what = "user polygon" if config.polygons is not None else (
+                "Eq. 8 set" if mode == "eq8" else "continuous-time polygon")
+            reason = cert.witness.reason if cert.witness is not None else ""
+            raise SetError(f"joint {i} ({j.name or 'unnamed'}): the {what} is not viable at "
+                           f"T = {T:g} s ({reason}); use position_mode='polygon' with "
+                           f"polygon_kind='sampled' (sampled_polygon) instead")
+    return tuple(sets)
 
-        return tuple(sampled_polygon(j, config.sides, config.period) for j in limits)
-    return tuple(optimal_polygon(j, config.sides) for j in limits)
+
+_Row = tuple[NDArray[np.float64], float, float, float, float, tuple[int, int, int]]
+
+
+def _joint_rows(limits: RobotLimits, config: MPCConfig, i: int, s: ConvexPolygon | None,
+                Gq: NDArray[np.float64], Gv: NDArray[np.float64], t: NDArray[np.float64]
+                ) -> list[_Row]:
+    """Rows ``(g, lo, up, c_q, c_v, key)`` of one joint, in ``u`` (not yet scaled).
+
+    Each reads ``lo - c_q q_0 - c_v q̇_0 ≤ g u ≤ up - c_q q_0 - c_v q̇_0``;
+    ``key = (kind, stage, r)`` identifies it along the horizon.
+    """
+    N, T = config.horizon, config.period
+    j = limits.joint(i)
+    viable = s is not None
+    eps = tolerance(j, T, config.tol) if viable else None
+    kq = RUN_LIMIT * eps.q if eps is not None else 0.0
+    kv = RUN_LIMIT * eps.v if eps is not None else 0.0
+    rows: list[_Row] = []
+    for k in range(N):  # velocity limits at every predicted state
+        rows.append((Gv[k], j.v_min + kv, j.v_max - kv, 0.0, 1.0, (0, k, 0)))
+    box = config.position_mode == "box" or (viable and config.terminal_only)
+    if box:
+        for k in range(N):
+            rows.append((Gq[k], j.q_min + kq, j.q_max - kq, 1.0, float(t[k]), (1, k, 0)))
+    if s is not None and eps is not None:
+        A, b = np.asarray(s.A, dtype=float), np.asarray(s.b, dtype=float)
+        beta = b + RUN_LAND * eps.rows(A)
+        stages = [N - 1] if config.terminal_only else range(N)
+        for k in stages:
+            for r in range(len(b)):
+                g = A[r, 0] * Gq[k] + A[r, 1] * Gv[k]
+                rows.append((g, -FREE, float(beta[r]), float(A[r, 0]),
+                             float(A[r, 0] * t[k] + A[r, 1]), (2, k, r)))
+        for k in range(1, N):  # mid-period positions of periods 1..N-1
+            g = Gq[k - 1] + 0.5 * T * Gv[k - 1]
+            g = g.copy()
+            g[k] += T * T / 8.0
+            rows.append((g, j.q_min + kq, j.q_max - kq, 1.0, float(t[k - 1] + 0.5 * T),
+                         (3, k, 0)))
+    return rows
 
 
 def build_qp(limits: RobotLimits, config: MPCConfig,
-             sets: Sequence[ConvexPolygon | None] | None = None) -> list[QPMatrices]:
-    """The robot's QP(s): one per joint (``split="joint"``) or one block-diagonal.
+             sets: Sequence[ConvexPolygon | None] | None = None) -> CondensedQP:
+    """The robot's condensed QPs (module docstring), built once.
 
     Args:
         limits: Robot limits, ``n`` joints.
         config: The MPC configuration.
-        sets: Per-joint sets (default :func:`joint_sets`).
+        sets: Per-joint certified sets (default :func:`joint_sets`).
 
     Returns:
-        A list of ``n`` single-joint QPs, or of one stacked QP.
+        The :class:`CondensedQP`.
 
     Example:
         >>> from viability.paper import ur10_limits
-        >>> [qp.shape for qp in build_qp(ur10_limits(), MPCConfig(sides=4, split="stacked"))]
-        [(1680, 360)]
-        >>> len(build_qp(ur10_limits(), MPCConfig(sides=4)))  # split="joint", the default
-        6
+        >>> qp = build_qp(ur10_limits(), MPCConfig(sides=4))
+        >>> qp.n, qp.horizon, qp.m  # 20 velocity + 20 x 10 polygon + 19 mid-period rows
+        (6, 20, 239)
     """
     sets = joint_sets(limits, config) if sets is None else tuple(sets)
-    qps = [build_joint_qp(j, config, s) for j, s in zip(limits, sets, strict=True)]
-    return qps if config.split == "joint" else [stack_qps(qps)]
+    n, N, T = limits.n, config.horizon, config.period
+    Gq, Gv, t = horizon_maps(T, N)
+    per = [_joint_rows(limits, config, i, s, Gq, Gv, t) for i, s in enumerate(sets)]
+    m = max(len(r) for r in per)
+    a_s = np.maximum(-limits.a_min, limits.a_max)
+    G = np.zeros((n, m, N))
+    cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
+    cq, cv = np.zeros((n, m)), np.zeros((n, m))
+    shift = np.tile(np.arange(N + m), (n, 1))
+    for i, rows in enumerate(per):
+        where = {key: N + r for r, (*_, key) in enumerate(rows)}
+        for r, (*_, (kind, k, e)) in enumerate(rows):
+            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
+        shift[i, :N - 1] = np.arange(1, N)
+        for r, (g, lo, up, c_q, c_v, _) in enumerate(rows):
+            gs = g * a_s[i]
+            nrm = float(np.linalg.norm(gs))
+            G[i, r] = gs / nrm
+            cl[i, r] = lo / nrm if lo > -FREE else -FREE
+            cu[i, r] = up / nrm if up < FREE else FREE
+            cq[i, r] = c_q / nrm if abs(lo) < FREE or abs(up) < FREE else 0.0
+            cv[i, r] = c_v / nrm if abs(lo) < FREE or abs(up) < FREE else 0.0
+    scale = 0.5 * T**4
+    base = Gq.T @ Gq + config.lam * np.eye(N)
+    H = np.stack([a * a * base / scale for a in a_s])
+    F = np.stack([a * Gq.T / scale for a in a_s])
+    K = np.stack([np.linalg.solve(Hi, Fi) for Hi, Fi in zip(H, F, strict=True)])
+    return CondensedQP(H=H, F=F, G=G, cl=cl, cu=cu, cq=cq, cv=cv,
+                       rows=np.array([len(r) for r in per], dtype=np.intp), a_scale=a_s,
+                       z_lo=limits.a_min / a_s, z_hi=limits.a_max / a_s, Gq=Gq, Gv=Gv, t=t,
+                       K=K, shift=shift)
 
 
-@dataclass(frozen=True, eq=False)
-class CondensedModel:
-    """The horizon's double-integrator map and the QP's unconstrained minimiser, condensed.
+def first_bounds(step: StepBounds | None, limits: RobotLimits, x0: ArrayLike
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The first input's bounds [rad/s²], each (n,).
 
-    Predictions from ``(q_0, q̇_0)`` and inputs ``q̈`` (shape (N, n)) are
-    ``q = q_0 + t q̇_0 + Gq q̈`` and ``q̇ = q̇_0 + Gv q̈``, with ``t = (1..N) T``. Without
-    inequality rows the QP's minimiser is ``q̈* = K (q_des - q_0 - t q̇_0)``, with
-    ``K = (Gqᵀ Gq + λ I)⁻¹ Gqᵀ`` (the same matrix for every joint).
-
-    Attributes:
-        Gq: Shape (N, N), ``Gq[j-1, i] = T² (j - i - 1/2)`` for ``i < j``.
-        Gv: Shape (N, N), ``Gv[j-1, i] = T`` for ``i < j``.
-        K: Shape (N, N).
-        t: Prediction times ``(1..N) T`` [s], shape (N,).
+    The exact admissible interval in the viable modes, the acceleration limits otherwise
+    (``step`` None).
     """
-
-    Gq: NDArray[np.float64]
-    Gv: NDArray[np.float64]
-    K: NDArray[np.float64]
-    t: NDArray[np.float64]
-
-    def unconstrained(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[NDArray[np.float64], ...]:
-        """``(q̈*, q, q̇)``, each (N, n), for ``x0`` (2 n,) and ``q_ref`` (N, n)."""
-        ref = np.asarray(q_ref, dtype=float)
-        n = ref.shape[1]
-        x = np.asarray(x0, dtype=float)
-        free = x[:n] + self.t[:, None] * x[n:]
-        u = self.K @ (ref - free)
-        return u, free + self.Gq @ u, x[n:] + self.Gv @ u
-
-
-def condensed_model(config: MPCConfig) -> CondensedModel:
-    """The :class:`CondensedModel` of ``config``'s horizon, period and weight.
-
-    Example:
-        >>> m = condensed_model(MPCConfig(horizon=3, period=1.0, lam=0.0))
-        >>> m.Gq.tolist()
-        [[0.5, 0.0, 0.0], [1.5, 0.5, 0.0], [2.5, 1.5, 0.5]]
-    """
-    N, T = config.horizon, config.period
-    j = np.arange(1, N + 1)[:, None]
-    i = np.arange(N)[None, :]
-    Gq = np.where(i < j, T * T * (j - i - 0.5), 0.0)
-    Gv = np.where(i < j, T, 0.0)
-    K = np.asarray(np.linalg.solve(Gq.T @ Gq + config.lam * np.eye(N), Gq.T), dtype=np.float64)
-    for arr in (Gq, Gv, K):
-        arr.setflags(write=False)
-    return CondensedModel(Gq=Gq, Gv=Gv, K=K, t=T * j[:, 0].astype(float))
+    if step is None:
+        return limits.a_min.copy(), limits.a_max.copy()
+    return step.acceleration_box(x0)

@@ -142,7 +142,7 @@ class RunResult:
         status: Step statuses, length K.
         iterations: OSQP iterations per step, shape (K,).
         solve_time_s: Wall time of each MPC step [s], shape (K,).
-        n_osqp: OSQP solves per step, shape (K,).
+        n_solved: Joints sent to the QP solver per step, shape (K,).
         joint_infeasible: Per-step, per-joint infeasibility flags, shape (K, n).
         joint_fallback: Per-step, per-joint fallback flags, shape (K, n).
         lag: Velocity-tracking lag of the low-level loop [s].
@@ -165,7 +165,7 @@ class RunResult:
     status: list[str]
     iterations: NDArray[np.int_]
     solve_time_s: NDArray[np.float64]
-    n_osqp: NDArray[np.int_]
+    n_solved: NDArray[np.int_]
     joint_infeasible: NDArray[np.bool_]
     joint_fallback: NDArray[np.bool_]
     lag: float = 0.0
@@ -196,8 +196,8 @@ class RunResult:
         ``max_violation`` (measured, over all joints, rad), ``max_violation_per_joint`` and
         ``max_violation_mpc_per_joint``, ``rms_tracking_error`` and ``max_tracking_error``
         (measured, per joint, rad), ``solve_time_median_s``, ``solve_time_p99_s``,
-        ``solve_time_max_s``, ``iterations_median``, ``iterations_max``, ``osqp_step_fraction``
-        (share of steps that called OSQP), ``reference_inside_set`` and
+        ``solve_time_max_s``, ``iterations_median``, ``iterations_max``, ``solver_step_fraction``
+        (share of steps that called the QP solver), ``reference_inside_set`` and
         ``reference_inside_maximal`` (per joint booleans), ``first_infeasible_time_s``.
         """
         if self._metrics is not None:
@@ -228,7 +228,7 @@ class RunResult:
             "solve_time_max_s": float(st.max()),
             "iterations_median": float(np.median(self.iterations)),
             "iterations_max": int(self.iterations.max()),
-            "osqp_step_fraction": float(np.mean(self.n_osqp > 0)),
+            "solver_step_fraction": float(np.mean(self.n_solved > 0)),
             "reference_inside_set": _inside(self.sets, self.limits, self.mode,
                                             self.q_ref, self.qd_ref),
             "reference_inside_maximal": in_max,
@@ -277,13 +277,13 @@ def simulate(limits: RobotLimits, reference: LineReference, config: MPCConfig,
         q_meas[k + 1], qd_meas[k + 1] = loop.measured(q_mpc[k + 1], qd_mpc[k + 1])
         u_all[k] = u
         status.append(res.status)
-        iters[k], times[k], nos[k] = res.iterations, res.solve_time_s, res.n_osqp
+        iters[k], times[k], nos[k] = res.iterations, res.step_time_s, res.n_solved
         j_inf[k], j_fb[k] = res.joint_infeasible, res.joint_fallback
     return RunResult(experiment=experiment, mode=mode or config.label, limits=limits,
                      config=config, reference=reference, sets=mpc.sets, t=t, q_ref=q_ref,
                      qd_ref=qd_ref, q_mpc=q_mpc, qd_mpc=qd_mpc, q_meas=q_meas,
                      qd_meas=qd_meas, u=u_all, status=status, iterations=iters,
-                     solve_time_s=times, n_osqp=nos, joint_infeasible=j_inf,
+                     solve_time_s=times, n_solved=nos, joint_infeasible=j_inf,
                      joint_fallback=j_fb, lag=lag)
 
 

@@ -1,0 +1,181 @@
+r"""One-step bounds for a whole robot, on the stacked state, vectorised over joints.
+
+A one-step QP controller (QP-IK at the acceleration or the velocity level) needs, at every
+step, the box of next inputs that keep every joint in its certified set: that box is the
+product of the joints' admissible intervals (:func:`~viability.certify.admissible_interval`,
+the runtime column of :mod:`viability.certify.tolerance`), and any input in it keeps every
+joint inside its set and its limits for ever. :class:`StepBounds` precomputes every
+per-joint array once, so that a step is a few numpy operations on all joints at once, on the
+stacked state ``x = (q_1..q_n, q̇_1..q̇_n)`` used everywhere else:
+
+* :meth:`StepBounds.acceleration_box` — ``[u_lo, u_hi]`` for an acceleration-level QP;
+* :meth:`StepBounds.velocity_box` — ``[v⁺_lo, v⁺_hi] = q̇ + T [u_lo, u_hi]`` for a velocity-level
+  QP (pink, mink: the step variable is the velocity held over the next period);
+* :meth:`StepBounds.inside` — the certified-set predicate per joint;
+* :meth:`StepBounds.braking` — the braking law per joint.
+
+The same arithmetic as the one-joint functions (it calls the same kernels), so the two always
+agree; a test checks it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from viability.certify.braking import braking_acceleration
+from viability.certify.intervals import (
+    Interval,
+    _position_bounds,
+    _row_limits,
+    _velocity_bounds,
+)
+from viability.certify.scheme import check_integration, position_gain
+from viability.certify.tolerance import (
+    INSIDE,
+    REL_TOL,
+    RUN_LAND,
+    RUN_LIMIT,
+    check_period,
+    check_tol,
+    tolerance,
+)
+from viability.errors import SetError
+from viability.limits import RobotLimits
+from viability.sets.band import VelocityBand
+from viability.sets.geometry import ConvexPolygon
+
+__all__ = ["StepBounds"]
+
+
+class StepBounds:
+    """Admissible one-step inputs of ``n`` joints (see the module docstring).
+
+    Args:
+        sets: One certified set per joint: a polygon (e.g. from
+            :func:`~viability.certify.sampled_polygon`) or, for a continuous joint, a
+            :class:`~viability.sets.VelocityBand` (its position is unbounded).
+        limits: The joints' limits, in the same order.
+        period: Sampling period ``T`` [s].
+        integration: ``"acceleration"`` or ``"velocity"`` (:mod:`viability.certify.scheme`).
+        tol: Relative tolerance of the round-off allowance.
+
+    Example:
+        >>> import numpy as np
+        >>> from viability.certify import sampled_polygon
+        >>> from viability.paper import ur10_limits
+        >>> lim = ur10_limits()
+        >>> sb = StepBounds([sampled_polygon(j, 4, 0.008) for j in lim], lim, 0.008)
+        >>> lo, hi = sb.acceleration_box(np.zeros(12))
+        >>> lo.tolist() == [-3.0] * 6, hi.tolist() == [3.0] * 6
+        (True, True)
+    """
+
+    def __init__(self, sets: Sequence[ConvexPolygon | VelocityBand], limits: RobotLimits,
+                 period: float, *, integration: str = "acceleration",
+                 tol: float = REL_TOL) -> None:
+        if not isinstance(limits, RobotLimits):
+            raise SetError(f"limits must be a RobotLimits, got {type(limits).__name__}")
+        sets = tuple(sets)
+        if len(sets) != limits.n:
+            raise SetError(f"sets must hold one set per joint ({limits.n}), got {len(sets)}")
+        for i, s in enumerate(sets):
+            if not isinstance(s, (ConvexPolygon, VelocityBand)):
+                raise SetError(f"sets[{i}] must be a ConvexPolygon or a VelocityBand, got "
+                               f"{type(s).__name__}")
+        self.sets = sets
+        self.limits = limits
+        self.period = T = check_period(period)
+        self.integration = scheme = check_integration(integration)
+        self.tol = rho = check_tol(tol)
+        n = limits.n
+        eps = [tolerance(j, T, rho) for j in limits]
+        eq = np.array([e.q for e in eps])
+        ev = np.array([e.v for e in eps])
+        band = np.array([isinstance(s, VelocityBand) for s in sets])
+        self._q_lo = np.where(band, -np.inf, limits.q_min + RUN_LIMIT * eq)
+        self._q_hi = np.where(band, np.inf, limits.q_max - RUN_LIMIT * eq)
+        self._v_lo = limits.v_min + RUN_LIMIT * ev
+        self._v_hi = limits.v_max - RUN_LIMIT * ev
+        self._a_lo, self._a_hi = limits.a_min.copy(), limits.a_max.copy()
+        A = np.vstack([np.asarray(s.A, dtype=float) for s in sets])
+        b = np.concatenate([np.asarray(s.b, dtype=float) for s in sets])
+        counts = np.array([len(s.b) for s in sets])
+        joint = np.repeat(np.arange(n), counts)
+        h = eq[joint] * np.abs(A[:, 0]) + ev[joint] * np.abs(A[:, 1])
+        gq = position_gain(T, scheme)
+        c = A[:, 0] * gq + A[:, 1] * T
+        pos, neg = _row_limits(c, np.linalg.norm(A, axis=1), T)
+        if not (pos | neg).all():
+            raise SetError("a set row does not act on the input (normal along the input "
+                           "direction); use admissible_interval for such a set")
+        self._Aq, self._Av, self._joint = A[:, 0], A[:, 1], joint
+        self._beta = b + RUN_LAND * h
+        self._inside_b = b + INSIDE * h
+        self._inv_c = 1.0 / c
+        self._pos = pos
+        self._starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
+        self._n = n
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self._n
+
+    def _split(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        xs = np.asarray(x, dtype=float)
+        if xs.shape != (2 * self._n,):
+            raise SetError(f"x must be the stacked state (q_1..q_n, qd_1..qd_n) of shape "
+                           f"({2 * self._n},), got shape {xs.shape}")
+        return xs[:self._n], xs[self._n:]
+
+    def acceleration_box(self, x: ArrayLike) -> Interval:
+        """Per-joint ``[u_lo, u_hi]`` [rad/s²] from the stacked state ``x`` (2 n,), each (n,).
+
+        ``u_lo > u_hi`` marks a joint outside its certified set (no admissible input).
+        """
+        q, v = self._split(x)
+        T = self.period
+        qr, vr = q[self._joint], v[self._joint]
+        ratio = (self._beta - self._Aq * (qr + T * vr) - self._Av * vr) * self._inv_c
+        hi_r = np.where(self._pos, ratio, np.inf)
+        lo_r = np.where(self._pos, -np.inf, ratio)
+        p_lo, p_hi = _position_bounds(q, v, self._q_lo, self._q_hi, T, self.integration)
+        v_lo, v_hi = _velocity_bounds(v, self._v_lo, self._v_hi, T)
+        lo = np.maximum(np.maximum(np.maximum.reduceat(lo_r, self._starts), p_lo),
+                        np.maximum(v_lo, self._a_lo))
+        hi = np.minimum(np.minimum(np.minimum.reduceat(hi_r, self._starts), p_hi),
+                        np.minimum(v_hi, self._a_hi))
+        return lo, hi
+
+    def velocity_box(self, x: ArrayLike) -> Interval:
+        """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s]: the next velocities of :meth:`acceleration_box`.
+
+        For a velocity-level QP whose step variable ``v⁺`` is held over the next period
+        (``q⁺ = q + T v⁺``, ``integration="velocity"``).
+        """
+        lo, hi = self.acceleration_box(x)
+        v = np.asarray(x, dtype=float)[self._n:]
+        return v + self.period * lo, v + self.period * hi
+
+    def inside(self, x: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each joint's state is in its certified set (``A x ≤ b + 2h``), shape (n,)."""
+        q, v = self._split(x)
+        viol = self._Aq * q[self._joint] + self._Av * v[self._joint] - self._inside_b
+        with np.errstate(invalid="ignore"):
+            worst = np.maximum.reduceat(viol, self._starts)
+        return np.asarray((worst <= 0) & np.isfinite(q) & np.isfinite(v))
+
+    def braking(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The braking law (:func:`~viability.certify.braking_acceleration`) per joint, (n,)."""
+        lo, hi = self.acceleration_box(x)
+        q, v = self._split(x)
+        u = np.clip(-v / self.period, lo, hi)
+        bad = ~(lo <= hi)
+        for i in np.flatnonzero(bad).tolist():
+            u[i] = float(braking_acceleration(self.sets[i], self.limits.joint(i),
+                                              [q[i], v[i]], self.period,
+                                              integration=self.integration, tol=self.tol))
+        return np.asarray(u, dtype=float)

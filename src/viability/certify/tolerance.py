@@ -1,0 +1,187 @@
+r"""Round-off allowances: what "inside" means for a sampled joint, in one place.
+
+A viable set is a mathematical object; a controller runs in floating point. A state computed
+as ``q + T q̇ + T²/2 u`` lands a few units in the last place off the exact one, a solver meets
+its rows to a residual, a polygon read from JSON is rounded. A certificate that holds only
+for exact states is broken by the first of these. So every set this library certifies is
+certified *with an allowance* ``ε = (ε_q, ε_v)`` [rad, rad/s], and every runtime function uses
+the same allowance, in the nested way below, so that round-off can never accumulate.
+
+**The allowance** of a joint with period ``T`` (:func:`tolerance`):
+
+.. math::
+
+    ε_q = \max\bigl(64\,\mathrm{ulp}(\bar q),\ \min(ρ L,\ a T^2 / 32)\bigr), \qquad
+    ε_v = \max\bigl(64\,\mathrm{ulp}(\bar v),\ \min(ρ V,\ a T / 32,\ ε_q / (8T),
+          \ \sqrt{a ε_q} / 8)\bigr),
+
+with ``L = q_max - q_min``; ``V`` the span of the speeds a state inside the limits can have
+and still stop (``q̇_max`` capped at ``√(2|q̈_min| L)``, likewise below); ``a =
+min(|q̈_min|, q̈_max)``; the relative tolerance ``ρ`` (``tol``, default :data:`REL_TOL` =
+1e-9); and ``q̄``, ``v̄`` the largest magnitudes a step's arithmetic handles (the position
+limits, ``T`` times those speeds, ``T² |q̈|``; the speeds, ``T |q̈|``). So the allowance
+scales with the range and the speeds, never with an offset ``|q|`` — except for the floor
+of 64 units in the last place, below which no double computation can resolve a state at that
+offset — and it stays below what one period of braking can correct (``a T²/32``,
+``a T/32``). The velocity allowance is also kept small against the position one
+(``ε_q / (8T)``, ``√(a ε_q)/8``), so that a state that far over a velocity bound next to a
+position bound needs no hard braking between samples to stay within it.
+
+**The nesting** (per row ``i`` of a polygon ``A x ≤ b``, ``h_i = ε_q |A_{i,q}| + ε_v
+|A_{i,q̇}|``, and limits ``L ⊖ kε`` meaning positions and velocities moved inwards by
+``k ε_q``, ``k ε_v``):
+
+========================  =========================  ======================================
+who                       states                     what the next step must meet
+========================  =========================  ======================================
+certificate (exact)       ``A x ≤ b + 2.125h``       ``A x⁺ ≤ b + h``, limits ``L ⊖ ε``
+runtime interval, guard   ``A x ≤ b + 2h``           ``A x⁺ ≤ b + 1.5h``, limits ``L ⊖ ε/2``
+========================  =========================  ======================================
+
+The certificate proves that every state of ``{A x ≤ b + 2.125h}`` has an acceleration meeting
+the certificate's column, so every state of the *certified set* ``S = {A x ≤ b + 2h}`` (its
+membership test is :func:`~viability.certify.inside`) does, with room to spare (a state
+judged inside by a rounding error on the boundary of ``S`` is still covered). The runtime
+interval of such a state contains that acceleration with a slack of ``h/2`` on every set row
+and ``ε/2`` on every limit, far above the round-off of evaluating it, so it is never empty.
+An input taken from it lands ``h/2`` inside ``S``, more
+than the round-off of the plant's update, and keeps the position ``ε/2`` inside the true
+limits between samples. By induction the state stays in ``S`` and inside the limits for
+ever. A polygon built by :func:`~viability.certify.sampled_polygon` sits inside ``L ⊖ 4ε`` so
+that ``S`` fits in the limits. ``tol=0`` gives ``ε = 0``: the exact, mathematical check.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from viability._validate import check_positive
+from viability.errors import SetError
+from viability.limits import JointLimits
+
+__all__ = [
+    "CERT_LAND",
+    "CERT_LIMIT",
+    "CERT_STATES",
+    "INSIDE",
+    "MAX_PERIOD",
+    "MIN_PERIOD",
+    "REL_TOL",
+    "RUN_LAND",
+    "RUN_LIMIT",
+    "SHRINK",
+    "ULPS",
+    "Tolerance",
+    "check_period",
+    "check_tol",
+    "tolerance",
+]
+
+#: Default relative tolerance ``ρ``.
+REL_TOL = 1e-9
+#: Floor of the allowance in units in the last place of the largest magnitude handled.
+ULPS = 64
+#: Allowance multiples of the nesting table (module docstring).
+INSIDE, CERT_STATES, CERT_LAND, CERT_LIMIT, RUN_LAND, RUN_LIMIT = 2.0, 2.125, 1.0, 1.0, 1.5, 0.5
+#: How far inside the limits :func:`~viability.certify.sampled_polygon` builds, in ``ε``.
+SHRINK = 4.0
+#: Supported sampling periods [s].
+MIN_PERIOD, MAX_PERIOD = 1e-6, 10.0
+
+
+def check_period(period: Any) -> float:
+    """``period`` as a float in ``[MIN_PERIOD, MAX_PERIOD]`` [s], or a :class:`SetError`."""
+    T = check_positive("period", period)
+    if not MIN_PERIOD <= T <= MAX_PERIOD:
+        raise SetError(f"period must be in [{MIN_PERIOD:g}, {MAX_PERIOD:g}] s (the supported "
+                       f"range), got {T!r}")
+    return T
+
+
+def check_tol(tol: Any) -> float:
+    """``tol`` as a float in ``[0, 1e-3]``, or a :class:`SetError`."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 <= tol <= 1e-3:
+        raise SetError(f"tol must be a number in [0, 1e-3], got {tol!r}")
+    return float(tol)
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """The round-off allowance ``ε`` of one joint at one period (module docstring).
+
+    Attributes:
+        q: Position allowance ``ε_q`` [rad].
+        v: Velocity allowance ``ε_v`` [rad/s].
+
+    Example:
+        >>> from viability.limits import JointLimits
+        >>> eps = tolerance(JointLimits.symmetric(3.0, 2.0, 3.0), 0.008)
+        >>> f"{eps.q:.3g} rad, {eps.v:.3g} rad/s"
+        '6e-09 rad, 4e-09 rad/s'
+        >>> [f"{h:.3g}" for h in eps.rows([[1.0, 0.0], [0.6, 0.8]])]
+        ['6e-09', '6.8e-09']
+    """
+
+    q: float
+    v: float
+
+    def rows(self, A: ArrayLike) -> NDArray[np.float64]:
+        """``h_i = ε_q |A_{i,q}| + ε_v |A_{i,q̇}|`` for rows ``A`` of shape (m, 2), shape (m,)."""
+        arr = np.asarray(A, dtype=float)
+        return np.asarray(self.q * np.abs(arr[..., 0]) + self.v * np.abs(arr[..., 1]),
+                          dtype=float)
+
+    def scaled(self, k: float) -> Tolerance:
+        """``k ε``."""
+        return Tolerance(q=k * self.q, v=k * self.v)
+
+    def inset(self, limits: JointLimits, k: float) -> JointLimits:
+        """``limits ⊖ k ε``: positions and velocities moved inwards by ``k ε``."""
+        if self.q == 0.0 and self.v == 0.0:
+            return limits
+        return limits.inset(k * self.q, k * self.v)
+
+    @property
+    def is_zero(self) -> bool:
+        """Whether this is the exact (``tol=0``) allowance."""
+        return self.q == 0.0 and self.v == 0.0
+
+
+def tolerance(limits: JointLimits, period: float | None, tol: float = REL_TOL) -> Tolerance:
+    """The allowance ``ε`` of a joint sampled at ``period`` (module docstring).
+
+    Args:
+        limits: The joint's limits.
+        period: Sampling period ``T`` [s]; ``None`` (continuous time) drops the terms in ``T``.
+        tol: Relative tolerance ``ρ`` in ``[0, 1e-3]``; 0 gives the exact allowance ``ε = 0``.
+
+    Returns:
+        The :class:`Tolerance`.
+    """
+    rho = check_tol(tol)
+    if rho == 0.0:
+        return Tolerance(0.0, 0.0)
+    T = 0.0 if period is None else float(period)
+    a_abs = max(-limits.a_min, limits.a_max)
+    a_brake = min(-limits.a_min, limits.a_max)
+    L = limits.q_range
+    # The fastest speeds a state inside the limits can have and still stop (Eq. 7).
+    up = min(limits.v_max, math.sqrt(-2.0 * limits.a_min * L))
+    down = min(-limits.v_min, math.sqrt(2.0 * limits.a_max * L))
+    q_bar = max(abs(limits.q_min), abs(limits.q_max), T * max(up, down), T * T * a_abs)
+    v_bar = max(up, down, T * a_abs)
+    eps_q = ULPS * math.ulp(q_bar)
+    eps_v = ULPS * math.ulp(v_bar)
+    if T > 0:
+        eps_q = max(eps_q, min(rho * L, a_brake * T * T / 32.0))
+        eps_v = max(eps_v, min(rho * (up + down), a_brake * T / 32.0, eps_q / (8.0 * T),
+                               math.sqrt(a_brake * eps_q) / 8.0))
+    else:
+        eps_q = max(eps_q, rho * L)
+        eps_v = max(eps_v, min(rho * (up + down), math.sqrt(a_brake * eps_q) / 8.0))
+    return Tolerance(q=eps_q, v=eps_v)

@@ -1,0 +1,131 @@
+"""The DAQP backend: one dual active-set workspace per joint, hot-started every step.
+
+DAQP (D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embedded quadratic
+programming using recursive LDLᵀ updates", IEEE TAC 2022) is made for small dense QPs like
+these: ``N`` variables, a few hundred rows. :class:`DAQPBackend` sets up one ``daqp.Model`` per
+joint once (``H``, ``G``: factorised there) and, each step, only updates ``f`` and the bounds.
+The working set of the previous solve is the hot start, shifted one stage along the horizon
+(what is active at stage ``k`` now was active at stage ``k + 1`` one step ago) by passing it as
+the ``sense`` flags (``1`` = active at its upper bound, ``1 + 2`` at its lower one: DAQP's
+warm-start convention, the sign of the multiplier telling which; equality and immutable
+flags are not used).
+
+Exit flags: 1 (optimal) and 2 (soft optimal) are ``"solved"``, -1 ``"infeasible"``, -4
+``"iteration_limit"``, every other one ``"failed"``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from viability.errors import SolverError
+from viability.mpc.backend import BatchSolution
+from viability.mpc.build import CondensedQP, QPVectors
+
+__all__ = ["BACKEND", "DAQPBackend"]
+
+#: Iteration cap: a generous multiple of the worst case measured on the stress benchmark
+#: (``viability bench``), so that it only ends solves that would not end.
+ITER_LIMIT = 500
+_ACTIVE, _LOWER = 1, 2
+_STATUS = {1: "solved", 2: "solved", -1: "infeasible", -4: "iteration_limit"}
+
+
+class DAQPBackend:
+    """DAQP on the condensed per-joint QPs (module docstring).
+
+    Args:
+        qp: The QPs; ``H`` and ``G`` are handed to DAQP once, here.
+        settings: DAQP settings (``primal_tol``, ``iter_limit``, ...), ``"max_iter"`` (the
+            controller's name for ``iter_limit``) and ``"shift"`` (bool, default True: shift
+            the hot start along the horizon).
+
+    Raises:
+        SolverError: ``daqp`` missing, or a QP rejected at setup.
+    """
+
+    name = "daqp"
+
+    def __init__(self, qp: CondensedQP, settings: Mapping[str, Any]) -> None:
+        try:
+            import daqp
+        except ImportError as e:  # pragma: no cover - daqp is a declared extra
+            raise SolverError("the MPC's default backend needs daqp: pip install "
+                              "'viability[mpc]'") from e
+        opts: dict[str, Any] = {"primal_tol": 1e-10, "iter_limit": ITER_LIMIT}
+        opts.update({k: v for k, v in settings.items() if k not in ("shift", "max_iter")})
+        if "max_iter" in settings:
+            opts["iter_limit"] = int(settings["max_iter"])
+        self.shift = bool(settings.get("shift", True))
+        self.qp = qp
+        N = qp.horizon
+        self._models = []
+        self._rows = [int(r) for r in qp.rows]
+        self._sense = [np.zeros(N + r, dtype=np.int32) for r in self._rows]
+        for i, r in enumerate(self._rows):
+            model = daqp.Model()
+            bu = np.concatenate([qp.z_hi[i] * np.ones(N), np.full(r, 1e30)])
+            bl = np.concatenate([qp.z_lo[i] * np.ones(N), np.full(r, -1e30)])
+            flag, _ = model.setup(np.array(qp.H[i], order="C"), np.zeros(N),
+                                  np.array(qp.G[i, :r], order="C"), bu, bl,
+                                  self._sense[i].copy())
+            if flag < 0:
+                raise SolverError(f"DAQP rejected the QP of joint {i} (exit flag {flag})")
+            try:
+                model.settings = opts
+            except (KeyError, TypeError, ValueError) as e:
+                raise SolverError(f"DAQP rejected solver_settings {opts}: {e}") from e
+            self._models.append(model)
+        self._hot = [False] * qp.n
+        self._bu = [np.empty(N + r) for r in self._rows]
+        self._bl = [np.empty(N + r) for r in self._rows]
+
+    def reset(self, joints: NDArray[np.intp] | None = None) -> None:
+        """Forget the hot starts of ``joints`` (default: all)."""
+        for i in range(self.qp.n) if joints is None else joints.tolist():
+            self._hot[i] = False
+            self._sense[i][:] = 0
+
+    def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
+        """Solve the QPs of ``joints`` (module docstring)."""
+        N = self.qp.horizon
+        z = np.full((len(joints), N), np.nan)
+        status: list[str] = []
+        iters = np.zeros(len(joints), dtype=int)
+        t_solve = 0.0
+        for k, i in enumerate(joints.tolist()):
+            r = self._rows[i]
+            bu, bl = self._bu[i], self._bl[i]
+            bu[:N], bu[N:] = vec.ub[i], vec.ru[i, :r]
+            bl[:N], bl[N:] = vec.lb[i], vec.rl[i, :r]
+            model = self._models[i]
+            if self._hot[i] and self.shift:
+                model.update(f=vec.f[i], bupper=bu, blower=bl, sense=self._sense[i])
+            else:
+                model.update(f=vec.f[i], bupper=bu, blower=bl)
+            t0 = time.perf_counter()
+            x, _, flag, info = model.solve()
+            t_solve += time.perf_counter() - t0
+            st = _STATUS.get(int(flag), "failed")
+            status.append(st)
+            iters[k] = int(info["iterations"])
+            if st == "solved":
+                z[k] = x
+                lam = np.asarray(info["lam"])[self.qp.shift[i, :N + r]]
+                self._sense[i][:] = np.where(lam > 0, _ACTIVE,
+                                             np.where(lam < 0, _ACTIVE | _LOWER, 0))
+                self._hot[i] = True
+            else:
+                if np.all(np.isfinite(x)):
+                    z[k] = x
+                self._hot[i] = False
+                self._sense[i][:] = 0
+        return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve)
+
+
+BACKEND = DAQPBackend
