@@ -68,7 +68,8 @@ _RUNNERS: dict[str, Callable[[bool], dict[str, Any]]] = {
 
 def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
                    progress: Callable[[str], None] | None = None,
-                   single_thread_blas: bool = True) -> dict[str, Any]:
+                   single_thread_blas: bool = True,
+                   done: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the benchmark ``parts`` and return one JSON-ready dict.
 
     Args:
@@ -79,6 +80,7 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
             :mod:`viability.bench.blas`: a multithreaded BLAS only slows these tiny problems,
             the SLSQP baseline most); both settings are recorded in ``machine`` and the
             previous one is restored at the end.
+        done: Called with the part's name after each part (e.g. to advance a progress bar).
 
     Returns:
         ``{"machine": …, "quick": …, "seconds": {part: s}, "polygon": …, "mpc": …,
@@ -110,6 +112,8 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
                 except ImportError as e:
                     out[part] = {"error": f"{part} needs the 'bench' extra: {e}"}
             out["seconds"][part] = time.perf_counter() - t0
+            if done is not None:
+                done(part)
     finally:
         set_blas_threads(info["blas_threads_default"])
     out["load_average_end"] = machine_info()["load_average"]

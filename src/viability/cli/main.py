@@ -2,8 +2,9 @@
 
 Each command lives in its own module of :mod:`viability.cli` and is imported only when run,
 so ``viability polygon`` never imports matplotlib or osqp. Bad input exits with status 2 and
-one line naming the parameter; a :class:`~viability.errors.ViabilityError` raised inside a
-command is reported the same way.
+one line naming the parameter (click's usage errors are cut to their ``Error:`` line, without
+the usage and help hint); a :class:`~viability.errors.ViabilityError` raised inside a command
+is reported the same way.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 try:
     import click
@@ -34,6 +35,9 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 
 
 if click is not None:
+    #: Raised by click >= 8.2 for a bare ``viability``: its message is the whole help text.
+    _NO_ARGS_HELP: tuple[type[Exception], ...] = tuple(
+        e for e in (getattr(click.exceptions, "NoArgsIsHelpError", None),) if e is not None)
 
     class LazyGroup(click.Group):
         """A group that imports a command's module only when the command is used."""
@@ -55,19 +59,35 @@ if click is not None:
             with formatter.section("Commands"):
                 formatter.write_dl(rows)
 
+        def make_context(self, info_name: str | None, args: list[str],
+                         parent: click.Context | None = None, **extra: Any) -> click.Context:
+            try:
+                return super().make_context(info_name, args, parent=parent, **extra)
+            except _NO_ARGS_HELP:
+                raise  # click prints the help itself
+            except click.UsageError as e:
+                _fail(e.format_message(), e.exit_code)
+
         def invoke(self, ctx: click.Context) -> Any:
             from viability.errors import ViabilityError
 
             try:
                 return super().invoke(ctx)
+            except click.UsageError as e:
+                _fail(e.format_message(), e.exit_code)
             except ViabilityError as e:
-                click.echo(f"Error: {e}", err=True)
-                ctx.exit(2)
+                _fail(str(e), 2)
 
     @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
     @click.version_option(package_name="viability")
     def cli() -> None:
         """Certified viable joint-limit constraints for MPC and QP controllers."""
+
+
+def _fail(message: str, code: int) -> NoReturn:
+    """Print ``Error: message`` as the one line of a usage error and exit with ``code``."""
+    click.echo(f"Error: {message}", err=True)
+    raise click.exceptions.Exit(code)
 
 
 def _module_exists(mod: str) -> bool:

@@ -6,7 +6,12 @@ import time
 
 import click
 
-from viability.cli.options import emit_json, joint_limit_options, limits_from_options
+from viability.cli.options import (
+    check_finite,
+    emit_json,
+    joint_limit_options,
+    limits_from_options,
+)
 from viability.sets import optimal_polygon
 from viability.sets.polygon import MAX_SIDES
 
@@ -22,7 +27,11 @@ __all__ = ["polygon"]
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def polygon(q_max: float, q_min: float | None, v_max: float, v_min: float | None, a_max: float,
             a_min: float | None, sides: int, period: float | None, as_json: bool) -> None:
-    """Optimal viable polygon with SIDES edges per bound, as A [q, qd] <= b."""
+    """Optimal viable polygon with SIDES edges per bound, as A [q, qd] <= b.
+
+    Without --period the polygon is the paper's (viable in continuous time); with it, the
+    largest polygon of its family certified for the sampled joint.
+    """
     lim = limits_from_options(q_max, q_min, v_max, v_min, a_max, a_min)
     t0 = time.perf_counter()
     if period is None:
@@ -36,11 +45,14 @@ def polygon(q_max: float, q_min: float | None, v_max: float, v_min: float | None
     data["solve_time_s"] = dt
     if period is not None:
         data["continuous_area"] = optimal_polygon(lim, sides).area
+    check_finite(data)
     if as_json:
         emit_json(data)
         return
-    click.echo(f"viable polygon, h = {sides} edges per bound"
-               + ("" if period is None else f", certified for T = {period} s"))
+    click.echo(f"continuous-time viable polygon, h = {sides} edges per bound (not checked for "
+               "a sampling period: add --period T)" if period is None else
+               f"viable polygon for sampling period T = {period:g} s, h = {sides} edges per "
+               "bound")
     click.echo(f"  area {data['area']:.6f} rad^2/s   quarter-area ratio "
                f"{data['quarter_area_ratio']:.4f}   solved in {dt * 1e6:.0f} us")
     click.echo("  A [q, qd] <= b:")

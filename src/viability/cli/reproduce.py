@@ -19,8 +19,10 @@ def reproduce(out_dir: Path, quick: bool, no_progress: bool) -> None:
     """Run Sections 4-5 of the paper; write report.md, results.json and PNG figures."""
     from tqdm import tqdm
 
+    from viability.cli.options import prepare_out_dir
     from viability.report import build_report, report_steps
 
+    prepare_out_dir(out_dir)
     t0 = time.perf_counter()
     with tqdm(total=report_steps(quick), desc="reproduce", unit="step",
               disable=no_progress) as bar:
@@ -28,7 +30,11 @@ def reproduce(out_dir: Path, quick: bool, no_progress: bool) -> None:
             bar.set_postfix_str(label)
             bar.update(1)
 
-        data = build_report(out_dir, quick=quick, progress=tick)
+        try:
+            data = build_report(out_dir, quick=quick, progress=tick)
+        except OSError as e:
+            raise click.BadParameter(f"cannot write in {out_dir}: {e.strerror or e}",
+                                     param_hint="'--out'") from e
     held = [c for c in data["claims"] if c["kind"] == "claim"]
     ok = sum(c["holds"] for c in held)
     click.echo(f"{ok}/{len(held)} claims of the paper hold; report in {out_dir / 'report.md'} "
