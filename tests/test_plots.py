@@ -14,7 +14,10 @@ import matplotlib.pyplot as plt
 
 from viability.cli.main import cli
 from viability.paper import ur10_joint1
+from viability.limits import JointLimits
 from viability.plots import (
+    covered,
+    phase_window,
     plot_joint_sets,
     plot_phase,
     plot_positions,
@@ -45,7 +48,7 @@ def test_phase_and_positions_draw_reference_and_runs() -> None:
     q, v = 3.0 * t**2, 6.0 * t
     fig, (a, b) = plt.subplots(1, 2)
     plot_phase(a, ur10_joint1(), {"eq8": (q, v)}, reference=(q, v), sides=(3,))
-    plot_positions(b, t, {"eq8": (q, q)}, reference=q, limits=ur10_joint1())
+    plot_positions(b, t, {"eq8": (q, q + 0.5)}, reference=q, limits=ur10_joint1())
     assert "reference" in [ln.get_label() for ln in a.lines]
     assert [ln.get_label() for ln in b.lines][:3] == ["reference", "measured, Eq. 8",
                                                      "MPC output, Eq. 8"]
@@ -70,3 +73,66 @@ def test_plot_command_rejects_bad_options(tmp_path: Path, args: list[str], hint:
     flat = [x for kv in base.items() for x in kv]
     res = CliRunner().invoke(cli, ["plot", *flat, "--out", str(tmp_path / "x.png")])
     assert res.exit_code == 2 and hint in res.output
+
+
+def test_phase_view_is_the_quadrant_where_the_joint_moves() -> None:
+    lim = JointLimits.symmetric(3.0, 3.0, 3.0)
+    t = np.linspace(0.0, 1.0, 60)
+    q, v = 0.5 - 2.0 * t**2, -4.0 * t  # moving towards q_min, q̇ <= 0
+    fig, ax = plt.subplots()
+    plot_phase(ax, lim, {"eq8": (q, v)}, reference=(q, v))
+    (q0, q1), (v0, v1) = ax.get_xlim(), ax.get_ylim()
+    assert q0 < lim.q_min < q1 < 1.0 and v0 < lim.v_min - 0.5 and 0.0 < v1 < 0.5
+    assert phase_window(lim, np.stack([q, v], 1), +1.0)[1][1] > lim.v_max  # the other way up
+    plt.close(fig)
+
+
+def test_phase_plot_draws_both_position_limits_with_one_legend_entry() -> None:
+    lim = ur10_joint1()
+    fig, ax = plt.subplots()
+    q = np.linspace(0.0, 3.0, 30)
+    plot_phase(ax, lim, {"eq8": (q, np.ones(30))})
+    verticals = [ln for ln in ax.lines if ln.get_label() in ("q_min, q_max", "_q_max")]
+    assert sorted(ln.get_xdata()[0] for ln in verticals) == [lim.q_min, lim.q_max]
+    assert ax.get_legend_handles_labels()[1].count("q_min, q_max") == 1
+    plt.close(fig)
+
+
+def test_a_curve_under_another_gets_no_legend_entry_and_is_reported() -> None:
+    lim = ur10_joint1()
+    t = np.linspace(0.0, 1.0, 80)
+    q, v = 3.0 * t, 2.0 * np.sin(np.pi * t)
+    fig, ax = plt.subplots()
+    hidden = plot_phase(ax, lim, {"none": (q, v), "box": (q, v + 0.3), "eq8": (q, v + 1e-4)},
+                        reference=(q, v))
+    labels = ax.get_legend_handles_labels()[1]
+    assert hidden == {"none": "eq8"}
+    assert "MPC, no position bound" not in labels and "MPC, Eq. 8" in labels
+    assert "reference" in labels  # thicker than the runs drawn over it: still visible
+    plt.close(fig)
+
+
+def test_covered_measures_in_the_axes_frame() -> None:
+    a = np.array([[0.0, 0.0], [1.0, 1.0]])
+    win = ((0.0, 1.0), (0.0, 1.0))
+    assert covered(a + [0.0, 0.002], a, win) and not covered(a + [0.0, 0.01], a, win)
+    assert covered(a + [0.0, 0.01], a, ((0.0, 100.0), (0.0, 100.0)))  # zoomed out: one line
+
+
+def test_positions_draw_one_curve_where_measured_equals_mpc_output() -> None:
+    t = np.linspace(0, 1, 50)
+    fig, ax = plt.subplots()
+    plot_positions(ax, t, {"eq8": (t, t), "h3": (t, t + 0.2)})
+    assert [ln.get_label() for ln in ax.lines] == ["measured = MPC output, Eq. 8",
+                                                  "measured, polygon h = 3",
+                                                  "MPC output, polygon h = 3"]
+    plt.close(fig)
+
+
+def test_set_legends_sit_outside_the_data() -> None:
+    fig, ax = plt.subplots()
+    plot_joint_sets(ax, ur10_joint1(), sides=(3, 4))
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    assert legend.x0 >= ax.get_window_extent().x1
+    plt.close(fig)

@@ -51,3 +51,50 @@ def test_report_shows_every_figure_with_its_sentence(out: tuple[Path, str]) -> N
 
 def test_progress_bar_is_drawn(out: tuple[Path, str]) -> None:
     assert "reproduce:" in out[1] and "12/12" in out[1]
+
+
+def test_quick_report_says_it_is_quick_and_cites_no_section_it_omits(out: tuple[Path, str]
+                                                                      ) -> None:
+    text = (out[0] / "report.md").read_text()
+    assert "`viability reproduce --quick`" in text and "**Quick run**" in text
+    assert "Sensitivity" not in text
+
+
+def test_report_states_the_f_windows_of_its_own_scan(out: tuple[Path, str]) -> None:
+    text = (out[0] / "report.md").read_text()
+    data = json.loads((out[0] / "results.json").read_text())
+    assert data["f_windows"] == [[0.215, 0.245], [0.3, 0.31]]
+    assert "both hold only for 0.215 ≤ f ≤ 0.245 and 0.3 ≤ f ≤ 0.31." in text
+    assert "0.315" not in text and "0.22 ≤" not in text
+
+
+def test_report_and_fig7_say_how_experiment_1_leaves_the_maximal_set(out: tuple[Path, str]
+                                                                     ) -> None:
+    text = (out[0] / "report.md").read_text()
+    assert text.count("leaves the maximal set only by peaking at 2.0014 rad/s against "
+                      "q̇_max = 2 rad/s") == 2  # the claims section and Figure 7's caption
+    words = json.loads((out[0] / "results.json").read_text())["figure_text"]
+    assert words["fig7_exp1_phase.png"]["notes"] == [
+        "reference peaks at\n2.0014 rad/s > q̇_max = 2:\nits only exit from\nthe maximal set"]
+
+
+def test_phase_figures_list_only_visible_curves_and_name_the_hidden(out: tuple[Path, str]
+                                                                    ) -> None:
+    words = json.loads((out[0] / "results.json").read_text())["figure_text"]
+    fig7, fig9 = words["fig7_exp1_phase.png"], words["fig9_exp2_phase.png"]
+    assert "q_min, q_max" in fig7["legend"] and "q_min, q_max" in fig9["legend"]
+    assert fig7["titles"][1] == "joint 3\n(MPC no bound hidden under Eq. 8)"
+    assert fig9["titles"][1] == "joint 3\n(MPC Eq. 8, h = 3 hidden under h = 4)"
+    assert len(fig9["legend"]) == len(set(fig9["legend"]))
+
+
+def test_solve_time_figure_explains_its_median_line(out: tuple[Path, str]) -> None:
+    words = json.loads((out[0] / "results.json").read_text())["figure_text"]
+    assert words["fig_solve_times.png"]["titles"][0].startswith("orange line: median;")
+    assert "the orange line is the median" in FIGURES["fig_solve_times.png"]
+
+
+def test_reproduce_refuses_an_out_dir_under_a_file(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("")
+    res = CliRunner().invoke(cli, ["reproduce", "--out", str(tmp_path / "f" / "sub")])
+    assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1

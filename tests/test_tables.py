@@ -2,7 +2,7 @@
 
 import pytest
 
-from viability.cli.tables import compute_tables
+from viability.sim.tables import compute_tables
 from viability.paper import TABLE_COLUMNS, TABLES
 
 TABLES_OURS = compute_tables()

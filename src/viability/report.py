@@ -27,7 +27,13 @@ from viability.sim import (
     accel_fraction_scan,
     run_all,
 )
-from viability.sim.experiments import SETTLE, evaluate_claims
+from viability.sim.experiments import (
+    SETTLE,
+    accel_fraction_windows,
+    evaluate_claims,
+    reference_exit,
+)
+from viability.sim.tables import compute_tables
 from viability.sim.trajectory import DEFAULT_ACCEL_FRACTION
 
 __all__ = ["FIGURES", "SENSITIVITY_F", "SENSITIVITY_LAG", "build_report", "report_steps"]
@@ -40,20 +46,23 @@ FIGURES: dict[str, str] = {
     "fig4_polygons_a3.png": "Figure 4: the same joint with q̈ ±3 rad/s²: the braking parabola "
     "is flatter, Eq. 8 loses more area, and each extra edge wins more back.",
     "fig7_exp1_phase.png": "Figure 7: experiment 1 (t_end = 2.07 s), MPC states of joints 1, "
-    "3 and 6 in the phase plane over the maximal (black dotted) and Eq. 8 (blue dotted) sets.",
-    "fig8_exp1_positions.png": "Figure 8: experiment 1, positions over time (top: MPC output "
-    "dotted, measured in the mode's style, limits in black) and the measured tracking error "
-    "on a log scale (bottom).",
+    "3 and 6 in the phase plane, each in the quadrant where it moves, over the maximal (black "
+    "dotted) and Eq. 8 (blue dotted) sets and the position limits (black solid); bottom right: "
+    "joint 1 where its reference exceeds the velocity cap. A panel's title names the runs "
+    "whose curve lies under another one.",
+    "fig8_exp1_positions.png": "Figure 8: experiment 1, positions over time (top: measured in "
+    "the mode's style, the MPC output dotted where it differs, limits in black) and the "
+    "measured tracking error on a log scale (bottom, same styles).",
     "fig9_exp2_phase.png": "Figure 9: experiment 2 (t_end = 2.65 s), MPC states of joints 1, "
-    "3 and 6 over the maximal, Eq. 8, h = 3 and h = 4 sets; the right panel zooms on joint 1 "
-    "where h = 3 cuts the reference and h = 4 does not.",
+    "3 and 6 over the maximal, Eq. 8, h = 3 and h = 4 sets and the position limits, each in "
+    "the quadrant where it moves; bottom right: joint 1 near its braking, where the sets "
+    "differ.",
     "fig10_exp2_positions.png": "Figure 10: experiment 2, positions over time (top) and the "
-    "measured tracking error on a log scale (bottom): h = 4 tracks joint 1 to the MPC's own "
-    "lag, h = 3 departs by up to 2 mrad where its polygon cuts the braking, Eq. 8 by up to "
-    "0.18 rad.",
+    "measured tracking error on a log scale (bottom), styles as in Figure 8.",
     "fig_solve_times.png": "Solve time of every MPC step (6 joints, wall time of the whole step), "
-    "per run: the steps that needed OSQP are the slow ones; the others are the exact "
-    "unconstrained shortcut.",
+    "per run: the orange line is the median, the box spans the 25th to 75th percentiles, the "
+    "whiskers the 1st and 99th, dots lie beyond. The steps that needed OSQP are the slow "
+    "ones; the others are the exact unconstrained shortcut.",
 }
 #: Acceleration fractions of the f-sensitivity section.
 SENSITIVITY_F: tuple[float, ...] = (0.2, 0.225, 0.25, 0.35)
@@ -92,28 +101,93 @@ def _fig_polygons(path: Path, a_max: float) -> None:
 
 
 _JOINTS = (0, 2, 5)
+_SHORT = {"reference": "reference", "none": "no bound", "box": "box", "eq8": "Eq. 8",
+          "h3": "h = 3", "h4": "h = 4"}
+
+
+def _hidden_note(hidden: dict[str, str]) -> str:
+    """``"MPC box, no bound hidden under Eq. 8"`` for the curves a panel hides."""
+    by_top: dict[str, list[str]] = {}
+    for m, top in hidden.items():
+        by_top.setdefault(top, []).append(_SHORT.get(m, m))
+    return "; ".join(f"MPC {', '.join(ms)} hidden under {_SHORT.get(t, t)}"
+                     for t, ms in by_top.items())
+
+
+def _peak_detail(run: RunResult, j: int) -> tuple[tuple[float, float], tuple[float, float]]:
+    """A window on the stretch where joint ``j``'s reference exceeds its velocity cap."""
+    v_max = float(run.limits.v_max[j])
+    over = run.qd_ref[:, j] > v_max
+    q = run.q_ref[over, j] if over.any() else run.q_ref[:, j]
+    excess = max(float(run.qd_ref[:, j].max()) - v_max, 1e-4)
+    dq = max(float(q.max() - q.min()), 1e-3)
+    return ((float(q.min()) - 0.15 * dq, float(q.max()) + 0.15 * dq),
+            (v_max - 4 * excess, v_max + 2 * excess))
 
 
 def _fig_phase(path: Path, runs: dict[str, RunResult], sides: tuple[int, ...],
-               detail: tuple[tuple[float, float], tuple[float, float]] | None = None) -> None:
-    from viability.plots import plot_phase
+               detail: tuple[tuple[float, float], tuple[float, float]] | None = None
+               ) -> dict[str, list[str]]:
+    """Joints 1, 3 and 6 in the phase plane, plus a detail of joint 1, one legend below.
+
+    Each panel shows the quadrant where its joint moves; ``detail`` (default: where joint 1's
+    reference exceeds its velocity cap, annotated) is the fourth panel.
+
+    Returns:
+        The figure's words (:func:`_texts`).
+    """
+    from viability.plots import MODE_STYLES, plot_phase
 
     plt = _plt()
     lim = ur10_limits()
-    panels = [(j, None) for j in _JOINTS] + ([(0, detail)] if detail is not None else [])
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.3 * len(panels), 5))
     first = next(iter(runs.values()))
-    for k, (ax, (j, win)) in enumerate(zip(axes, panels, strict=True)):
-        plot_phase(ax, lim.joint(j), {m: (r.q_mpc[:, j], r.qd_mpc[:, j]) for m, r in runs.items()},
-                   reference=(first.q_ref[:, j], first.qd_ref[:, j]), sides=sides,
-                   legend=k == 0)
-        ax.set_title(f"joint {j + 1}" + ("" if win is None else ", detail"))
-        if win is not None:
-            ax.set_xlim(*win[0])
-            ax.set_ylim(*win[1])
-    fig.tight_layout()
+    fig, grid = plt.subplots(2, 2, figsize=(11, 9.6))
+    axes = grid.ravel()
+    win = detail if detail is not None else _peak_detail(first, 0)
+    for ax, (j, w) in zip(axes, [(j, None) for j in _JOINTS] + [(0, win)], strict=True):
+        hidden = plot_phase(ax, lim.joint(j),
+                            {m: (r.q_mpc[:, j], r.qd_mpc[:, j]) for m, r in runs.items()},
+                            reference=(first.q_ref[:, j], first.qd_ref[:, j]), sides=sides,
+                            legend=False, window=w)
+        note = _hidden_note(hidden)
+        ax.set_title(f"joint {j + 1}" + ("" if w is None else ", detail")
+                     + (f"\n({note})" if note else ""), fontsize="medium")
+    if detail is None:
+        _annotate_peak(axes[-1], first, 0)
+    _figure_legend(fig, axes, [MODE_STYLES[m]["label"] for m in ("reference", *runs)])
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return _texts(fig, axes)
+
+
+def _texts(fig: Any, axes: Any) -> dict[str, list[str]]:
+    """What a figure says in words: panel titles, annotations and legend entries."""
+    return {"titles": [ax.get_title() for ax in axes],
+            "notes": [t.get_text() for ax in axes for t in ax.texts],
+            "legend": [t.get_text() for lg in fig.legends for t in lg.get_texts()]}
+
+
+def _figure_legend(fig: Any, axes: Any, last: list[str]) -> None:
+    """One legend below the panels: every curve visible in some panel, ``last`` at the end."""
+    handles: dict[str, Any] = {}
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, h)
+    order = sorted(handles, key=lambda lab: last.index(lab) + 1 if lab in last else 0)
+    fig.legend([handles[lab] for lab in order], order, loc="lower center", ncol=4,
+               fontsize="small", frameon=False)
+
+
+def _annotate_peak(ax: Any, run: RunResult, j: int) -> None:
+    """Mark where joint ``j``'s reference peaks above its velocity cap."""
+    k = int(np.argmax(run.qd_ref[:, j]))
+    q, v, v_max = float(run.q_ref[k, j]), float(run.qd_ref[k, j]), float(run.limits.v_max[j])
+    ax.axhline(v_max, color="black", lw=0.8, ls=":")
+    ax.annotate(f"reference peaks at\n{v:.4f} rad/s > q̇_max = {v_max:g}:\nits only exit "
+                "from\nthe maximal set", xy=(q, v), xytext=(0.2, 0.3),
+                textcoords="axes fraction", fontsize="small",
+                arrowprops={"arrowstyle": "->", "lw": 0.8})
 
 
 def _fig_positions(path: Path, runs: dict[str, RunResult]) -> None:
@@ -121,14 +195,14 @@ def _fig_positions(path: Path, runs: dict[str, RunResult]) -> None:
 
     plt = _plt()
     lim = ur10_limits()
-    fig, axes = plt.subplots(2, len(_JOINTS), figsize=(16, 7.5), sharex=True,
+    fig, axes = plt.subplots(2, len(_JOINTS), figsize=(13, 7.5), sharex=True,
                              gridspec_kw={"height_ratios": [3, 2]})
     first = next(iter(runs.values()))
     for col, j in enumerate(_JOINTS):
         ax = axes[0, col]
         plot_positions(ax, first.t, {m: (r.q_mpc[:, j], r.q_meas[:, j])
                                      for m, r in runs.items()},
-                       reference=first.q_ref[:, j], limits=lim.joint(j), legend=col == 0)
+                       reference=first.q_ref[:, j], limits=lim.joint(j), legend=False)
         data = np.concatenate([first.q_ref[:, j]] + [r.q_meas[:, j] for r in runs.values()])
         lo, hi = float(data.min()), float(data.max())
         pad = 0.05 * (hi - lo)
@@ -142,34 +216,37 @@ def _fig_positions(path: Path, runs: dict[str, RunResult]) -> None:
         for m, r in runs.items():
             st = MODE_STYLES.get(m, {})
             e = np.maximum(1e3 * np.abs(r.q_meas[:, j] - r.q_ref[:, j]), 1e-4)
-            err.semilogy(r.t, e, color=st.get("color"), ls=st.get("ls", "-"), lw=1.3, label=m)
+            err.semilogy(r.t, e, color=st.get("color"), ls=st.get("ls", "-"), lw=1.3)
         err.set_ylim(1e-3, None)
         err.set_ylabel("|q_meas - q_des| [mrad]")
         err.set_xlabel("t [s]")
         err.grid(True, alpha=0.3)
-        err.legend(fontsize="small")
-    fig.tight_layout()
+    _figure_legend(fig, axes[0], [])
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def _fig_times(path: Path, results: dict[str, dict[str, RunResult]]) -> None:
+def _fig_times(path: Path, results: dict[str, dict[str, RunResult]]) -> dict[str, list[str]]:
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(10, 4))
+    fig, ax = plt.subplots(figsize=(10, 4.4))
     labels, data = [], []
     for name, runs in results.items():
         for m, r in runs.items():
             labels.append(f"{name}/{m}")
             data.append(1e6 * r.solve_time_s)
-    ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2})
+    ax.boxplot(data, whis=(1, 99), showfliers=True, flierprops={"markersize": 2},
+               medianprops={"color": "tab:orange", "lw": 1.6})
     ax.set_xticks(range(1, len(labels) + 1), labels)
     ax.set_yscale("log")
     ax.set_ylabel("MPC step wall time [µs]")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.set_title("whiskers: 1st and 99th percentiles")
+    ax.set_title("orange line: median; box: 25th–75th percentiles; whiskers: 1st and 99th "
+                 "percentiles; dots: beyond", fontsize="medium")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return _texts(fig, [ax])
 
 
 def _certification() -> list[dict[str, Any]]:
@@ -212,6 +289,8 @@ def _sensitivity_row(results: dict[str, dict[str, RunResult]]) -> dict[str, Any]
         "exp2_rms_j1": {k: m[f"exp2/{k}"]["rms_tracking_error"][0] for k in ("eq8", "h3", "h4")},
         "max_violation_viable_modes": max(m[k]["max_violation"] for k in
                                           ("exp1/eq8", "exp2/eq8", "exp2/h3", "exp2/h4")),
+        "exp1_none_peak_q_j1": float(results["exp1"]["none"].q_meas[:, 0].max()),
+        "exp2_ref_inside_h3_j1": m["exp2/h3"]["reference_inside_set"][0],
     }
 
 
@@ -219,12 +298,145 @@ def _fmt_m(x: float) -> str:
     return "0" if x == 0 else f"{1e3 * x:.3f}"
 
 
+def _range(w: tuple[float, float]) -> str:
+    return f"{w[0]:g} ≤ f ≤ {w[1]:g}" if w[0] != w[1] else f"f = {w[0]:g}"
+
+
+def _window_of(f: float, windows: list[tuple[float, float]]) -> str:
+    for lo, hi in windows:
+        if lo - 1e-9 <= f <= hi + 1e-9:
+            return f"in the window {lo:g}–{hi:g}"
+    return "outside the windows"
+
+
+def _exit_sentence(ex: dict[str, Any], where: str = " (Figure 7, bottom right)") -> str:
+    """How experiment 1's reference of joint 1 leaves the maximal set (``reference_exit``)."""
+    v, cap = ex["peak_velocity"], ex["velocity_cap"]
+    if not ex["outside_maximal"]:
+        return (f"Experiment 1's reference of joint 1 stays inside the maximal set (peak "
+                f"{v:.4f} rad/s).")
+    if ex["only_through_cap"]:
+        return (f"Experiment 1's reference of joint 1 leaves the maximal set only by peaking at "
+                f"{v:.4f} rad/s against q̇_max = {cap:g} rad/s: with the velocity cap lifted it "
+                f"stays inside Eq. 7{where}.")
+    return (f"Experiment 1's reference of joint 1 leaves the maximal set through its braking "
+            f"curve (Eq. 7), peaking at {v:.4f} rad/s against q̇_max = {cap:g} rad/s.")
+
+
+def _figure_notes(data: dict[str, Any]) -> dict[str, str]:
+    """Measured sentences appended to the figures' captions."""
+    m2 = data["experiments"]["exp2"]["runs"]
+    inside = {k: "yes" if m2[k]["reference_inside_set"][0] else "no" for k in ("h3", "h4")}
+    err = {k: 1e3 * m2[k]["max_tracking_error"][0] for k in ("eq8", "h3", "h4")}
+    return {
+        "fig7_exp1_phase.png": " " + _exit_sentence(data["reference_exit"], where=""),
+        "fig9_exp2_phase.png": f" Joint 1's reference inside h = 4: {inside['h4']}; inside "
+                               f"h = 3: {inside['h3']}.",
+        "fig10_exp2_positions.png": f" Largest measured tracking error of joint 1: h = 4 "
+                                    f"{err['h4']:.3f} mrad, h = 3 {err['h3']:.3f} mrad, Eq. 8 "
+                                    f"{err['eq8']:.1f} mrad.",
+    }
+
+
+def _tables_paragraph(tables: list[dict[str, Any]]) -> str:
+    """Where our Tables 1–2 differ from the paper's (by more than 5e-5), and why."""
+    parts, larger = [], True
+    for num, tab in enumerate(tables, start=1):
+        cols = [c for c in tab["diff"] if abs(tab["diff"][c]) > 5e-5]
+        larger = larger and all(tab["diff"][c] > 0 for c in cols)
+        if cols:
+            parts.append(f"Table {num} at h = {', '.join(cols)}")
+    if not parts:
+        return "Ours match the paper to ±5e-5 everywhere."
+    repeats = [f"the h = {a} value at h = {b}" for tab in tables
+               for a, b in zip(list(tab["paper"])[1:-2], list(tab["paper"])[2:-1], strict=True)
+               if tab["paper"][a] == tab["paper"][b]]
+    why = (" Our polygons are the global optimum of Eq. 23 in closed form, so the paper's "
+           "multi-start search stopped at local optima there"
+           + (f" (its tables repeat {' and '.join(repeats)})" if repeats else "") + ".")
+    return (f"Ours match the paper to ±5e-5 except {' and '.join(parts)}, where ours are "
+            + ("larger." + why if larger else "different."))
+
+
+def _polygons_paragraph(rows: list[dict[str, Any]], period: float) -> str:
+    ok = sum(r["viable_at_T"] for r in rows)
+    loss = max((r["area_loss_sampled"] for r in rows if "area_loss_sampled" in r), default=0.0)
+    cost = ("returns the same polygons, so the choice costs nothing" if loss == 0 else
+            f"loses at most {100 * loss:.3g} % of their area")
+    return (f"We use the paper's continuous-time optimal polygons. The certifier finds {ok} of "
+            f"the {len(rows)} sets viable for the sampled system at T = {period * 1e3:g} ms, and "
+            f"`sampled_polygon` (the largest polygon certified at T) {cost}.")
+
+
+def _f_paragraph(data: dict[str, Any]) -> str:
+    scan, f = data["accel_fraction_scan"], data["settings"]["f"]
+    windows = [(float(a), float(b)) for a, b in data["f_windows"]]
+    step = round(scan[1]["f"] - scan[0]["f"], 6) if len(scan) > 1 else 0.0
+    j6 = accel_fraction_windows(scan, "exp1_j6_outside_maximal")
+    j3 = accel_fraction_windows(scan, "exp2_j3_between_eq7_eq8")
+    return ("The paper does not give the trapezoid's acceleration fraction f. We fixed it from "
+            "the paper's statements about the reference itself (not from closed-loop results): "
+            "in experiment 2 joint 1's reference lies between Eq. 7 and Eq. 8 and inside h = 4 "
+            "but not h = 3; in experiment 1 it leaves the maximal set. On the scan below (f from "
+            f"{scan[0]['f']:g} to {scan[-1]['f']:g}, step {step:g}) both hold only for "
+            + (" and ".join(_range(w) for w in windows) or "no f")
+            + f". We use f = {f:g} ({_window_of(f, windows)}). Joint 6 leaves the maximal set in "
+            "experiment 1 only for " + (" and ".join(_range(w) for w in j6) or "no f")
+            + ", incompatible with the rest; joint 3 lies between Eq. 7 and Eq. 8 for "
+            + (" and ".join(_range(w) for w in j3) or "no f") + ".")
+
+
+def _sensitivity_paragraph(data: dict[str, Any]) -> str:
+    """What the closed-loop claims give at each f, with the numbers behind the failures."""
+    windows = [(float(a), float(b)) for a, b in data["f_windows"]]
+    ids = [c["id"] for c in data["claims"] if c["kind"] == "claim"]
+    rows = {}
+    for f, row in [(data["settings"]["f"], data["main_run"]), *data["sensitivity"]["f"].items()]:
+        rows[float(f)] = ([i for i in ids if not row["claims"][i]], row["exp1_none_peak_q_j1"])
+    q_max = float(ur10_limits().q_max[0])
+    out = []
+    for f in sorted(rows):
+        fails, peak_q = rows[f]
+        ex = reference_exit(f)
+        verdict = ("every closed-loop claim holds" if not fails else
+                   f"{', '.join(fails)} fail{'s' if len(fails) == 1 else ''}")
+        gap = 1e3 * abs(peak_q - q_max)
+        out.append(f"- f = {f:g} ({_window_of(f, windows)}): {verdict}; experiment 1's reference "
+                   f"peaks at {ex['peak_velocity']:.4f} rad/s (cap {ex['velocity_cap']:g}) and "
+                   f"the unbounded MPC reaches {peak_q:.4f} rad, {gap:.1f} mrad "
+                   f"{'past' if peak_q > q_max else 'short of'} q_max.")
+    for f, row in data["sensitivity"]["f"].items():
+        if row["exp2_ref_inside_h3_j1"]:
+            rms = row["exp2_rms_j1"]
+            out.append(f"- At f = {f} the h = 3 polygon already contains experiment 2's reference "
+                       f"of joint 1, so h = 3 and h = 4 track alike (RMS {1e3 * rms['h3']:.3f} "
+                       f"and {1e3 * rms['h4']:.3f} mrad).")
+    return "\n".join(out)
+
+
+def _lag_paragraph(lags: dict[str, dict[str, Any]]) -> str:
+    out = []
+    for lag, row in lags.items():
+        h3, h4 = (1e3 * row["exp2_rms_j1"][k] for k in ("h3", "h4"))
+        viol = row["max_violation_viable_modes"]
+        out.append(f"With τ = {lag} s the measured RMS error of joint 1 in experiment 2 is "
+                   f"{h3:.3f} mrad with h = 3 and {h4:.3f} mrad with h = 4"
+                   + (": the lag dominates, and h = 4 no longer tracks better than h = 3"
+                      if h4 >= h3 else "") + "; the measured position "
+                   + ("never exceeds a limit" if viol <= NEVER_TOL else
+                      f"exceeds a limit by up to {1e3 * viol:.3f} mrad")
+                   + " in the viable modes (Eq. 8, h = 3, h = 4).")
+    return " ".join(out)
+
+
 def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) -> str:
     L: list[str] = []
     s = data["settings"]
     L += ["# Reproduction of Faroni et al., Robotics 2018 (Sections 4–5)", "",
-          f"Generated by `viability reproduce` in {data['wall_time_s']:.1f} s "
-          f"({data['machine']}).", "",
+          f"Generated by `viability reproduce{' --quick' if data['quick'] else ''}` in "
+          f"{data['wall_time_s']:.1f} s ({data['machine']})."
+          + (" **Quick run**: the sensitivity re-runs (other f, joint lag) are skipped; run "
+             "`viability reproduce` without `--quick` for them." if data["quick"] else ""), "",
           "## Setting", "",
           f"- MPC of Eq. 34: double integrator per joint, T = {s['period'] * 1e3:g} ms, "
           f"N = {s['horizon']}, λ = {s['lam']:g}, velocity and acceleration bounds; sparse QP "
@@ -238,7 +450,8 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
           f"- Reference of Eq. 33, trapezoidal timing law with acceleration phase f = {s['f']} "
           "· t_end (see 'Choice of f').",
           f"- Low-level loop: q̇_cmd = q̇_mpc + {s['kp']:g} (q_mpc − q_meas), continuous time, "
-          "ideal velocity tracking (joint lag 0; other lags in 'Sensitivity'). The MPC predicts "
+          "ideal velocity tracking (joint lag 0"
+          + ("" if data["quick"] else "; other lags in 'Sensitivity'") + "). The MPC predicts "
           "from its own state, as in the paper; with ideal tracking the measured positions equal "
           "the MPC's, so the measured curves lie on the MPC ones.",
           f"- Each run lasts t_end + {s['settle']:g} s. 'Exceeds' means by more than "
@@ -254,11 +467,15 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
     for c in data["claims"]:
         if c["kind"] == "remark":
             L.append(f"| {c['claim']} | {'yes' if c['holds'] else '**no**'} | {c['detail']} |")
-    L += ["", "Joint 6 does not exceed its limit without position bounds: its reference ends at "
-          "2.9 rad with a gentle braking the MPC can follow, so the unbounded MPC stops at "
-          "2.9004 rad. The paper's Figs. 7b–10b show joint 3 in their captions but the text "
-          "speaks of joint 6; joint 3's reference (0.5 → −1.5 rad) never comes near its ±3 rad "
-          "limits, for any f. We draw joints 1, 3 and 6.", ""]
+    j6 = float(results["exp1"]["none"].q_mpc[:, 5].max())
+    j3_any = any(r["exp2_j3_between_eq7_eq8"] for r in data["accel_fraction_scan"])
+    L += ["", f"Joint 6 does not exceed its limit without position bounds: its reference ends at "
+          f"2.9 rad with a braking the MPC can follow, so the unbounded MPC stops at {j6:.4f} "
+          "rad. The paper's Figs. 7b–10b show joint 3 in their captions but the text speaks of "
+          "joint 6; joint 3's reference (0.5 → −1.5 rad) "
+          + ("lies between Eq. 7 and Eq. 8 for some f of the scan" if j3_any else
+             "never comes between Eq. 7 and Eq. 8 for any f of the scan")
+          + ". We draw joints 1, 3 and 6. " + _exit_sentence(data["reference_exit"]), ""]
     L += ["## Runs", "",
           "| run | infeasible steps | fallback steps | max violation [mrad] | RMS error j1 "
           "[mrad] | max error j1 [mrad] | reference j1 inside set | solve median [µs] | "
@@ -289,9 +506,10 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
             L.append(f"| {name}/{mode} | " + " | ".join(str(b) for b in
                                                       m["reference_inside_set"]) + " |")
     L += [""]
+    notes = _figure_notes(data)
     for fig in ("fig7_exp1_phase.png", "fig8_exp1_positions.png", "fig9_exp2_phase.png",
                 "fig10_exp2_positions.png"):
-        L += [f"![{fig}]({fig})", "", FIGURES[fig], ""]
+        L += [f"![{fig}]({fig})", "", FIGURES[fig] + notes.get(fig, ""), ""]
     L += ["In experiment 1 the unbounded MPC follows the reference through q_max; the box MPC "
           "follows it too until its QP becomes infeasible, then brakes at 3 rad/s² and still "
           "overshoots; the Eq. 8 MPC rides the Eq. 8 line towards q_max and settles on Q_end = "
@@ -309,17 +527,11 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
             fmt = "{:+.4f}" if row == "diff" else "{:.4f}"
             L.append(f"| {row} | " + " | ".join(fmt.format(tab[row][c]) for c in cols) + " |")
         L.append("")
-    L += ["Ours match the paper to four decimals up to h = 8 in Table 1 and everywhere in "
-          "Table 2 but h = 7 and h = 11; where they differ ours are larger. Our polygons are "
-          "the global optimum of Eq. 23 in closed form, so the paper's multi-start search "
-          "stopped at local optima there (its Table 2 even repeats the h = 6 value at h = 7 and "
-          "the h = 10 value at h = 11).", ""]
+    L += [_tables_paragraph(data["tables"]), ""]
     for fig in ("fig3_polygons_a6.png", "fig4_polygons_a3.png"):
         L += [f"![{fig}]({fig})", "", FIGURES[fig], ""]
-    L += ["## Polygons used by the MPC", "",
-          "We use the paper's continuous-time optimal polygons. The certifier confirms each is "
-          "viable for the sampled system at T = 8 ms, and `sampled_polygon` (the largest "
-          "polygon certified at T) returns the same polygon, so the choice costs nothing.", "",
+    L += ["## Polygons used by the MPC", "", _polygons_paragraph(data["polygons"], s["period"]),
+          "",
           "| joint | set | viable at T | worst margin | area | sampled_polygon area loss |",
           "|---|---|---|---|---|---|"]
     for r in data["polygons"]:
@@ -327,14 +539,7 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
         wm = "–" if r["worst_margin"] is None else f"{r['worst_margin']:.3g}"
         L.append(f"| {r['joint']} | {r['set']} | {r['viable_at_T']} | {wm} "
                  f"| {r['area']:.4f} | {loss} |")
-    L += ["", "## Choice of f", "",
-          "The paper does not give the trapezoid's acceleration fraction f. We fixed it from the "
-          "paper's statements about the reference itself (not from closed-loop results): in "
-          "experiment 2 joint 1's reference lies between Eq. 7 and Eq. 8 and inside h = 4 but "
-          "not h = 3; in experiment 1 it leaves the maximal set. Both hold only for "
-          "0.22 ≤ f ≤ 0.245 and 0.30 ≤ f ≤ 0.315 (grid step 0.005). We use f = 0.3. Joint 6 "
-          "leaves the maximal set in experiment 1 only for f < 0.15, incompatible with the "
-          "rest; joint 3 never lies between Eq. 7 and Eq. 8.", "",
+    L += ["", "## Choice of f", "", _f_paragraph(data), "",
           "| f | " + " | ".join(k for k in data["accel_fraction_scan"][0] if k != "f") + " |",
           "|---|" + "---|" * (len(data["accel_fraction_scan"][0]) - 1)]
     for r in data["accel_fraction_scan"]:
@@ -353,15 +558,7 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
             L.append(f"| {f} | " + " | ".join("yes" if row["claims"][i] else "no" for i in ids)
                      + f" | {1e3 * rms['eq8']:.2f} / {1e3 * rms['h3']:.3f} / "
                      f"{1e3 * rms['h4']:.3f} |")
-        L += ["", "The closed-loop claims hold in the upper window of f (0.30–0.315), not in the "
-              "lower one (0.22–0.245). There the reference of experiment 1 cruises below the "
-              "velocity cap (1.81 rad/s at f = 0.225): the MPC, held to 3 rad/s², catches up "
-              "during the cruise the lag it took while accelerating, overshoots Q_end = 2.9 rad "
-              "by 0.09 rad and stops 7 mrad short of q_max, so neither the unbounded nor the box "
-              "MPC exceeds it. In the upper window the reference cruises at the cap (2.0014 "
-              "rad/s against 2), the lag cannot be recovered, and the MPC reaches 3.088 rad. "
-              "At f = 0.35 the h = 3 polygon already contains "
-              "experiment 2's reference, so h = 3 and h = 4 track alike.", "",
+        L += ["", _sensitivity_paragraph(data), "",
               "And for a first-order lag τ of the joints' velocity tracking (f = "
               f"{s['f']}): the measured position then trails the MPC's.", "",
               "| τ [s] | " + " | ".join(ids) + " | max violation, viable modes [mrad] | "
@@ -372,9 +569,7 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
                                                 for i in ids)
                      + f" | {_fmt_m(row['max_violation_viable_modes'])} | "
                      f"{1e3 * rms['eq8']:.2f} / {1e3 * rms['h3']:.3f} / {1e3 * rms['h4']:.3f} |")
-        L += ["", "With a lagged joint the measured error of joint 1 is dominated by the lag "
-              "(a few mrad), so h = 3 and h = 4 no longer differ in measured tracking; the "
-              "measured position still never exceeds a limit in the viable modes.", ""]
+        L += ["", _lag_paragraph(sens["lag"]), ""]
     L += ["", "## Solve times", "", "![fig_solve_times.png](fig_solve_times.png)", "",
           FIGURES["fig_solve_times.png"], "",
           "Times are wall-clock on a shared machine, measured inside the experiments; the "
@@ -398,7 +593,6 @@ def build_report(out_dir: str | Path, quick: bool = False,
     Returns:
         The data written to ``results.json``.
     """
-    from viability.cli.tables import compute_tables
     from viability.mpc import MPCConfig
 
     t0 = time.perf_counter()
@@ -425,12 +619,12 @@ def build_report(out_dir: str | Path, quick: bool = False,
         for lv in SENSITIVITY_LAG:
             sens["lag"][str(lv)] = _sensitivity_row(run_all(f=f, lag=lv))
             tick(f"lag = {lv}")
-    _fig_phase(out / "fig7_exp1_phase.png", results["exp1"], ())
+    words = {"fig7_exp1_phase.png": _fig_phase(out / "fig7_exp1_phase.png", results["exp1"], ()),
+             "fig9_exp2_phase.png": _fig_phase(out / "fig9_exp2_phase.png", results["exp2"],
+                                               (3, 4), detail=((2.2, 3.02), (0.0, 1.7))),
+             "fig_solve_times.png": _fig_times(out / "fig_solve_times.png", results)}
     _fig_positions(out / "fig8_exp1_positions.png", results["exp1"])
-    _fig_phase(out / "fig9_exp2_phase.png", results["exp2"], (3, 4),
-               detail=((2.2, 3.02), (0.0, 1.7)))
     _fig_positions(out / "fig10_exp2_positions.png", results["exp2"])
-    _fig_times(out / "fig_solve_times.png", results)
     tick("figures")
     cfg = MPCConfig()
     lim = ur10_limits()
@@ -450,7 +644,12 @@ def build_report(out_dir: str | Path, quick: bool = False,
         "polygons": polygons,
         "sensitivity": sens,
         "figures": {k: v for k, v in FIGURES.items()},
+        "figure_text": words,
         "machine": f"{platform.machine()}, Python {platform.python_version()}",
+        "quick": quick,
+        "main_run": _sensitivity_row(results),
+        "f_windows": accel_fraction_windows(scan),
+        "reference_exit": reference_exit(f),
     }
     data["wall_time_s"] = time.perf_counter() - t0
     (out / "report.md").write_text(_markdown(data, results), encoding="utf-8")

@@ -39,8 +39,7 @@ def plot(q_max: float, q_min: float | None, v_max: float, v_min: float | None, a
     fig, ax = plt.subplots(figsize=(8.5, 5))
     try:
         plot_joint_sets(ax, lim, sides=sides, maximal=not no_maximal, eq8=not no_eq8,
-                        quarter=quarter, legend=False)
-        ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+                        quarter=quarter)
         ax.set_title(f"viable sets, q in [{lim.q_min:g}, {lim.q_max:g}] rad, "
                      f"qd in [{lim.v_min:g}, {lim.v_max:g}] rad/s, "
                      f"qdd in [{lim.a_min:g}, {lim.a_max:g}] rad/s^2", fontsize="medium")

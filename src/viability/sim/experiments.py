@@ -14,16 +14,19 @@ paper says about the *reference itself*, never from closed-loop results. Its sta
 ``h = 4`` polygon (and ``h = 3`` still deforms it, so it leaves ``h = 3``); (b) in experiment 1
 the reference of joint 1 leaves the maximal set; (c) so does joint 6's; (d) in experiment 2
 joint 3's lies between Eq. 7 and Eq. 8. :func:`accel_fraction_scan` checks them on a grid of
-``f``: (a) and (b) hold together only on two narrow windows, ``0.22 ≤ f ≤ 0.245`` and
-``0.30 ≤ f ≤ 0.315`` (in the upper one joint 1 of experiment 1 leaves the maximal set through
-its velocity cap: the reference peaks at 2.0014 rad/s against 2); (c) needs ``f < 0.15``,
-incompatible with (a); (d) holds for no ``f`` (joint 3 moves from 0.5 to -1.5 rad, far from its
-±3 rad limits). We take ``f = 0.3``: a round value in the upper window, and the value of the
-issue's own single-joint check. The report lists what every claim gives for other ``f`` too.
+``f``, and :func:`accel_fraction_windows` gives the ranges of ``f`` where (a) and (b) hold
+together: two narrow windows, one just above ``f = 0.2`` and one from ``f = 0.3`` (the report
+prints their ends, computed from the scan). In the upper one joint 1 of experiment 1 leaves
+the maximal set only through its velocity cap (:func:`reference_exit`: at ``f = 0.3`` the
+reference cruises at 2.0014 rad/s against 2); (c) needs a much smaller ``f``, incompatible with
+(a); (d) holds for no ``f`` (joint 3 moves from 0.5 to -1.5 rad, far from its ±3 rad limits).
+We take ``f = 0.3``: a round value in the upper window, and the value of the issue's own
+single-joint check. The report lists what every claim gives for other ``f`` too.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,8 +58,10 @@ __all__ = [
     "NEVER_TOL",
     "RunResult",
     "accel_fraction_scan",
+    "accel_fraction_windows",
     "evaluate_claims",
     "mode_config",
+    "reference_exit",
     "reference_properties",
     "run_all",
     "run_experiment",
@@ -384,6 +389,63 @@ def accel_fraction_scan(fractions: Sequence[float] | None = None) -> list[dict[s
         rows.append(row)
     return rows
 
+def accel_fraction_windows(scan: Sequence[dict[str, Any]], key: str = "all"
+                           ) -> list[tuple[float, float]]:
+    """The ranges of ``f`` where ``key`` holds, as runs of consecutive rows of a scan.
+
+    Args:
+        scan: Rows of :func:`accel_fraction_scan`, in increasing ``f``.
+        key: The column to read (``all``: statements (a) and (b) together).
+
+    Returns:
+        ``[(f_first, f_last), ...]``: each run's first and last ``f`` on the scan's grid.
+
+    Example:
+        >>> rows = [{"f": f, "all": f in (0.2, 0.25, 0.4)} for f in (0.15, 0.2, 0.25, 0.3, 0.4)]
+        >>> accel_fraction_windows(rows)
+        [(0.2, 0.25), (0.4, 0.4)]
+    """
+    out: list[tuple[float, float]] = []
+    start: float | None = None
+    for prev, row in zip([None, *scan], scan, strict=False):
+        if row[key] and start is None:
+            start = float(row["f"])
+        if not row[key] and start is not None and prev is not None:
+            out.append((start, float(prev["f"])))
+            start = None
+    if start is not None:
+        out.append((start, float(scan[-1]["f"])))
+    return out
+
+
+def reference_exit(f: float, name: str = "exp1", joint: int = 0, dt: float = 0.002
+                   ) -> dict[str, Any]:
+    """How one joint's reference meets its maximal set: peak speed, cap, and where it leaves.
+
+    Args:
+        f: Acceleration fraction of the trapezoid.
+        name: ``exp1`` or ``exp2``.
+        joint: Joint index (0-based).
+        dt: Sampling step of the reference [s].
+
+    Returns:
+        ``peak_velocity`` (the reference's largest ``|q̇|`` [rad/s], signed as the motion),
+        ``velocity_cap`` (the limit on that side [rad/s]), ``outside_maximal`` (the reference
+        leaves the maximal set) and ``only_through_cap`` (it stays inside once the velocity
+        limits are lifted above its peak, i.e. it leaves only by exceeding the cap).
+    """
+    lim = ur10_limits().joint(joint)
+    t_end = EXPERIMENTS[name][0]
+    q, qd, _ = LineReference(Q_START, Q_END, t_end, f)(np.arange(0.0, t_end + dt, dt))
+    x = np.stack([q[:, joint], qd[:, joint]], 1)
+    k = int(np.argmax(np.abs(x[:, 1])))
+    peak = float(x[k, 1])
+    lifted = dataclasses.replace(lim, v_min=min(lim.v_min, -1.01 * abs(peak)),
+                                 v_max=max(lim.v_max, 1.01 * abs(peak)))
+    outside = bool(MaximalSet(lim).margin(x).max() > 1e-9)
+    return {"peak_velocity": peak, "velocity_cap": lim.v_max if peak >= 0 else lim.v_min,
+            "outside_maximal": outside,
+            "only_through_cap": outside and bool(MaximalSet(lifted).margin(x).max() <= 1e-9)}
 
 
 def evaluate_claims(results: dict[str, dict[str, RunResult]]) -> list[dict[str, Any]]:
