@@ -133,7 +133,8 @@ def test_emit_json_refuses_non_finite_numbers() -> None:
 
     res = CliRunner().invoke(dump, [])
     assert (res.exit_code, res.stdout) == (2, "")
-    assert res.stderr == "Error: cannot write strict JSON: rows[0][1] = nan is not a finite number\n"
+    assert res.stderr == ("Error: cannot write strict JSON: rows[0][1] = nan is not a finite "
+                          "number\n")
 
 
 def test_polygon_json_is_strict_json() -> None:

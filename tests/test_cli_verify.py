@@ -1,4 +1,4 @@
-"""``viability verify --from``: strict reading of the file, its limits and numbering, true margins."""
+"""``viability verify --from``: strict reading, the file's limits and numbering, true margins."""
 
 from __future__ import annotations
 

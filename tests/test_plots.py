@@ -13,8 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from viability.cli.main import cli
-from viability.paper import ur10_joint1
 from viability.limits import JointLimits
+from viability.paper import ur10_joint1
 from viability.plots import (
     covered,
     phase_window,
@@ -114,9 +114,10 @@ def test_a_curve_under_another_gets_no_legend_entry_and_is_reported() -> None:
 
 def test_covered_measures_in_the_axes_frame() -> None:
     a = np.array([[0.0, 0.0], [1.0, 1.0]])
+    up = np.array([0.0, 1.0])
     win = ((0.0, 1.0), (0.0, 1.0))
-    assert covered(a + [0.0, 0.002], a, win) and not covered(a + [0.0, 0.01], a, win)
-    assert covered(a + [0.0, 0.01], a, ((0.0, 100.0), (0.0, 100.0)))  # zoomed out: one line
+    assert covered(a + 0.002 * up, a, win) and not covered(a + 0.01 * up, a, win)
+    assert covered(a + 0.01 * up, a, ((0.0, 100.0), (0.0, 100.0)))  # zoomed out: one line
 
 
 def test_positions_draw_one_curve_where_measured_equals_mpc_output() -> None:

@@ -2,8 +2,8 @@
 
 import pytest
 
-from viability.sim.tables import compute_tables
 from viability.paper import TABLE_COLUMNS, TABLES
+from viability.sim.tables import compute_tables
 
 TABLES_OURS = compute_tables()
 
