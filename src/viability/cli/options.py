@@ -53,8 +53,8 @@ def _limit_options(func: _F, required: bool, suffix: str) -> _F:
         kind, unit = _HELP[f[0]]
         upper = f.endswith("max")
         help_ = f"{'Upper' if upper else 'Lower'} {kind} limit [{unit}]{suffix}"
-        if not upper and required:
-            help_ += " (default: minus the upper one)"
+        if not upper:
+            help_ += "; else minus the upper one" if suffix else " (default: minus the upper one)"
         func = click.option(OPTION[f], type=float, required=required and upper,
                             help=help_ + ".")(func)
     return _numeric_guard(func)
@@ -70,7 +70,7 @@ def joint_limit_options(func: _F) -> _F:
 
 def optional_joint_limit_options(func: _F) -> _F:
     """The same six options, all optional: they override limits read from a file."""
-    return _limit_options(func, required=False, suffix="; overrides the file's")
+    return _limit_options(func, required=False, suffix="; with --from, overrides the file's")
 
 
 def _given(kwargs: dict[str, Any]) -> str:
