@@ -98,3 +98,10 @@ def test_reproduce_refuses_an_out_dir_under_a_file(tmp_path: Path) -> None:
     (tmp_path / "f").write_text("")
     res = CliRunner().invoke(cli, ["reproduce", "--out", str(tmp_path / "f" / "sub")])
     assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1
+
+
+@pytest.mark.parametrize("name", ["fig7_exp1_phase.png", "fig9_exp2_phase.png"])
+def test_phase_figures_have_a_readable_width(out: tuple[Path, str], name: str) -> None:
+    head = (out[0] / name).read_bytes()[:24]
+    width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    assert width <= 1300 and height <= 1200  # 2 x 2 panels, not 4 in a 2,300 px row
