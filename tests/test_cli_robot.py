@@ -156,25 +156,26 @@ def test_malformed_xml_is_one_line_naming_the_file(tmp_path: Path) -> None:
 
 def test_malformed_yaml_is_one_line_naming_the_file(tmp_path: Path) -> None:
     y = write(tmp_path, "bad.yaml", "joint_limits: [\n")
-    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3")
+    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3", "--default-acceleration", "3")
     assert code == 2 and err.startswith(f"Error: {y}: malformed YAML: ")
     assert err.count("\n") == 1
 
 
 def test_yaml_joint_the_urdf_lacks_is_named(tmp_path: Path) -> None:
     y = write(tmp_path, "l.yaml", "joint_limits:\n  gripper_joint: {max_acceleration: 1}\n")
-    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3")
+    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3", "--default-acceleration", "3")
     assert (code, err) == (2, f"Error: {y}: joint 'gripper_joint' is not in "
-                              f"{example_path('ur10')}\n")
+                              f"{example_path('ur10')}; its joints are shoulder_pan_joint, "
+                              "shoulder_lift_joint, elbow_joint, wrist_1_joint, "
+                              "wrist_2_joint, wrist_3_joint\n")
 
 
 def test_joint_without_acceleration_limit_is_named_and_a_default_fixes_it() -> None:
     urdf = str(example_path("ur10"))
     code, _, err = run("--urdf", urdf, "-H", "3")
-    assert (code, err) == (2, "Error: joint 'shoulder_pan_joint' has no acceleration limit: a "
-                              "URDF has none and no joint_limits.yaml was given; give it "
-                              "max_acceleration in a joint_limits.yaml, or pass a default "
-                              "(default_acceleration, --default-acceleration)\n")
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith(f"Error: {urdf}: 6 joints without an acceleration limit (a URDF has "
+                          "none and no joint_limits.yaml was given): 'shoulder_pan_joint', ")
     code, out, _ = run("--urdf", urdf, "-H", "3", "--default-acceleration", "3")
     assert code == 0 and "6 of 6 joints certified viable" in out
 

@@ -1,5 +1,8 @@
 """MoveIt joint_limits.yaml reading: MoveIt's keys and meaning, extensions, bad files."""
 
+import math
+import sys
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -53,11 +56,43 @@ def test_min_velocity_and_min_acceleration_carry_asymmetric_limits() -> None:
     assert (o.v_min, o.v_max, o.a_min, o.a_max) == (-1.0, 2.0, -6.0, 3.0)
 
 
-def test_jerk_and_effort_keys_and_scaling_factors_are_accepted_and_ignored() -> None:
+def test_jerk_keys_and_scaling_factors_are_ignored_and_effort_is_kept() -> None:
     doc = ("default_velocity_scaling_factor: 0.1\njoint_limits:\n  j:\n"
            "    has_jerk_limits: false\n    max_jerk: 0\n    has_effort_limits: true\n"
-           "    max_effort: 10\n")
-    assert parse_joint_limits_yaml(doc)["j"] == LimitOverride("j")
+           "    max_effort: 10\n  k: {has_effort_limits: false, max_effort: 3}\n")
+    got = parse_joint_limits_yaml(doc)
+    assert got["j"] == LimitOverride("j", effort=10.0) and got["k"] == LimitOverride("k")
+
+
+def test_ros2_degrees_and_radians_tags_give_radians() -> None:
+    doc = ("joint_limits:\n  j:\n    max_position: !degrees  360.0\n"
+           "    min_position: !degrees -180.0\n    max_velocity: !radians 2\n")
+    got = parse_joint_limits_yaml(doc)["j"]
+    assert (got.q_min, got.q_max, got.v_max) == (-math.pi, 2 * math.pi, 2.0)
+    with pytest.raises(DescriptionError, match=r"^<string>: malformed YAML: !degrees needs a "
+                                               r"number, got 'x'"):
+        parse_joint_limits_yaml("joint_limits:\n  j: {max_position: !degrees x}\n")
+
+
+def test_the_shipped_ur_ros2_joint_limits_yaml_reads_as_shipped() -> None:
+    path = resources.files("viability") / "data/ur_description/config/ur10/joint_limits.yaml"
+    got = read_joint_limits_yaml(str(path))
+    assert list(got) == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                         "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    assert [o.q_max for o in got.values()] == pytest.approx([2 * math.pi] * 2 + [math.pi]
+                                                            + [2 * math.pi] * 3)
+    assert [o.v_max for o in got.values()] == pytest.approx([2 * math.pi / 3] * 2
+                                                            + [math.pi] * 4)
+    assert [o.a_max for o in got.values()] == [None] * 6
+    assert [o.effort for o in got.values()] == [330.0, 330.0, 150.0, 56.0, 56.0, 56.0]
+
+
+def test_missing_pyyaml_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "yaml", None)
+    with pytest.raises(DescriptionError) as e:
+        parse_joint_limits_yaml("joint_limits: {}", "l.yaml")
+    assert str(e.value) == ("l.yaml: reading a joint_limits.yaml needs PyYAML: pip install "
+                            "'viability[io]'")
 
 
 def test_yaml_anchors_and_moveit2_nesting_are_understood() -> None:

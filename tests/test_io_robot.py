@@ -11,8 +11,10 @@ from tests.strategies import joint_limits
 from viability.certify import certify_band, certify_polygon, sampled_polygon
 from viability.errors import DescriptionError
 from viability.io import (
+    JointProblems,
     describe_robot,
     example_path,
+    parse_defaults,
     parse_joint_limits_yaml,
     parse_urdf,
     robot_constraints,
@@ -199,13 +201,22 @@ def test_stacked_robot_matrix_stores_no_zeros_and_equals_the_generic_stack() -> 
     assert rc.rows == generic.rows
 
 
-def test_yaml_joint_missing_from_the_urdf_is_an_error_naming_it(tmp_path: Path) -> None:
+ACCEL_FIX = ("fix: give max_acceleration in a joint_limits.yaml, or a default "
+             "(--default-acceleration A or PATTERN=A; default_acceleration=), or derive them "
+             "from torque limits (--accel-from-torque)")
+
+
+def test_yaml_joint_missing_from_the_urdf_is_reported_with_the_other_problems(
+        tmp_path: Path) -> None:
     y = tmp_path / "lim.yaml"
     y.write_text("joint_limits:\n  elbow_joint: {max_acceleration: 3}\n  gripper: "
                  "{max_acceleration: 1}\n", encoding="utf-8")
-    with pytest.raises(DescriptionError) as e:
-        robot_constraints(UR10, y)
-    assert str(e.value) == f"{y}: joint 'gripper' is not in {UR10}"
+    with pytest.raises(JointProblems) as e:
+        robot_constraints(UR10, y, joints=["elbow_joint"])
+    assert str(e.value) == (f"{y}: joint 'gripper' is not in {UR10}; its joints are "
+                            "shoulder_pan_joint, shoulder_lift_joint, elbow_joint, "
+                            "wrist_1_joint, wrist_2_joint, wrist_3_joint")
+    assert e.value.problems[0][0] == "gripper"
 
 
 def test_yaml_may_name_a_skipped_joint_of_the_urdf() -> None:
@@ -213,70 +224,149 @@ def test_yaml_may_name_a_skipped_joint_of_the_urdf() -> None:
     assert describe_robot(UR10, ov, default_acceleration=3.0).names[0] == "shoulder_pan_joint"
 
 
-def test_joint_without_acceleration_limit_is_an_error_naming_it(tmp_path: Path) -> None:
-    with pytest.raises(DescriptionError) as e:
+def test_every_joint_without_acceleration_limit_is_listed_in_one_error(tmp_path: Path) -> None:
+    with pytest.raises(JointProblems) as e:
         robot_constraints(UR10)
     assert str(e.value) == (
-        "joint 'shoulder_pan_joint' has no acceleration limit: a URDF has none and no "
-        "joint_limits.yaml was given; give it max_acceleration in a joint_limits.yaml, or "
-        "pass a default (default_acceleration, --default-acceleration)")
+        f"{UR10}: 6 joints without an acceleration limit (a URDF has none and no "
+        "joint_limits.yaml was given): 'shoulder_pan_joint', 'shoulder_lift_joint', "
+        "'elbow_joint', 'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint'; " + ACCEL_FIX)
+    assert [j for j, _ in e.value.problems] == list(describe_robot(UR10, UR10_YAML).names)
     y = tmp_path / "lim.yaml"
     y.write_text("joint_limits:\n  a: {max_acceleration: 1}\n"
                  "  b: {has_acceleration_limits: false, max_acceleration: 0}\n", encoding="utf-8")
     model = parse_urdf(urdf(revolute("a", -1, 1, 1), revolute("b", -1, 1, 1)))
-    with pytest.raises(DescriptionError) as e:
+    with pytest.raises(JointProblems) as e:
         describe_robot(model, y)
-    assert str(e.value).startswith(f"joint 'b' has no acceleration limit: {y} gives no "
-                                   "max_acceleration for it; ")
+    assert str(e.value) == (f"<string>: 1 joint without an acceleration limit ({y} gives no "
+                            f"max_acceleration): 'b'; " + ACCEL_FIX)
 
 
-def test_joint_without_any_velocity_limit_is_an_error_naming_both_files() -> None:
-    model = parse_urdf(urdf(revolute("j", -1, 1, None)), "r.urdf")
-    with pytest.raises(DescriptionError) as e:
-        describe_robot(model, default_acceleration=1.0)
-    assert str(e.value) == ("joint 'j' has no velocity limit: r.urdf gives no <limit velocity> "
-                            "and no joint_limits.yaml was given")
+def test_joints_that_cannot_be_constrained_are_skipped_with_the_reason() -> None:
+    model = parse_urdf(urdf(
+        revolute("ok", -1, 1, 1), revolute("still", -1, 1, 0.0), revolute("free", -1, 1, None),
+        '<joint name="nolim" type="revolute"><parent link="a"/><child link="b"/></joint>',
+        '<joint name="caster" type="continuous"><parent link="a"/><child link="b"/></joint>',
+        '<joint name="norange" type="revolute"><parent link="a"/><child link="b"/>'
+        '<limit velocity="1" effort="1"/></joint>'), "r.urdf")
+    desc = describe_robot(model, default_acceleration=1.0)
+    fix = "give max_velocity in a joint_limits.yaml or --default-velocity"
+    assert desc.names == ("ok",)
+    assert desc.skipped == {
+        "still": f'has velocity="0": it may not move; {fix}',
+        "free": f"has no velocity limit; {fix}",
+        "nolim": "is revolute without <limit> and not continuous: no position range (a "
+                 "passive joint?)",
+        "caster": f"has no <limit> element, so no velocity limit (a passive joint?); {fix}",
+        "norange": "has no position range: lower=absent, upper=absent (a revolute joint needs "
+                   "lower < upper; give min_position/max_position in a joint_limits.yaml)"}
 
 
-def test_yaml_position_limits_on_a_continuous_joint_are_rejected() -> None:
+def test_yaml_and_defaults_rescue_joints_before_they_are_judged() -> None:
+    model = parse_urdf(urdf(
+        revolute("still", -1, 1, 0.0),
+        '<joint name="norange" type="revolute"><parent link="a"/><child link="b"/>'
+        '<limit velocity="1" effort="1"/></joint>'), "r.urdf")
+    desc = describe_robot(model, yaml_(norange="min_position: -2;max_position: 2"),
+                          default_acceleration=1.0, default_velocity=["still=0.5"])
+    assert [(j.name, j.q_min, j.q_max, j.v_max) for j in desc.joints] == [
+        ("still", -1.0, 1.0, 0.5), ("norange", -2.0, 2.0, 1.0)]
+    assert dict(desc.joints[0].sources)["velocity"] == "default still"
+
+
+def test_strict_or_explicit_selection_turns_skips_into_one_error_listing_all() -> None:
+    model = parse_urdf(urdf(revolute("a", -1, 1, 0.0), revolute("b", -1, 1, None),
+                            revolute("c", -1, 1, 1)), "r.urdf")
+    fix = "give max_velocity in a joint_limits.yaml or --default-velocity"
+    with pytest.raises(JointProblems) as e:
+        describe_robot(model, default_acceleration=1.0, strict=True)
+    assert str(e.value) == (f"r.urdf: joint 'a' has velocity=\"0\": it may not move; {fix}\n"
+                            f"r.urdf: joint 'b' has no velocity limit; {fix}")
+    with pytest.raises(JointProblems) as e:
+        describe_robot(model, default_acceleration=1.0, joints=["a", "c"])
+    assert [j for j, _ in e.value.problems] == ["a"]
+    assert describe_robot(model, default_acceleration=1.0, joints=["?"]).names == ("c",)
+
+
+def test_yaml_position_limits_on_a_continuous_joint_make_it_a_problem() -> None:
     model = parse_urdf(urdf(continuous("w", 1.0)), "r.urdf")
-    with pytest.raises(DescriptionError) as e:
-        describe_robot(model, yaml_(w="max_position: 1;max_acceleration: 1"))
-    assert str(e.value) == ("joint limits: joint 'w' is continuous in r.urdf: it has no "
-                            "position limits, so min_position/max_position cannot apply "
-                            "(declare it revolute in the URDF to bound it)")
+    with pytest.raises(JointProblems) as e:
+        describe_robot(model, yaml_(w="max_position: 1;max_acceleration: 1"), strict=True)
+    assert str(e.value) == ("r.urdf: joint 'w' is continuous in r.urdf, so min_position/"
+                            "max_position of joint limits cannot apply (declare it revolute "
+                            "to bound it)")
 
 
-def test_switching_off_position_limits_of_a_revolute_joint_is_rejected() -> None:
+def test_has_position_limits_false_makes_a_revolute_joint_a_velocity_band() -> None:
     model = parse_urdf(urdf(revolute("j", -1, 1, 1)), "r.urdf")
-    with pytest.raises(DescriptionError, match=r"^joint limits: joint 'j': has_position_limits: "
-                                               r"false cannot switch off the position limits "
-                                               r"of a revolute joint of r\.urdf$"):
-        describe_robot(model, yaml_(j="has_position_limits: false"), default_acceleration=1)
+    rc = robot_constraints(model, yaml_(j="has_position_limits: false"),
+                           default_acceleration=1)
+    assert rc.joints[0].spec.type == "revolute" and not rc.joints[0].spec.bounded
+    assert isinstance(rc.joints[0].viable_set, VelocityBand) and rc.certified
+    assert dict(rc.joints[0].spec.sources) == {"velocity": "r.urdf", "acceleration": "default"}
 
 
-def test_merged_limits_with_a_bad_sign_name_the_file_they_came_from() -> None:
-    model = parse_urdf(urdf(revolute("j", -1, 1, 0.0)), "r.urdf")
-    with pytest.raises(DescriptionError) as e:
-        describe_robot(model, default_acceleration=1.0)
-    assert str(e.value) == "r.urdf: joint 'j': v_max must be > 0, got 0.0"
-    with pytest.raises(DescriptionError, match=r"^joint limits: joint 'j': q_min must be < "
-                                               r"q_max, got q_min=1.5, q_max=1.0$"):
-        describe_robot(parse_urdf(urdf(revolute("j", -1, 1, 1))),
-                       yaml_(j="min_position: 1.5"), default_acceleration=1.0)
+def test_yaml_position_that_empties_the_range_is_skipped_naming_the_values() -> None:
+    desc = describe_robot(parse_urdf(urdf(revolute("j", -1, 1, 1), revolute("k", -1, 1, 1))),
+                          yaml_(j="min_position: 1.5"), default_acceleration=1.0)
+    assert desc.skipped["j"].startswith('has no position range: lower="1.5", upper="1" ')
 
 
-def test_robot_with_only_fixed_joints_is_rejected() -> None:
+def test_robot_with_only_fixed_joints_is_rejected_with_the_reasons() -> None:
     model = parse_urdf('<robot name="r"><joint name="f" type="fixed"/></robot>', "r.urdf")
     with pytest.raises(DescriptionError, match=r"^r\.urdf: no revolute, prismatic or continuous "
-                                               r"joint to constrain$"):
+                                               r"joint to constrain \(f: fixed joint\)$"):
         describe_robot(model)
+
+
+def test_selection_and_exclusion_take_names_and_globs_and_reject_unknown_ones() -> None:
+    desc = describe_robot(UR10, UR10_YAML, joints=["wrist_*", "elbow_joint"],
+                          exclude=["wrist_3*"])
+    assert desc.names == ("elbow_joint", "wrist_1_joint", "wrist_2_joint")
+    assert desc.skipped["wrist_3_joint"] == "excluded (exclude=)"
+    assert desc.skipped["shoulder_pan_joint"] == "not selected (joints=)"
+    with pytest.raises(DescriptionError) as e:
+        describe_robot(UR10, UR10_YAML, exclude=["wrist4*", "hand"])
+    assert str(e.value) == (f"{UR10}: exclude= 'wrist4*', 'hand' match no joint; the joints "
+                            "are shoulder_pan_joint, shoulder_lift_joint, elbow_joint, "
+                            "wrist_1_joint, wrist_2_joint, wrist_3_joint")
+
+
+def test_per_joint_default_accelerations_first_matching_pattern_wins() -> None:
+    desc = describe_robot(UR10, default_acceleration=["wrist_*=8", "*=2", "elbow_joint=5"])
+    assert [j.a_max for j in desc.joints] == [2.0, 2.0, 2.0, 8.0, 8.0, 8.0]
+    assert dict(desc.joints[3].sources)["acceleration"] == "default wrist_*"
+    assert parse_defaults("d", {"a*": 1, "b": 2.5}) == (("a*", 1.0), ("b", 2.5))
+    assert parse_defaults("d", "x=1,3") == (("x", 1.0), ("*", 3.0))
+    with pytest.raises(DescriptionError, match=r"^d 'x=fast' must be a finite number > 0, got "
+                                               r"'fast'$"):
+        parse_defaults("d", ["x=fast"])
+
+
+def test_select_and_reorder_restack_the_rows_and_reject_unknown_names() -> None:
+    rc = robot_constraints(UR10, UR10_YAML, sides=3)
+    sub = rc.select(["wrist_2_joint", "shoulder_pan_joint"])
+    assert sub.names == ("wrist_2_joint", "shoulder_pan_joint") and sub.A.shape[1] == 4
+    np.testing.assert_array_equal(sub.joints[0].A, rc.joints[4].A)
+    x = np.array([0.1, -0.2, 0.5, 0.3])
+    full = np.zeros(12)
+    full[[4, 0, 10, 6]] = x
+    assert sub.margin(x) == pytest.approx(max(rc.select(["wrist_2_joint"]).margin(x[[0, 2]]),
+                                             rc.select(["shoulder_pan_joint"]).margin(x[[1, 3]])))
+    assert rc.reorder(list(reversed(rc.names))).names == tuple(reversed(rc.names))
+    with pytest.raises(DescriptionError) as e:
+        rc.reorder(["elbow_joint", "hand"])
+    assert str(e.value) == (
+        "reorder: joint names do not match (unknown 'hand'; missing 'shoulder_pan_joint', "
+        "'shoulder_lift_joint', 'wrist_1_joint', 'wrist_2_joint', 'wrist_3_joint'); given: "
+        "elbow_joint, hand; available: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, "
+        "wrist_1_joint, wrist_2_joint, wrist_3_joint")
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
     ({"sides": 1}, "sides must be in [2, 2000], got 1"),
     ({"period": -1.0}, "period must be > 0, got -1.0"),
-    ({"default_acceleration": 0.0}, "default_acceleration must be > 0, got 0.0"),
+    ({"default_acceleration": 0.0}, "default_acceleration must be a finite number > 0, got 0.0"),
 ])
 def test_bad_numeric_arguments_are_named(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError) as e:

@@ -87,19 +87,14 @@ def test_missing_velocity_attribute_is_left_for_the_yaml() -> None:
     assert j.velocity is None and j.effort is None
 
 
-def test_revolute_joint_without_limit_element_is_an_error_naming_it(tmp_path: Path) -> None:
-    p = write(tmp_path, robot(joint("elbow", "revolute")))
-    with pytest.raises(DescriptionError) as e:
-        read_urdf(p)
-    assert str(e.value) == (f"{p}: joint 'elbow' (revolute) has no <limit> element; URDF "
-                            "requires one on revolute and prismatic joints")
+def test_revolute_joint_without_limit_element_is_kept_as_written_for_the_merge() -> None:
+    j = parse_urdf(robot(joint("elbow", "revolute"))).joint("elbow")
+    assert (j.lower, j.upper, j.velocity, j.has_limit) == (None, None, None, False)
 
 
-def test_missing_lower_and_upper_default_to_zero_and_are_rejected() -> None:
-    with pytest.raises(DescriptionError) as e:
-        parse_urdf(robot(joint("j", "revolute", 'velocity="1"')))
-    assert str(e.value) == ("<string>: joint 'j': <limit> must have lower < upper (missing "
-                            "ones default to 0), got lower=0.0, upper=0.0")
+def test_missing_lower_and_upper_are_kept_absent_not_judged_at_parse_time() -> None:
+    j = parse_urdf(robot(joint("j", "revolute", 'velocity="0"'))).joint("j")
+    assert (j.lower, j.upper, j.velocity, j.has_limit) == (None, None, 0.0, True)
 
 
 @pytest.mark.parametrize("raw", ["fast", "nan", "inf"])
@@ -159,9 +154,9 @@ def test_shipped_ur10_has_the_paper_limits_and_a_fixed_tool_joint() -> None:
     assert model.skipped == {"wrist_3_link-tool0_fixed_joint": "fixed joint"}
 
 
-def test_an_unexpanded_xacro_file_is_rejected_with_the_fix() -> None:
-    text = ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">'
-            '<xacro:property name="v" value="1"/></robot>')
+@pytest.mark.parametrize("ns", ["http://www.ros.org/wiki/xacro", "http://wiki.ros.org/xacro"])
+def test_xacro_text_in_either_namespace_is_rejected_with_the_fix(ns: str) -> None:
+    text = f'<robot name="r" xmlns:xacro="{ns}"><xacro:property name="v" value="1"/></robot>'
     with pytest.raises(DescriptionError) as e:
         parse_urdf(text, "r.urdf.xacro")
     assert str(e.value) == ("r.urdf.xacro: this is a xacro file; expand it first "

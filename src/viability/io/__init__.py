@@ -1,8 +1,15 @@
 """Robot descriptions in, solver-ready constraints out.
 
-* :mod:`viability.io.urdf` — joint limits from a URDF's ``<limit>`` elements.
+* :mod:`viability.io.urdf` — joint limits from a URDF's ``<limit>`` elements;
+  :mod:`viability.io.xacro` expands xacro (``xacro`` extra), :mod:`viability.io.mjcf` reads
+  MuJoCo XML (``mjcf`` extra).
 * :mod:`viability.io.moveit` — acceleration limits and overrides from ``joint_limits.yaml``.
+* :mod:`viability.io.describe` — merging, selection, per-joint defaults, skipped joints and
+  every problem at once.
+* :mod:`viability.io.torque` — acceleration limits from effort limits and inertias
+  (``torque`` extra, pinocchio).
 * :mod:`viability.io.robot` — :func:`robot_constraints`: certified ``A x <= b`` for a robot.
+* :mod:`viability.io.pinocchio` — the rows in a pinocchio model's own ``q`` / ``v`` layout.
 * :mod:`viability.io.export` — numpy, JSON and NPZ (documented schema, loads back), and
   hand-offs to qpsolvers, cvxpy and CasADi (each imported only when its helper is called).
 
@@ -26,6 +33,14 @@ from pathlib import Path
 
 from viability.certify import BandCertificate, certify_band
 from viability.errors import DescriptionError
+from viability.io.describe import (
+    JointProblems,
+    JointSpec,
+    RobotDescription,
+    describe_robot,
+    parse_defaults,
+    read_description,
+)
 from viability.io.export import (
     ExportedConstraints,
     as_arrays,
@@ -40,11 +55,8 @@ from viability.io.export import (
 from viability.io.moveit import LimitOverride, parse_joint_limits_yaml, read_joint_limits_yaml
 from viability.io.robot import (
     JointConstraints,
-    JointSpec,
     RobotConstraints,
-    RobotDescription,
     build_constraints,
-    describe_robot,
     robot_constraints,
 )
 from viability.io.urdf import URDFJoint, URDFModel, parse_urdf, read_urdf
@@ -56,6 +68,7 @@ __all__ = [
     "DescriptionError",
     "ExportedConstraints",
     "JointConstraints",
+    "JointProblems",
     "JointSpec",
     "LimitOverride",
     "RobotConstraints",
@@ -70,8 +83,10 @@ __all__ = [
     "example_path",
     "load_json",
     "load_npz",
+    "parse_defaults",
     "parse_joint_limits_yaml",
     "parse_urdf",
+    "read_description",
     "read_joint_limits_yaml",
     "read_urdf",
     "robot_constraints",

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -57,6 +58,7 @@ __all__ = [
     "Constraints",
     "ExportedConstraints",
     "as_arrays",
+    "check_names",
     "load_json",
     "load_npz",
     "save_json",
@@ -80,6 +82,39 @@ class Constraints(Protocol):
     @property
     def b(self) -> Any:
         """Offsets, shape (m,)."""
+
+
+def check_names(names: Sequence[str], available: Sequence[str], what: str,
+                complete: bool = False) -> list[int]:
+    """Indices of ``names`` in ``available``; no silent guess.
+
+    Args:
+        names: Requested joint names (exact), each once.
+        available: The joint names on the other side.
+        what: Caller name for the message (``"select"``).
+        complete: Require ``names`` to be a permutation of ``available``.
+
+    Returns:
+        ``available.index(name)`` for each name, in the order of ``names``.
+
+    Raises:
+        DescriptionError: An unknown or repeated name, or (``complete``) a missing one; the
+            message lists the names on both sides.
+    """
+    names = [str(n) for n in names]
+    unknown = [n for n in names if n not in available]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    missing = [n for n in available if n not in names] if complete else []
+    if unknown or repeated or missing or not names:
+        why = "; ".join(w for w in (
+            f"unknown {', '.join(map(repr, unknown))}" if unknown else "",
+            f"repeated {', '.join(map(repr, repeated))}" if repeated else "",
+            f"missing {', '.join(map(repr, missing))}" if missing else "",
+            "no name given" if not names else "") if w)
+        raise DescriptionError(f"{what}: joint names do not match ({why}); given: "
+                               f"{', '.join(names) or '(none)'}; available: "
+                               f"{', '.join(available) or '(none)'}")
+    return [list(available).index(n) for n in names]
 
 
 def as_arrays(constraints: Constraints) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -180,6 +215,30 @@ class ExportedConstraints:
     def margin(self, x: ArrayLike) -> NDArray[np.float64]:
         """``max(A x - b)`` per state; ``x`` shape (..., k), result (...,)."""
         return halfplane_margin(self.A, self.b, x)
+
+    def select(self, names: Sequence[str]) -> ExportedConstraints:
+        """The rows of the joints ``names`` only, on ``x = (q_names, q̇_names)``, in that order.
+
+        Raises:
+            DescriptionError: A name is unknown or repeated (the message lists both sides).
+        """
+        idx = check_names(names, self.names, "select")
+        n = self.A.shape[1] // 2
+        cols = idx + [n + i for i in idx]
+        rows = [np.arange(self.rows[i].start, self.rows[i].stop) for i in idx]
+        order = np.concatenate(rows) if rows else np.zeros(0, dtype=int)
+        ends = np.cumsum([len(r) for r in rows])
+        meta = {**self.meta, "n": len(idx)}
+        return ExportedConstraints(
+            A=self.A[np.ix_(order, cols)], b=self.b[order],
+            names=tuple(self.names[i] for i in idx),
+            rows=tuple(slice(int(e - len(r)), int(e)) for e, r in zip(ends, rows, strict=True)),
+            joints=tuple(self.joints[i] for i in idx) if self.joints else (), meta=meta)
+
+    def reorder(self, names: Sequence[str]) -> ExportedConstraints:
+        """The same rows with the joints in the order ``names`` (a permutation of ``names``)."""
+        check_names(names, self.names, "reorder", complete=True)
+        return self.select(names)
 
     def contains(self, x: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether each state (shape (..., k)) satisfies every row."""

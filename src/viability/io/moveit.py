@@ -11,18 +11,25 @@ read are MoveIt's, with MoveIt's meaning (a value given here replaces the URDF's
 ``has_acceleration_limits`` ``false`` means the joint has no acceleration limit here
 ``min_position``,           position limits replacing the URDF's ``lower``/``upper``
 ``max_position``            (revolute and prismatic joints only)
-``has_position_limits``     ``true`` or absent: the position keys apply; ``false`` cannot be
-                            honoured for a joint with URDF position limits and is an error
+``has_position_limits``     ``true`` or absent: the position keys apply; ``false`` makes the
+                            joint unbounded in position, as in MoveIt: it gets the velocity
+                            band of a continuous joint
+``max_effort``              effort limit [N m] or [N] (``has_effort_limits: false`` drops it),
+                            used only to derive accelerations (:mod:`viability.io.torque`)
 =========================== ==============================================================
 
 As in MoveIt, giving ``max_velocity`` / ``max_acceleration`` without the matching ``has_*``
 flag turns the limit on, and ``has_*: true`` without the value is an error. Two extra keys,
 not MoveIt's, carry asymmetric limits: ``min_velocity`` (< 0) and ``min_acceleration``
-(< 0); each needs its ``max_*``. Jerk and effort keys (``has_jerk_limits``, ``max_jerk``,
-``has_effort_limits``, ``max_effort``, ``angle_wraparound``) are accepted and ignored, as are
+(< 0); each needs its ``max_*``. Jerk keys (``has_jerk_limits``, ``max_jerk``) and
+``angle_wraparound`` are accepted and ignored, as are
 top-level keys other than ``joint_limits`` (``default_velocity_scaling_factor`` scales
 planned motions, not the robot's limits, so it is not applied). Any other per-joint key is
 an error, so that a misspelt key is not silently dropped.
+
+Values may carry the ``!degrees`` / ``!radians`` tags of ROS 2 description packages
+(``max_position: !degrees 360.0`` is 2π), as xacro's ``load_yaml`` reads them. Reading YAML
+needs PyYAML (the ``io`` extra); without it the error names the extra.
 
 Example:
     >>> lim = parse_joint_limits_yaml('''
@@ -48,9 +55,8 @@ __all__ = ["KNOWN_KEYS", "LimitOverride", "parse_joint_limits_yaml", "read_joint
 
 _USED = ("has_position_limits", "min_position", "max_position", "has_velocity_limits",
          "max_velocity", "min_velocity", "has_acceleration_limits", "max_acceleration",
-         "min_acceleration")
-_IGNORED = ("has_jerk_limits", "max_jerk", "has_effort_limits", "max_effort",
-            "angle_wraparound")
+         "min_acceleration", "has_effort_limits", "max_effort")
+_IGNORED = ("has_jerk_limits", "max_jerk", "angle_wraparound")
 #: Per-joint keys accepted in ``joint_limits.yaml``.
 KNOWN_KEYS: tuple[str, ...] = _USED + _IGNORED
 
@@ -68,6 +74,7 @@ class LimitOverride:
         a_min: ``min_acceleration``, else ``-max_acceleration`` [rad/s²].
         a_max: ``max_acceleration`` [rad/s²].
         position_limits_off: True when the file says ``has_position_limits: false``.
+        effort: ``max_effort`` [N m] or [N].
     """
 
     name: str
@@ -78,6 +85,7 @@ class LimitOverride:
     a_min: float | None = None
     a_max: float | None = None
     position_limits_off: bool = False
+    effort: float | None = None
 
 
 def _value(src: str, joint: str, entry: dict[str, Any], key: str, kind: type) -> Any:
@@ -127,6 +135,10 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
                                f"keys are {', '.join(KNOWN_KEYS)}")
     v_min, v_max = _pair(src, joint, entry, "velocity")
     a_min, a_max = _pair(src, joint, entry, "acceleration")
+    effort_on = _value(src, joint, entry, "has_effort_limits", bool) is not False
+    effort = _value(src, joint, entry, "max_effort", float) if effort_on else None
+    if effort is not None and effort <= 0:
+        raise DescriptionError(f"{src}: joint {joint!r}: max_effort must be > 0, got {effort!r}")
     off = _value(src, joint, entry, "has_position_limits", bool) is False
     q_min = None if off else _value(src, joint, entry, "min_position", float)
     q_max = None if off else _value(src, joint, entry, "max_position", float)
@@ -134,7 +146,37 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
         raise DescriptionError(f"{src}: joint {joint!r}: min_position must be < max_position, "
                                f"got {q_min!r} and {q_max!r}")
     return LimitOverride(name=joint, q_min=q_min, q_max=q_max, v_min=v_min, v_max=v_max,
-                         a_min=a_min, a_max=a_max, position_limits_off=off)
+                         a_min=a_min, a_max=a_max, position_limits_off=off, effort=effort)
+
+
+def _yaml(source: str) -> Any:
+    try:
+        import yaml
+    except ImportError as e:
+        raise DescriptionError(f"{source}: reading a joint_limits.yaml needs PyYAML: pip install "
+                               f"'viability[io]'") from e
+    return yaml
+
+
+def _loader(yaml: Any) -> Any:
+    """A safe loader that also reads ``!degrees x`` and ``!radians x`` (both give radians)."""
+
+    class Loader(yaml.SafeLoader):  # type: ignore[misc,name-defined]
+        pass
+
+    def angle(scale: float) -> Any:
+        def construct(loader: Any, node: Any) -> float:
+            raw = loader.construct_scalar(node)
+            try:
+                return float(raw) * scale
+            except ValueError as e:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"{node.tag} needs a number, got {raw!r}", node.start_mark) from e
+        return construct
+
+    Loader.add_constructor("!degrees", angle(math.pi / 180.0))
+    Loader.add_constructor("!radians", angle(1.0))
+    return Loader
 
 
 def parse_joint_limits_yaml(text: str, source: str = "<string>") -> dict[str, LimitOverride]:
@@ -150,10 +192,9 @@ def parse_joint_limits_yaml(text: str, source: str = "<string>") -> dict[str, Li
     Raises:
         DescriptionError: Malformed YAML, no ``joint_limits`` mapping, or a bad entry.
     """
-    import yaml
-
+    yaml = _yaml(source)
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_loader(yaml))
     except yaml.YAMLError as e:
         first = str(e).replace("\n", " ")
         raise DescriptionError(f"{source}: malformed YAML: {first}") from e

@@ -33,8 +33,8 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,11 +50,15 @@ from viability.certify import (
     certify_polygon,
     sampled_polygon,
 )
-from viability.errors import DescriptionError
-from viability.io.export import SCHEMA
-from viability.io.moveit import LimitOverride, read_joint_limits_yaml
-from viability.io.urdf import URDFJoint, URDFModel, read_urdf
-from viability.limits import FIELDS, JointLimits, RobotLimits
+from viability.io.describe import (
+    Defaults,
+    JointSpec,
+    RobotDescription,
+    describe_robot,
+)
+from viability.io.export import SCHEMA, check_names
+from viability.io.moveit import LimitOverride
+from viability.io.urdf import URDFModel
 from viability.sets import (
     MAX_SIDES,
     MaximalSet,
@@ -75,81 +79,6 @@ __all__ = [
     "describe_robot",
     "robot_constraints",
 ]
-
-
-@dataclass(frozen=True)
-class JointSpec:
-    """The limits of one joint after merging URDF, YAML and defaults.
-
-    Attributes:
-        name: Joint name.
-        type: ``"revolute"``, ``"prismatic"`` or ``"continuous"``.
-        q_min: Lower position limit [rad] or [m]; None for a continuous joint.
-        q_max: Upper position limit [rad] or [m]; None for a continuous joint.
-        v_min: Lower velocity limit [rad/s], < 0.
-        v_max: Upper velocity limit [rad/s], > 0.
-        a_min: Lower acceleration limit [rad/s²], < 0.
-        a_max: Upper acceleration limit [rad/s²], > 0.
-        sources: ``(quantity, origin)`` pairs: where the position, velocity and acceleration
-            came from (a file path, or ``"default"``).
-    """
-
-    name: str
-    type: str
-    q_min: float | None
-    q_max: float | None
-    v_min: float
-    v_max: float
-    a_min: float
-    a_max: float
-    sources: tuple[tuple[str, str], ...] = ()
-
-    @property
-    def bounded(self) -> bool:
-        """Whether the joint has position limits."""
-        return self.q_min is not None and self.q_max is not None
-
-    def limits(self) -> JointLimits:
-        """The limits as :class:`~viability.limits.JointLimits` (bounded joints only)."""
-        if self.q_min is None or self.q_max is None:
-            raise DescriptionError(f"joint {self.name!r} is continuous: it has no position "
-                                   f"limits to put in a JointLimits")
-        return JointLimits(q_min=self.q_min, q_max=self.q_max, v_min=self.v_min,
-                           v_max=self.v_max, a_min=self.a_min, a_max=self.a_max, name=self.name)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready limits in :data:`~viability.limits.FIELDS` order (None for no limit)."""
-        out: dict[str, Any] = {f: getattr(self, f) for f in FIELDS}
-        out["name"] = self.name
-        return out
-
-
-@dataclass(frozen=True)
-class RobotDescription:
-    """The actuated joints of a robot with merged limits.
-
-    Attributes:
-        name: Robot name from the URDF.
-        joints: Per-joint limits, in URDF document order.
-        skipped: Joint name -> reason, for URDF joints that get no constraints.
-        urdf: URDF path (or ``"<string>"``).
-        limits_file: ``joint_limits.yaml`` path, or None.
-    """
-
-    name: str
-    joints: tuple[JointSpec, ...]
-    skipped: dict[str, str] = field(default_factory=dict)
-    urdf: str = ""
-    limits_file: str | None = None
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """Joint names in stacked order."""
-        return tuple(j.name for j in self.joints)
-
-    def robot_limits(self) -> RobotLimits:
-        """All joints as :class:`~viability.limits.RobotLimits` (none may be continuous)."""
-        return RobotLimits.from_joints([j.limits() for j in self.joints])
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,6 +199,36 @@ class RobotConstraints:
         """Whether each stacked state (shape (..., 2 n)) satisfies every row."""
         return self.margin(x) <= tol
 
+    def select(self, names: Sequence[str]) -> RobotConstraints:
+        """The constraints of the joints ``names`` only, stacked in that order.
+
+        Args:
+            names: Joint names (exact), each once.
+
+        Returns:
+            New constraints on ``x = (q_names, q̇_names)``, shape (2 len(names),).
+
+        Raises:
+            DescriptionError: A name is not constrained here, or repeats (the message lists
+                both sides).
+        """
+        idx = check_names(names, self.names, "select")
+        joints = tuple(self.joints[i] for i in idx)
+        d = self.description
+        desc = replace(d, joints=tuple(d.joints[i] for i in idx),
+                       skipped={**d.skipped, **{n: "not selected (select())" for n in self.names
+                                                if n not in names}})
+        return _stacked(joints, self.sides, self.period, desc)
+
+    def reorder(self, names: Sequence[str]) -> RobotConstraints:
+        """The same constraints with the joints stacked in the order ``names``.
+
+        Raises:
+            DescriptionError: ``names`` is not a permutation of :attr:`names`.
+        """
+        check_names(names, self.names, "reorder", complete=True)
+        return self.select(names)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the schema of :mod:`viability.io.export`)."""
         d = self.description
@@ -279,104 +238,6 @@ class RobotConstraints:
                 "A": self.dense().tolist(), "b": self.b.tolist(),
                 "rows": [[r.start, r.stop] for r in self.rows],
                 "joints": [j.to_dict() for j in self.joints], "skipped": dict(d.skipped)}
-
-
-# ---------------------------------------------------------------------------------------------
-# Merging URDF, YAML and defaults.
-
-
-def _check_signs(spec: JointSpec, where: dict[str, str]) -> None:
-    if spec.q_min is not None and spec.q_max is not None and not spec.q_min < spec.q_max:
-        raise DescriptionError(f"{where['position']}: joint {spec.name!r}: q_min must be < q_max,"
-                               f" got q_min={spec.q_min!r}, q_max={spec.q_max!r}")
-    for f, sign, qty in (("v_max", 1, "velocity"), ("v_min", -1, "velocity"),
-                         ("a_max", 1, "acceleration"), ("a_min", -1, "acceleration")):
-        val = getattr(spec, f)
-        if not sign * val > 0:
-            raise DescriptionError(f"{where[qty]}: joint {spec.name!r}: {f} must be "
-                                   f"{'< 0' if sign < 0 else '> 0'}, got {val!r}")
-
-
-def _merge(j: URDFJoint, o: LimitOverride | None, urdf: str, yaml_src: str | None,
-           default_a: float | None) -> JointSpec:
-    o = o or LimitOverride(name=j.name)
-    ysrc = str(yaml_src)
-    if not j.bounded and (o.q_min is not None or o.q_max is not None):
-        raise DescriptionError(f"{ysrc}: joint {j.name!r} is continuous in {urdf}: it has no "
-                               f"position limits, so min_position/max_position cannot apply "
-                               f"(declare it revolute in the URDF to bound it)")
-    if j.bounded and o.position_limits_off:
-        raise DescriptionError(f"{ysrc}: joint {j.name!r}: has_position_limits: false cannot "
-                               f"switch off the position limits of a {j.type} joint of {urdf}")
-    where = {"position": ysrc if o.q_min is not None or o.q_max is not None else urdf}
-    q_min = o.q_min if o.q_min is not None else j.lower
-    q_max = o.q_max if o.q_max is not None else j.upper
-    if o.v_max is not None and o.v_min is not None:
-        v_min, v_max, where["velocity"] = o.v_min, o.v_max, ysrc
-    elif j.velocity is not None:
-        v_min, v_max, where["velocity"] = -j.velocity, j.velocity, urdf
-    else:
-        yaml_note = (f"{ysrc} gives no max_velocity" if yaml_src
-                     else "no joint_limits.yaml was given")
-        raise DescriptionError(f"joint {j.name!r} has no velocity limit: {urdf} gives no "
-                               f"<limit velocity> and {yaml_note}")
-    if o.a_max is not None and o.a_min is not None:
-        a_min, a_max, where["acceleration"] = o.a_min, o.a_max, ysrc
-    elif default_a is not None:
-        a_min, a_max, where["acceleration"] = -default_a, default_a, "default"
-    else:
-        yaml_note = (f"{ysrc} gives no max_acceleration for it" if yaml_src
-                     else "a URDF has none and no joint_limits.yaml was given")
-        raise DescriptionError(f"joint {j.name!r} has no acceleration limit: {yaml_note}; "
-                               f"give it max_acceleration in a joint_limits.yaml, or pass a "
-                               f"default (default_acceleration, --default-acceleration)")
-    spec = JointSpec(name=j.name, type=j.type, q_min=q_min, q_max=q_max, v_min=v_min,
-                     v_max=v_max, a_min=a_min, a_max=a_max,
-                     sources=tuple((k, where[k]) for k in ("position", "velocity",
-                                                            "acceleration") if j.bounded
-                                   or k != "position"))
-    _check_signs(spec, where)
-    return spec
-
-
-def describe_robot(urdf: str | Path | URDFModel,
-                   limits: str | Path | Mapping[str, LimitOverride] | None = None,
-                   default_acceleration: float | None = None) -> RobotDescription:
-    """Merge a URDF's limits with a ``joint_limits.yaml`` and a default acceleration.
-
-    Args:
-        urdf: URDF file path, or a model from :func:`~viability.io.parse_urdf`.
-        limits: ``joint_limits.yaml`` path, or overrides from
-            :func:`~viability.io.parse_joint_limits_yaml`, or None.
-        default_acceleration: ``±`` this [rad/s²] for joints without an acceleration limit;
-            None makes such a joint an error.
-
-    Returns:
-        The merged description (joints in URDF document order).
-
-    Raises:
-        DescriptionError: Unreadable or malformed files, a joint named in the YAML that the
-            URDF lacks, a joint without a velocity or an acceleration limit, a bad value.
-    """
-    model = urdf if isinstance(urdf, URDFModel) else read_urdf(urdf)
-    default_a = (None if default_acceleration is None else
-                 check_positive("default_acceleration", default_acceleration, DescriptionError))
-    yaml_src: str | None = None
-    overrides: Mapping[str, LimitOverride] = {}
-    if isinstance(limits, str | Path):
-        yaml_src, overrides = str(limits), read_joint_limits_yaml(limits)
-    elif limits is not None:
-        yaml_src, overrides = "joint limits", limits
-    for name in overrides:
-        if not model.has_joint(name):
-            raise DescriptionError(f"{yaml_src}: joint {name!r} is not in {model.source}")
-    if not model.joints:
-        raise DescriptionError(f"{model.source}: no revolute, prismatic or continuous joint "
-                               f"to constrain")
-    specs = tuple(_merge(j, overrides.get(j.name), model.source, yaml_src, default_a)
-                  for j in model.joints)
-    return RobotDescription(name=model.name, joints=specs, skipped=dict(model.skipped),
-                            urdf=model.source, limits_file=yaml_src)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -408,26 +269,35 @@ def build_constraints(description: RobotDescription, sides: int = 4,
     h = check_int("sides", sides, 2, MAX_SIDES)
     T = None if period is None else check_positive("period", period)
     joints = tuple(_joint_constraints(s, h, T) for s in description.joints)
+    return _stacked(joints, h, T, description)
+
+
+def _stacked(joints: tuple[JointConstraints, ...], sides: int, period: float | None,
+             description: RobotDescription) -> RobotConstraints:
     st = stack([j.viable_set for j in joints], [j.name for j in joints])
     A = st.A  # a fresh matrix of our own: drop the zeros the per-joint rows hold
     A.eliminate_zeros()
-    return RobotConstraints(A=A, b=st.b, rows=st.rows, joints=joints, sides=h, period=T,
-                            description=description)
+    return RobotConstraints(A=A, b=st.b, rows=st.rows, joints=joints, sides=sides,
+                            period=period, description=description)
 
 
 def robot_constraints(urdf_path: str | Path | URDFModel,
                       limits_yaml: str | Path | Mapping[str, LimitOverride] | None = None,
                       sides: int = 4, period: float | None = 0.008,
-                      default_acceleration: float | None = None) -> RobotConstraints:
-    """Certified viable constraints for every joint of a URDF, in one call.
+                      default_acceleration: Defaults = None, **options: Any) -> RobotConstraints:
+    """Certified viable constraints for every joint of a robot description, in one call.
 
     Args:
-        urdf_path: URDF file (or a parsed :class:`~viability.io.URDFModel`).
+        urdf_path: URDF, xacro or MJCF file (or a parsed :class:`~viability.io.URDFModel`).
         limits_yaml: MoveIt ``joint_limits.yaml`` (or parsed overrides), or None.
         sides: Edges per bound ``h`` of each joint's polygon.
         period: Sampling period ``T`` [s] to certify for (default 8 ms, the paper's); None
             for continuous time.
-        default_acceleration: ``±`` this [rad/s²] for joints without an acceleration limit.
+        default_acceleration: ``±`` this [rad/s²] for joints without an acceleration limit
+            (a number, or per-joint patterns: :func:`~viability.io.describe.parse_defaults`).
+        **options: Keyword arguments of :func:`describe_robot` (``default_velocity``,
+            ``joints``, ``exclude``, ``strict``, ``accel_from_torque``, ``xacro_args``,
+            ``packages``, ``torque_options``).
 
     Returns:
         :class:`RobotConstraints`: ``A`` (sparse, (m, 2 n)), ``b`` (m,), per-joint sets and
@@ -436,5 +306,5 @@ def robot_constraints(urdf_path: str | Path | URDFModel,
     Raises:
         DescriptionError: See :func:`describe_robot`.
     """
-    return build_constraints(describe_robot(urdf_path, limits_yaml, default_acceleration),
-                             sides, period)
+    return build_constraints(describe_robot(urdf_path, limits_yaml, default_acceleration,
+                                            **options), sides, period)

@@ -1,15 +1,16 @@
 """Joint limits from a URDF's ``<limit>`` elements, parsed with :mod:`xml.etree.ElementTree`.
 
-What is read, per ``<joint>`` in document order:
+What is read, per ``<joint>`` in document order, *as written*: nothing about a joint's limits
+is judged here, so that a ``joint_limits.yaml``, a selection (``joints=``, ``exclude=``) or a
+default can still complete or drop it before it is validated (in
+:func:`~viability.io.describe_robot`, which reports every problem at once):
 
-* ``revolute`` and ``prismatic`` joints: ``<limit lower upper velocity>`` — positions [rad]
-  or [m], speed [rad/s] or [m/s]. URDF requires ``<limit>`` on these joints, so a missing one
-  is an error. ``lower``/``upper`` default to 0 as in the URDF spec (so a joint missing both
-  is rejected as having ``lower >= upper``). Limits may be asymmetric; ``velocity`` is a
-  symmetric bound ``|q̇| <= velocity``. A missing ``velocity`` is kept as ``None`` so that a
-  ``joint_limits.yaml`` can supply it.
+* ``revolute`` and ``prismatic`` joints: ``<limit lower upper velocity effort>`` — positions
+  [rad] or [m], speed [rad/s] or [m/s], effort [N m] or [N]. Each attribute is kept as None
+  when absent (the URDF spec's default for ``lower``/``upper`` is 0, so a joint missing both
+  has no range unless a YAML gives one). ``velocity`` is a symmetric bound ``|q̇| <= velocity``.
 * ``continuous`` joints: no position limit (``lower``/``upper`` are ignored, as in URDF);
-  ``velocity`` as above.
+  ``velocity`` and ``effort`` as above.
 * ``fixed`` joints have no state and are skipped. ``floating`` and ``planar`` joints have
   no scalar ``<limit>`` and are skipped too.
 * ``<mimic>`` joints are skipped: their position is ``multiplier * q_other + offset``, set by
@@ -17,8 +18,10 @@ What is read, per ``<joint>`` in document order:
   mimicked joint's limits instead). Each skipped joint is reported in
   :attr:`URDFModel.skipped` with the reason.
 
-``<safety_controller>`` soft limits and ``effort`` are not used for viability (``effort`` is
-kept for information). URDF has no acceleration limits: see :mod:`viability.io.moveit`.
+A xacro file (namespace ``http://www.ros.org/wiki/xacro`` or ``http://wiki.ros.org/xacro``,
+or a name ending in ``.xacro``) is expanded by :func:`~viability.io.xacro.expand_xacro` when
+the ``xacro`` extra is installed. ``<safety_controller>`` soft limits are not used. URDF has
+no acceleration limits: see :mod:`viability.io.moveit` and :mod:`viability.io.torque`.
 
 Example:
     >>> model = parse_urdf('''<robot name="r">
@@ -34,33 +37,36 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from viability.errors import DescriptionError
 
-__all__ = ["BOUNDED_TYPES", "JOINT_TYPES", "URDFJoint", "URDFModel", "parse_urdf", "read_urdf"]
+__all__ = ["BOUNDED_TYPES", "JOINT_TYPES", "XACRO_NAMESPACES", "URDFJoint", "URDFModel",
+           "is_xacro", "parse_urdf", "read_urdf"]
 
 #: Joint types that have position limits.
 BOUNDED_TYPES: tuple[str, ...] = ("revolute", "prismatic")
 #: Every joint type of the URDF spec.
 JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "continuous", "fixed", "floating",
                                 "planar")
-
-_XACRO = "{http://www.ros.org/wiki/xacro}"
+#: The two namespaces xacro files declare (ROS 1 ``www.ros.org/wiki``, ROS 2 ``wiki.ros.org``).
+XACRO_NAMESPACES: tuple[str, ...] = ("http://www.ros.org/wiki/xacro", "http://wiki.ros.org/xacro")
 
 
 @dataclass(frozen=True)
 class URDFJoint:
-    """One actuated joint's ``<limit>`` as written in the URDF.
+    """One movable joint's ``<limit>`` as written in the description (not validated).
 
     Attributes:
         name: Joint name.
         type: ``"revolute"``, ``"prismatic"`` or ``"continuous"``.
-        lower: Lower position limit [rad] or [m]; None for a continuous joint.
-        upper: Upper position limit [rad] or [m]; None for a continuous joint.
-        velocity: Symmetric speed limit [rad/s] or [m/s], or None when not given.
-        effort: Effort limit [N m] or [N], or None when not given (informative only).
+        lower: ``lower`` as written [rad] or [m]; None when absent or for a continuous joint.
+        upper: ``upper`` as written [rad] or [m]; None when absent or for a continuous joint.
+        velocity: Symmetric speed limit [rad/s] or [m/s] as written (possibly 0), or None.
+        effort: Effort limit [N m] or [N], or None when not given.
+        has_limit: Whether the joint has a ``<limit>`` element at all.
     """
 
     name: str
@@ -69,28 +75,31 @@ class URDFJoint:
     upper: float | None
     velocity: float | None
     effort: float | None = None
+    has_limit: bool = True
 
     @property
     def bounded(self) -> bool:
-        """Whether the joint has position limits (revolute or prismatic)."""
+        """Whether the joint type has position limits (revolute or prismatic)."""
         return self.type in BOUNDED_TYPES
 
 
 @dataclass(frozen=True)
 class URDFModel:
-    """The actuated joints of a URDF, in document order.
+    """The movable joints of a robot description, in document order.
 
     Attributes:
-        name: The ``<robot name>``.
+        name: The ``<robot name>`` (or the MJCF ``<mujoco model>``).
         source: File path (or ``"<string>"``) used in error messages.
         joints: Revolute, prismatic and continuous joints that are not mimic joints.
         skipped: Joint name -> reason, for every other joint (fixed, mimic, floating, planar).
+        format: ``"urdf"``, ``"xacro"`` or ``"mjcf"``.
     """
 
     name: str
     source: str
     joints: tuple[URDFJoint, ...]
     skipped: dict[str, str] = field(default_factory=dict)
+    format: str = "urdf"
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -98,7 +107,7 @@ class URDFModel:
         return tuple(j.name for j in self.joints)
 
     def joint(self, name: str) -> URDFJoint:
-        """The actuated joint called ``name``; raises :class:`DescriptionError` if absent."""
+        """The movable joint called ``name``; raises :class:`DescriptionError` if absent."""
         for j in self.joints:
             if j.name == name:
                 return j
@@ -106,7 +115,7 @@ class URDFModel:
         raise DescriptionError(f"{self.source}: no actuated joint named {name!r}{why}")
 
     def has_joint(self, name: str) -> bool:
-        """Whether the URDF declares a joint ``name`` (actuated or skipped)."""
+        """Whether the description declares a joint ``name`` (movable or skipped)."""
         return name in self.names or name in self.skipped
 
 
@@ -125,7 +134,7 @@ def _number(source: str, joint: str, limit: ET.Element, attr: str) -> float | No
 
 
 def _joint(source: str, elem: ET.Element) -> URDFJoint | str:
-    """The joint's limits, or the reason it is skipped."""
+    """The joint's limits as written, or the reason it is skipped."""
     name, jtype = elem.get("name"), elem.get("type")
     if not name:
         raise DescriptionError(f"{source}: a <joint> has no name attribute")
@@ -139,27 +148,26 @@ def _joint(source: str, elem: ET.Element) -> URDFJoint | str:
         return f"mimics {mimic.get('joint')!r}"
     limit = elem.find("limit")
     if limit is None:
-        if jtype in BOUNDED_TYPES:
-            raise DescriptionError(f"{source}: joint {name!r} ({jtype}) has no <limit> "
-                                   f"element; URDF requires one on revolute and prismatic joints")
-        return URDFJoint(name=name, type=jtype, lower=None, upper=None, velocity=None)
+        return URDFJoint(name=name, type=jtype, lower=None, upper=None, velocity=None,
+                         has_limit=False)
     vals = {a: _number(source, name, limit, a) for a in ("lower", "upper", "velocity", "effort")}
-    lower = upper = None
-    if jtype in BOUNDED_TYPES:
-        lower, upper = vals["lower"] or 0.0, vals["upper"] or 0.0
-        if not lower < upper:
-            raise DescriptionError(f"{source}: joint {name!r}: <limit> must have lower < upper "
-                                   f"(missing ones default to 0), got lower={lower!r}, "
-                                   f"upper={upper!r}")
-    return URDFJoint(name=name, type=jtype, lower=lower, upper=upper,
-                     velocity=vals["velocity"], effort=vals["effort"])
+    bounded = jtype in BOUNDED_TYPES
+    return URDFJoint(name=name, type=jtype, lower=vals["lower"] if bounded else None,
+                     upper=vals["upper"] if bounded else None, velocity=vals["velocity"],
+                     effort=vals["effort"])
 
 
-def _model(root: ET.Element, source: str) -> URDFModel:
+def is_xacro(root: ET.Element) -> bool:
+    """Whether a parsed document uses xacro elements (either xacro namespace)."""
+    prefixes = tuple("{" + ns + "}" for ns in XACRO_NAMESPACES)
+    return any(str(e.tag).startswith(prefixes) for e in root.iter())
+
+
+def _model(root: ET.Element, source: str, fmt: str = "urdf") -> URDFModel:
     if root.tag != "robot":
         raise DescriptionError(f"{source}: not a URDF: the root element is <{root.tag}>, "
                                f"expected <robot>")
-    if any(str(e.tag).startswith(_XACRO) for e in root.iter()):
+    if is_xacro(root):
         raise DescriptionError(f"{source}: this is a xacro file; expand it first "
                                f"(xacro FILE > robot.urdf)")
     joints: list[URDFJoint] = []
@@ -176,42 +184,62 @@ def _model(root: ET.Element, source: str) -> URDFModel:
         else:
             skipped[name] = item
     return URDFModel(name=root.get("name", ""), source=source, joints=tuple(joints),
-                     skipped=skipped)
+                     skipped=skipped, format=fmt)
+
+
+def _parse(text: str, source: str) -> ET.Element:
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as e:
+        raise DescriptionError(f"{source}: malformed XML: {e}") from e
 
 
 def parse_urdf(text: str, source: str = "<string>") -> URDFModel:
     """Parse URDF XML text (e.g. a ``robot_description`` parameter).
 
     Args:
-        text: The URDF document.
+        text: The URDF document (xacro must be expanded: see :func:`read_urdf`).
         source: Name used in error messages.
 
     Returns:
-        The actuated joints and the skipped ones.
+        The movable joints and the skipped ones.
 
     Raises:
-        DescriptionError: Malformed XML, a root other than ``<robot>``, or a bad ``<limit>``.
+        DescriptionError: Malformed XML, a root other than ``<robot>``, a xacro document, a
+            ``<limit>`` attribute that is not a finite number, a joint defined twice.
     """
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as e:
-        raise DescriptionError(f"{source}: malformed XML: {e}") from e
-    return _model(root, source)
+    return _model(_parse(text, source), source)
 
 
-def read_urdf(path: str | Path) -> URDFModel:
-    """Read a URDF file (see :func:`parse_urdf`; xacro must be expanded first).
+def read_urdf(path: str | Path, xacro_args: Mapping[str, str] | None = None,
+              packages: Mapping[str, str | Path] | None = None) -> URDFModel:
+    """Read a URDF file, expanding it first if it is a xacro file.
+
+    Args:
+        path: ``.urdf`` or ``.urdf.xacro`` file.
+        xacro_args: xacro arguments (``name:=value`` on xacro's command line), e.g.
+            ``{"ur_type": "ur10"}``; used only for a xacro file.
+        packages: ROS package name -> folder, for ``$(find pkg)`` a xacro file uses (packages
+            above the file, with a ``package.xml``, are found without this).
+
+    Returns:
+        The movable joints and the skipped ones (:attr:`URDFModel.format` says which).
 
     Raises:
-        DescriptionError: The file is missing or unreadable, or :func:`parse_urdf` fails.
+        DescriptionError: The file is missing or unreadable, xacro expansion fails (or the
+            ``xacro`` extra is missing), or :func:`parse_urdf` fails.
     """
     p = Path(path)
     if not p.is_file():
         raise DescriptionError(f"URDF file not found: {p}")
     try:
-        root = ET.parse(p).getroot()
-    except ET.ParseError as e:
-        raise DescriptionError(f"{p}: malformed XML: {e}") from e
-    except OSError as e:
-        raise DescriptionError(f"{p}: cannot read URDF: {e.strerror}") from e
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise DescriptionError(f"{p}: cannot read URDF: {e}") from e
+    root = _parse(text, str(p))
+    if p.name.endswith(".xacro") or is_xacro(root):
+        from viability.io.xacro import expand_xacro
+
+        root = _parse(expand_xacro(p, xacro_args, packages), str(p))
+        return _model(root, str(p), "xacro")
     return _model(root, str(p))
