@@ -121,8 +121,8 @@ def test_an_uncertified_joint_exits_1_and_prints_the_witness(
     (("--example", "ur10", "--period", "0"),
      "Error: Invalid value for '--period': period must be a finite number > 0, got 0.0"),
     (("--example", "ur10", "--default-acceleration", "-1"),
-     "Error: Invalid value for '--default-acceleration': default acceleration must be a "
-     "finite number > 0, got -1.0"),
+     "Error: Invalid value for '--default-acceleration': default_acceleration must be a "
+     "finite number > 0, got '-1'"),
 ])
 def test_usage_errors_exit_2(args: tuple[str, ...], message: str) -> None:
     code, out, err = run("-H", "3", *args)

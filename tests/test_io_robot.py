@@ -338,7 +338,7 @@ def test_per_joint_default_accelerations_first_matching_pattern_wins() -> None:
     assert dict(desc.joints[3].sources)["acceleration"] == "default wrist_*"
     assert parse_defaults("d", {"a*": 1, "b": 2.5}) == (("a*", 1.0), ("b", 2.5))
     assert parse_defaults("d", "x=1,3") == (("x", 1.0), ("*", 3.0))
-    with pytest.raises(DescriptionError, match=r"^d 'x=fast' must be a finite number > 0, got "
+    with pytest.raises(DescriptionError, match=r"^d for 'x' must be a finite number > 0, got "
                                                r"'fast'$"):
         parse_defaults("d", ["x=fast"])
 

@@ -1,10 +1,12 @@
-"""``viability robot``: certified viable constraints for every joint of a URDF.
+"""``viability robot``: certified viable constraints for every joint of a robot description.
 
-Reads ``--urdf FILE`` (or the shipped ``--example ur10``) and an optional MoveIt
-``--limits joint_limits.yaml``, builds each joint's polygon for ``--sides H`` (a velocity band
-for a continuous joint), certifies it for the sampling period (``--period``, default 8 ms,
-or ``--continuous``), and prints a per-joint table, the stacked JSON (``--json``) or writes an
-NPZ archive (``--npz FILE``); see :mod:`viability.io.export` for both schemas.
+Reads ``--urdf FILE`` (URDF, xacro or MJCF; or the shipped ``--example ur10``) and an optional
+MoveIt ``--limits joint_limits.yaml``, selects joints (``--joints``, ``--exclude``), fills
+missing limits (``--default-acceleration``, ``--default-velocity``, ``--accel-from-torque``),
+builds each joint's polygon for ``--sides H`` (a velocity band for a continuous joint),
+certifies it for the sampling period (``--period``, default 8 ms, or ``--continuous``), and
+prints a per-joint table (skipped joints with the reason), the stacked JSON (``--json``) or
+writes an NPZ archive (``--npz FILE``); see :mod:`viability.io.export` for both schemas.
 
 Exit status: 0 every joint certified, 1 some joint not certified (the table says which),
 2 bad input (one line naming the file or joint).
@@ -13,16 +15,26 @@ Exit status: 0 every joint certified, 1 some joint not certified (the table says
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import click
 
 from viability.errors import DescriptionError
-from viability.io import EXAMPLES, RobotConstraints, example_path, robot_constraints
+from viability.io import (
+    EXAMPLES,
+    RobotConstraints,
+    example_path,
+    parse_defaults,
+    robot_constraints,
+)
 from viability.io.export import save_json, save_npz
 from viability.sets import MAX_SIDES
 
 __all__ = ["format_summary", "robot"]
+
+_F = Callable[..., Any]
 
 
 def _interval(lo: float | None, hi: float | None) -> str:
@@ -63,44 +75,111 @@ def format_summary(rc: RobotConstraints, label: str | None = None) -> str:
     if any(not j.spec.bounded for j in rc.joints):
         lines.append("band: a continuous joint's viable set is its velocity band "
                      "(rows on qd only), which is its maximal viable set")
+    if d.torque is not None:
+        t = d.torque
+        lines.append(f"accelerations from torque limits ({t.samples} configurations, margin "
+                     f"{t.margin:g}; envelope growth over the second half {t.convergence:.3g}, "
+                     f"worst torque ratio on fresh samples {t.check_ratio:.3g}): "
+                     f"{t.guarantee}")
     for name, why in d.skipped.items():
         lines.append(f"skipped {name}: {why}")
     m, k = rc.A.shape
     lines.append(f"stacked A x <= b on x = (q_1..q_{rc.n}, qd_1..qd_{rc.n}): A {m} x {k}, "
                  f"{rc.A.nnz} non-zeros")
+    if rc.n == 0:
+        lines.append("no joint constrained: every movable joint was skipped (reasons above); "
+                     "the constraints have no row")
     n_ok = sum(j.certified for j in rc.joints)
     lines.append(f"{n_ok} of {rc.n} joints certified viable" +
                  ("" if rc.certified else " -- NOT all certified"))
     return "\n".join(lines)
 
 
+class _Greedy(click.Option):
+    """A ``multiple`` option that also takes the words after it: ``--joints a 'b*' --json``."""
+
+    def add_to_parser(self, parser: Any, ctx: click.Context) -> None:
+        super().add_to_parser(parser, ctx)
+        opt = getattr(parser, "_long_opt", {}).get(self.opts[0])
+        if opt is None:  # pragma: no cover - a click without the private parser table
+            return
+        previous = opt.process
+
+        def process(value: Any, state: Any) -> None:
+            previous(value, state)
+            while state.rargs and not state.rargs[0].startswith("-"):
+                previous(state.rargs.pop(0), state)
+
+        opt.process = process
+
+
+def _pairs(option: str, items: tuple[str, ...]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        if not sep or not key:
+            raise click.BadParameter(f"expected NAME=VALUE, got {item!r}", param_hint=option)
+        out[key] = val
+    return out
+
+
+def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
+    return click.option(*names, cls=_Greedy, multiple=True, **kw)
+
+
 @click.command()
-@click.option("--urdf", "urdf", type=str, default=None, metavar="FILE",
-              help="URDF file (xacro must be expanded first).")
+@click.option("--urdf", "--mjcf", "urdf", type=str, default=None, metavar="FILE",
+              help="URDF, xacro (.urdf.xacro, needs the xacro extra) or MJCF (.xml, needs the "
+                   "mjcf extra) file.")
 @click.option("--example", type=click.Choice(sorted(EXAMPLES)), default=None,
               help="Use a shipped example robot (its URDF and joint_limits.yaml) instead.")
 @click.option("--limits", "limits", type=str, default=None, metavar="YAML",
-              help="MoveIt joint_limits.yaml: accelerations and overrides.")
+              help="MoveIt joint_limits.yaml: accelerations and overrides (!degrees allowed).")
 @click.option("--sides", "-H", type=click.IntRange(2, MAX_SIDES), required=True,
               help="Edges per bound h of each joint's polygon (h = 2 is Eq. 8).")
 @click.option("--period", type=float, default=0.008, show_default=True,
               help="Sampling period T [s] to certify for.")
 @click.option("--continuous", is_flag=True,
               help="Certify in continuous time (Nagumo) instead of for a period.")
-@click.option("--default-acceleration", type=float, default=None, metavar="A",
-              help="Use +-A [rad/s^2] for joints without an acceleration limit.")
+@_greedy("--default-acceleration", metavar="[PATTERN=]A",
+         help="+-A [rad/s^2] for joints without an acceleration limit; several "
+              "PATTERN=A (name or glob), the first match wins: 'panda_finger*=1' '*=10'.")
+@_greedy("--default-velocity", metavar="[PATTERN=]V",
+         help="+-V [rad/s] for joints without a velocity limit > 0 (MJCF has none).")
+@click.option("--accel-from-torque", is_flag=True,
+              help="Derive accelerations from effort limits and inertias (pinocchio, the torque "
+                   "extra): every acceleration of the box realisable (sampled over q).")
+@click.option("--torque-samples", type=click.IntRange(2), default=16384, show_default=True,
+              help="Configurations sampled for --accel-from-torque.")
+@click.option("--torque-margin", type=click.FloatRange(0), default=0.1, show_default=True,
+              help="Relative margin on the sampled torque envelopes.")
+@_greedy("--joints", metavar="PATTERN", help="Constrain only these joints (names or globs).")
+@_greedy("--exclude", metavar="PATTERN", help="Do not constrain these joints (names or globs).")
+@click.option("--strict", is_flag=True,
+              help="Make a joint that would be skipped for a missing limit an error.")
+@click.option("--order", type=click.Choice(["urdf", "pinocchio"]), default="urdf",
+              show_default=True, help="Joint order of the rows: the file's, or pinocchio's "
+              "model order (needs the torque extra).")
+@click.option("--xacro-arg", "xacro_args", multiple=True, metavar="NAME=VALUE",
+              help="A xacro argument (name:=value), e.g. --xacro-arg ur_type=ur10.")
+@click.option("--package", "packages", multiple=True, metavar="NAME=DIR",
+              help="Folder of a ROS package a xacro file finds with $(find NAME).")
 @click.option("--json", "as_json", is_flag=True, help="Print the stacked constraints as JSON.")
 @click.option("--npz", "npz", type=str, default=None, metavar="FILE",
               help="Write the stacked constraints to an NPZ archive.")
 @click.pass_context
 def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str | None,
-          sides: int, period: float, continuous: bool, default_acceleration: float | None,
+          sides: int, period: float, continuous: bool, default_acceleration: tuple[str, ...],
+          default_velocity: tuple[str, ...], accel_from_torque: bool, torque_samples: int,
+          torque_margin: float, joints: tuple[str, ...], exclude: tuple[str, ...],
+          strict: bool, order: str, xacro_args: tuple[str, ...], packages: tuple[str, ...],
           as_json: bool, npz: str | None) -> None:
-    """Certified viable constraints A x <= b for every joint of a URDF.
+    """Certified viable constraints A x <= b for every joint of a URDF, xacro or MJCF.
 
-    x = (q_1..q_n, qd_1..qd_n), joints in URDF order; a continuous joint gets rows on its qd
-    only (its viable set is the velocity band). Exit status: 0 every joint certified, 1 some
-    joint not certified, 2 bad input.
+    x = (q_1..q_n, qd_1..qd_n), joints in file order (or --order pinocchio); a continuous
+    joint gets rows on its qd only (its viable set is the velocity band). Joints that cannot
+    be constrained (passive, no range, zero velocity) are skipped with the reason. Exit
+    status: 0 every joint certified, 1 some joint not certified, 2 bad input.
     """
     if (urdf is None) == (example is None):
         raise click.UsageError("give exactly one of --urdf FILE or --example NAME")
@@ -109,10 +188,6 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
     if not continuous and not (math.isfinite(period) and period > 0):
         raise click.BadParameter(f"period must be a finite number > 0, got {period!r}",
                                  param_hint="'--period'")
-    if default_acceleration is not None and not (math.isfinite(default_acceleration)
-                                                 and default_acceleration > 0):
-        raise click.BadParameter(f"default acceleration must be a finite number > 0, got "
-                                 f"{default_acceleration!r}", param_hint="'--default-acceleration'")
     label = None
     if example is not None:
         urdf = str(example_path(example))
@@ -126,8 +201,19 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
     if urdf in EXAMPLES and not Path(urdf).exists():
         raise DescriptionError(f"URDF file not found: {urdf} (for the shipped example, use "
                                f"--example {urdf})")
-    rc = robot_constraints(urdf, limits, sides=sides, period=None if continuous else period,
-                           default_acceleration=default_acceleration)
+    rc = robot_constraints(
+        urdf, limits, sides=sides, period=None if continuous else period,
+        default_acceleration=_defaults("--default-acceleration", default_acceleration),
+        default_velocity=_defaults("--default-velocity", default_velocity),
+        joints=list(joints) or None, exclude=list(exclude) or None, strict=strict,
+        accel_from_torque=accel_from_torque, xacro_args=_pairs("'--xacro-arg'", xacro_args),
+        packages=_pairs("'--package'", packages),
+        torque_options={"samples": torque_samples, "margin": torque_margin})
+    if order == "pinocchio":
+        from viability.io.pinocchio import build_model, pinocchio_order
+
+        assert rc.description.model is not None
+        rc = rc.reorder(pinocchio_order(rc.names, build_model(rc.description.model)))
     if as_json:
         click.echo(save_json(rc))
     else:
@@ -140,3 +226,10 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
         if npz is not None:
             click.echo(f"wrote {npz}")
     ctx.exit(0 if rc.certified else 1)
+
+
+def _defaults(option: str, items: tuple[str, ...]) -> tuple[tuple[str, float], ...] | None:
+    try:
+        return parse_defaults(option.lstrip("-").replace("-", "_"), list(items)) or None
+    except DescriptionError as e:
+        raise click.BadParameter(str(e), param_hint=f"'{option}'") from e

@@ -9,7 +9,10 @@ decides for every movable joint one of three things:
 * **skipped, with the reason** (kept in :attr:`RobotDescription.skipped`, printed by the
   CLI, written in the JSON's ``skipped``): a joint that cannot be constrained from what the
   files say — a passive joint (no ``<limit>``, or an MJCF joint no actuator drives), a
-  revolute or prismatic joint without a range, ``velocity="0"`` or none;
+  revolute or prismatic joint without a range, ``velocity="0"`` or none. A robot is never
+  refused for such joints: if all its movable joints are skipped, the description has no
+  joint (and the constraints no row), the reasons say why; only a file with no movable
+  joint at all is an error;
 * **a problem**: a joint that lacks an *acceleration* limit (no description format carries
   one), a joint named exactly in ``joints=`` that would be skipped, any skip when
   ``strict=True``, or a bad value. All problems are reported together, in one
@@ -173,9 +176,10 @@ def _number(what: str, raw: Any) -> float:
 def _pair(what: str, item: tuple[str, float] | str) -> tuple[str, float]:
     if isinstance(item, str):
         pattern, sep, raw = item.rpartition("=")
-        return (pattern.strip() if sep else "*"), _number(f"{what} {item!r}", raw.strip())
+        label = f"{what} for {pattern.strip()!r}" if sep else what
+        return (pattern.strip() if sep else "*"), _number(label, raw.strip())
     name, val = item
-    return str(name), _number(f"{what} {name!r}", val)
+    return str(name), _number(f"{what} for {name!r}", val)
 
 
 def parse_defaults(what: str, value: Defaults) -> tuple[tuple[str, float], ...]:
@@ -452,7 +456,7 @@ def describe_robot(urdf: str | Path | URDFModel,
                                    torque_options, problem)
     if problems:
         raise JointProblems(_problem_message(src, yaml_src, kinds), problems)
-    if not kin:
+    if not model.joints:
         why = "; ".join(f"{n}: {r}" for n, r in skipped.items()) or "it declares no joint"
         raise DescriptionError(f"{src}: no revolute, prismatic or continuous joint to "
                                f"constrain ({why})")

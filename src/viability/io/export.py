@@ -181,7 +181,8 @@ class ExportedConstraints:
         if not isinstance(data, dict) or "A" not in data or "b" not in data:
             raise DescriptionError("constraints document must be an object with 'A' and 'b'")
         joints = tuple(dict(j) for j in data.get("joints", ()))
-        A = np.array(data["A"], dtype=float).reshape(len(data["b"]), -1)
+        cols = 2 * len(data.get("names") or joints)
+        A = np.array(data["A"], dtype=float).reshape(len(data["b"]), -1 if data["b"] else cols)
         b = np.array(data["b"], dtype=float)
         names = tuple(data.get("names") or (j.get("name", f"joint{i + 1}")
                                             for i, j in enumerate(joints)))

@@ -193,6 +193,8 @@ class RobotConstraints:
         """``max(A x - b)`` per stacked state; ``x`` shape (..., 2 n), result (...,)."""
         x = np.asarray(x, dtype=float)
         vals = (self.A @ x.reshape(-1, 2 * self.n).T).T - self.b
+        if vals.shape[-1] == 0:  # no row: every state satisfies them
+            return np.full(x.shape[:-1], -np.inf)
         return np.asarray(np.max(vals, axis=-1), dtype=float).reshape(x.shape[:-1])
 
     def contains(self, x: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
@@ -237,7 +239,8 @@ class RobotConstraints:
                 "sides": self.sides, "period": self.period, "certified": self.certified,
                 "A": self.dense().tolist(), "b": self.b.tolist(),
                 "rows": [[r.start, r.stop] for r in self.rows],
-                "joints": [j.to_dict() for j in self.joints], "skipped": dict(d.skipped)}
+                "joints": [j.to_dict() for j in self.joints], "skipped": dict(d.skipped),
+                **({} if d.torque is None else {"torque": d.torque.to_dict()})}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -274,6 +277,11 @@ def build_constraints(description: RobotDescription, sides: int = 4,
 
 def _stacked(joints: tuple[JointConstraints, ...], sides: int, period: float | None,
              description: RobotDescription) -> RobotConstraints:
+    if not joints:  # every movable joint skipped: no row, the reasons are in the description
+        b = np.zeros(0)
+        b.setflags(write=False)
+        return RobotConstraints(A=sp.csr_matrix((0, 0)), b=b, rows=(), joints=(), sides=sides,
+                                period=period, description=description)
     st = stack([j.viable_set for j in joints], [j.name for j in joints])
     A = st.A  # a fresh matrix of our own: drop the zeros the per-joint rows hold
     A.eliminate_zeros()

@@ -93,6 +93,7 @@ class URDFModel:
         joints: Revolute, prismatic and continuous joints that are not mimic joints.
         skipped: Joint name -> reason, for every other joint (fixed, mimic, floating, planar).
         format: ``"urdf"``, ``"xacro"`` or ``"mjcf"``.
+        text: The URDF document (xacro expanded), for pinocchio; None for MJCF.
     """
 
     name: str
@@ -100,6 +101,7 @@ class URDFModel:
     joints: tuple[URDFJoint, ...]
     skipped: dict[str, str] = field(default_factory=dict)
     format: str = "urdf"
+    text: str | None = field(default=None, repr=False, compare=False)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -163,7 +165,7 @@ def is_xacro(root: ET.Element) -> bool:
     return any(str(e.tag).startswith(prefixes) for e in root.iter())
 
 
-def _model(root: ET.Element, source: str, fmt: str = "urdf") -> URDFModel:
+def _model(root: ET.Element, source: str, text: str, fmt: str = "urdf") -> URDFModel:
     if root.tag != "robot":
         raise DescriptionError(f"{source}: not a URDF: the root element is <{root.tag}>, "
                                f"expected <robot>")
@@ -184,7 +186,7 @@ def _model(root: ET.Element, source: str, fmt: str = "urdf") -> URDFModel:
         else:
             skipped[name] = item
     return URDFModel(name=root.get("name", ""), source=source, joints=tuple(joints),
-                     skipped=skipped, format=fmt)
+                     skipped=skipped, format=fmt, text=text)
 
 
 def _parse(text: str, source: str) -> ET.Element:
@@ -208,7 +210,7 @@ def parse_urdf(text: str, source: str = "<string>") -> URDFModel:
         DescriptionError: Malformed XML, a root other than ``<robot>``, a xacro document, a
             ``<limit>`` attribute that is not a finite number, a joint defined twice.
     """
-    return _model(_parse(text, source), source)
+    return _model(_parse(text, source), source, text)
 
 
 def read_urdf(path: str | Path, xacro_args: Mapping[str, str] | None = None,
@@ -240,6 +242,6 @@ def read_urdf(path: str | Path, xacro_args: Mapping[str, str] | None = None,
     if p.name.endswith(".xacro") or is_xacro(root):
         from viability.io.xacro import expand_xacro
 
-        root = _parse(expand_xacro(p, xacro_args, packages), str(p))
-        return _model(root, str(p), "xacro")
-    return _model(root, str(p))
+        text = expand_xacro(p, xacro_args, packages)
+        return _model(_parse(text, str(p)), str(p), text, "xacro")
+    return _model(root, str(p), text)

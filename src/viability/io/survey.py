@@ -1,0 +1,146 @@
+"""Run one ``viability robot`` command line over many robot descriptions and tabulate it.
+
+``python -m viability.io.survey`` runs :data:`COMMAND` (the same command line for every
+file) on every URDF of the installed ``example-robot-data`` package (the ``robots`` extra)
+and prints a markdown table: robot, joints constrained, joints skipped and why, certified,
+and what happened (exit status, or the error line). Every run goes through the real CLI
+(:func:`viability.cli.main.cli`) in this process; an exception other than the CLI's own exit
+is counted as a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+__all__ = ["COMMAND", "SurveyRow", "example_robot_urdfs", "format_table", "main", "survey"]
+
+#: The command line run on every file (``{urdf}`` is replaced by the file).
+COMMAND: tuple[str, ...] = ("robot", "--urdf", "{urdf}", "--sides", "4", "--period", "0.008",
+                            "--default-acceleration", "10", "--json")
+
+
+@dataclass(frozen=True)
+class SurveyRow:
+    """What one command did on one file.
+
+    Attributes:
+        path: The description file.
+        exit_code: The CLI's exit status (0 certified, 1 not all certified, 2 bad input).
+        constrained: Joints that got rows.
+        skipped: Reason -> count, for joints skipped other than fixed joints.
+        fixed: Fixed, floating and planar joints skipped.
+        certified: Whether every constrained joint was certified.
+        error: The error line (exit 2), or the traceback's last line.
+        traceback: Whether an exception escaped the CLI.
+    """
+
+    path: str
+    exit_code: int
+    constrained: int
+    skipped: dict[str, int]
+    fixed: int
+    certified: bool
+    error: str
+    traceback: bool
+
+    @property
+    def robot(self) -> str:
+        """File name without ``.urdf``."""
+        return Path(self.path).name.removesuffix(".urdf")
+
+
+def example_robot_urdfs() -> list[Path]:
+    """Every ``.urdf`` file of the installed ``example-robot-data`` package, sorted by name.
+
+    Raises:
+        ModuleNotFoundError: ``example-robot-data`` is not installed (``viability[robots]``).
+    """
+    try:
+        files = metadata.files("example-robot-data") or []
+    except metadata.PackageNotFoundError as e:
+        raise ModuleNotFoundError("the survey needs example-robot-data: pip install "
+                                  "'viability[robots]'") from e
+    paths = [Path(str(f.locate())) for f in files if str(f).endswith(".urdf")]
+    return sorted(paths, key=lambda p: (p.name, str(p)))
+
+
+_FIX = {'velocity="0"': "--default-velocity V (or max_velocity in --limits)",
+        "no velocity": "--default-velocity V (or max_velocity in --limits)",
+        "no <limit> (passive)": "--default-velocity V, if it is actuated",
+        "no range": "min_position/max_position in --limits"}
+
+
+def _kind(reason: str) -> str:
+    for key, label in (("mimics", "mimic"), ('velocity="0"', 'velocity="0"'),
+                       ("no <limit> element", "no <limit> (passive)"),
+                       ("without <limit>", "no <limit> (passive)"),
+                       ("no position range", "no range"), ("no velocity limit", "no velocity")):
+        if key in reason:
+            return label
+    return reason
+
+
+def run_one(path: Path, command: Sequence[str] = COMMAND) -> SurveyRow:
+    """Run ``command`` on ``path`` through the CLI and summarise the outcome."""
+    from click.testing import CliRunner
+
+    from viability.cli.main import cli
+
+    args = [a.replace("{urdf}", str(path)) for a in command]
+    res = CliRunner().invoke(cli, args)
+    tb = res.exception is not None and not isinstance(res.exception, SystemExit)
+    doc = {}
+    if res.exit_code in (0, 1) and "--json" in args:
+        doc = json.loads(res.stdout)
+    skipped = doc.get("skipped", {})
+    structural = ("fixed joint", "floating joint", "planar joint")
+    kinds = Counter(_kind(r) for r in skipped.values() if r not in structural)
+    error = (res.stderr.strip().splitlines() or [""])[-1] if res.exit_code == 2 else ""
+    if tb:
+        error = f"{type(res.exception).__name__}: {res.exception}"
+    return SurveyRow(path=str(path), exit_code=int(res.exit_code), constrained=int(doc.get(
+        "n", 0)), skipped=dict(kinds), fixed=sum(r in structural for r in skipped.values()),
+        certified=bool(doc.get("certified", False)), error=error, traceback=tb)
+
+
+def survey(paths: Sequence[Path], command: Sequence[str] = COMMAND) -> list[SurveyRow]:
+    """:func:`run_one` on every path."""
+    return [run_one(p, command) for p in paths]
+
+
+def format_table(rows: Sequence[SurveyRow]) -> str:
+    """A markdown table of the rows and a closing tally line."""
+    out = ["| robot | constrained | skipped (not fixed) | certified | outcome | flags needed "
+           "| to constrain the skipped joints too |", "|---|---:|---|---|---|---|---|"]
+    for r in rows:
+        skipped = ", ".join(f"{k} x{v}" for k, v in sorted(r.skipped.items())) or "-"
+        outcome = ("ok" if r.exit_code == 0 else "NOT certified" if r.exit_code == 1 else
+                   r.error.removeprefix("Error: ").replace(r.path, Path(r.path).name))
+        fixes = sorted({_FIX[k] for k in r.skipped if k in _FIX})
+        out.append(f"| {r.robot} | {r.constrained} | {skipped} | "
+                   f"{'yes' if r.certified else 'no'} | {outcome} | "
+                   f"{'none' if r.exit_code == 0 else '-'} | {'; '.join(fixes) or '-'} |")
+    movable = [r for r in rows if r.constrained or "no revolute" not in r.error]
+    ok = sum(r.certified for r in rows)
+    out.append(f"\n{ok} of {len(movable)} files with a movable joint certified; "
+               f"{len(rows) - len(movable)} without one refused; "
+               f"{sum(r.traceback for r in rows)} tracebacks; {len(rows)} files")
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the table for every example-robot-data URDF (or the files given)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    paths = [Path(a) for a in args] or example_robot_urdfs()
+    print(format_table(survey(paths)))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
