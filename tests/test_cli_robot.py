@@ -183,3 +183,67 @@ def test_joint_without_acceleration_limit_is_named_and_a_default_fixes_it() -> N
 def test_unwritable_npz_target_is_one_line_exit_2(tmp_path: Path) -> None:
     code, _, err = run("--example", "ur10", "-H", "3", "--npz", str(tmp_path / "no" / "x.npz"))
     assert code == 2 and err.startswith(f"Error: cannot write {tmp_path / 'no' / 'x.npz'}: ")
+
+
+QUIRKY = ('<robot name="q">' + ARM.format(n="arm", v="2") + ARM.format(n="still", v="0")
+          + '<joint name="caster" type="continuous"><parent link="a"/><child link="b"/></joint>'
+          + ARM.format(n="finger_a", v="1") + ARM.format(n="finger_b", v="1") + "</robot>")
+
+
+def test_greedy_per_joint_defaults_first_match_wins(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, out, err = run("--urdf", u, "-H", "3", "--default-acceleration", "finger*=1", "*=10",
+                         "--json")
+    assert (code, err) == (0, "")
+    doc = json.loads(out)
+    assert [(j["name"], j["limits"]["a_max"]) for j in doc["joints"]] == [
+        ("arm", 10.0), ("finger_a", 1.0), ("finger_b", 1.0)]
+    assert doc["skipped"] == {
+        "still": 'has velocity="0": it may not move; give max_velocity in a joint_limits.yaml '
+                 "or --default-velocity",
+        "caster": "has no <limit> element, so no velocity limit (a passive joint?); give "
+                  "max_velocity in a joint_limits.yaml or --default-velocity"}
+
+
+def test_joints_exclude_and_default_velocity_from_the_command_line(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--joints",
+                       "finger*", "caster", "--exclude", "finger_b", "--default-velocity", "3",
+                       "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["names"] == ["caster", "finger_a"]
+    assert doc["joints"][0]["set"] == "velocity_band"
+    assert doc["joints"][0]["sources"] == {"velocity": "default", "acceleration": "default"}
+    assert doc["skipped"]["finger_b"] == "excluded (exclude=)"
+    assert doc["skipped"]["arm"] == "not selected (joints=)"
+
+
+def test_strict_lists_every_skipped_joint_in_one_error(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, _, err = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--strict")
+    assert code == 2
+    assert err == (f"Error: {u}: joint 'still' has velocity=\"0\": it may not move; give "
+                   "max_velocity in a joint_limits.yaml or --default-velocity\n"
+                   f"{u}: joint 'caster' has no <limit> element, so no velocity limit (a "
+                   "passive joint?); give max_velocity in a joint_limits.yaml or "
+                   "--default-velocity\n")
+
+
+def test_a_joints_pattern_matching_nothing_is_named_with_the_joints(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, _, err = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--joints", "hand*")
+    assert (code, err) == (2, f"Error: {u}: joints= 'hand*' match no joint; the joints are "
+                              "arm, still, caster, finger_a, finger_b\n")
+
+
+def test_a_robot_whose_movable_joints_are_all_skipped_gives_no_row_and_says_why(
+        tmp_path: Path) -> None:
+    u = write(tmp_path, "s.urdf", '<robot name="s">' + ARM.format(n="still", v="0")
+              + "</robot>")
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--json")
+    doc = json.loads(out)
+    assert (code, doc["n"], doc["A"], doc["certified"]) == (0, 0, [], True)
+    assert list(doc["skipped"]) == ["still"]
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5")
+    assert "no joint constrained: every movable joint was skipped (reasons above)" in out

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["COMMAND", "SurveyRow", "example_robot_urdfs", "format_table", "main", "survey"]
+__all__ = ["COMMAND", "SurveyRow", "example_robot_urdfs", "example_robots", "format_table",
+           "main", "survey"]
 
 #: The command line run on every file (``{urdf}`` is replaced by the file).
 COMMAND: tuple[str, ...] = ("robot", "--urdf", "{urdf}", "--sides", "4", "--period", "0.008",
@@ -74,6 +75,14 @@ _FIX = {'velocity="0"': "--default-velocity V (or max_velocity in --limits)",
         "no velocity": "--default-velocity V (or max_velocity in --limits)",
         "no <limit> (passive)": "--default-velocity V, if it is actuated",
         "no range": "min_position/max_position in --limits"}
+
+
+def example_robots() -> dict[str, Path]:
+    """File name -> path of every ``example-robot-data`` URDF; empty if it is not installed."""
+    try:
+        return {p.name: p for p in example_robot_urdfs()}
+    except ModuleNotFoundError:
+        return {}
 
 
 def _kind(reason: str) -> str:

@@ -28,10 +28,15 @@ configuration of the joint box and every velocity within its limits:
   the samples to all of them) and :attr:`TorqueBound.check_ratio` (the worst
   :math:`(\sum_j |M_{ij}| a_j + |b_i|) / \tau_i` over ``check`` fresh random configurations,
   ≤ 1 means no violation was found).
-* Choice of the box: with ``r_i = τ_i - b̄_i - Σ_{j fixed} M̄_ij a_j`` (accelerations given by
-  the YAML are kept), each free joint's *solo* acceleration is ``r_j / M̄_jj``; all are
-  scaled by one factor ``t = min_i r_i / Σ_j M̄_ij solo_j`` (``t <= 1``), the largest uniform
-  fraction for which ``M̄ a <= τ - b̄`` holds.
+* Choice of the box: any ``a`` with ``M̄ a <= r``, ``r_i = τ_i - b̄_i - Σ_{j fixed} M̄_ij a_j``
+  (accelerations given by the YAML are kept), satisfies the condition at the samples. Of
+  those we take the proportionally fair one, ``argmax Σ_j log a_j`` (a convex problem in
+  ``log a``, solved by SLSQP; Pareto-optimal and independent of each joint's units), started
+  from, and never worse than, the uniform fraction ``t · r_j / M̄_jj`` with
+  ``t = min_i r_i / Σ_j M̄_ij r_j / M̄_jj``.
+* Not modelled: motor rotor inertia reflected through the gears (armature), friction and
+  actuator dynamics — a URDF has none of them, so distal joints with tiny link inertia get
+  very large bounds; cap them with a YAML ``max_acceleration`` (kept as given).
 
 Joints that are not constrained (unselected, skipped, mimic) are locked at pinocchio's
 neutral configuration, and the root link is fixed (a floating base is not modelled).
@@ -162,8 +167,31 @@ def _choose(M_bar: NDArray[np.float64], b_bar: NDArray[np.float64], tau: NDArray
                                f"limits, or give these accelerations in a joint_limits.yaml")
     solo = np.where(free, r / np.diag(M_bar), 0.0)
     t = float(np.min(r / (M_bar @ solo))) if np.any(free) else 1.0
-    out: NDArray[np.float64] = np.where(free, t * solo, fixed).astype(float)
+    uniform = np.where(free, t * solo, 0.0)
+    a = _fair(M_bar[:, free], r, uniform[free]) if np.any(free) else uniform[free]
+    out: NDArray[np.float64] = fixed.copy()
+    out[free] = a
     return out
+
+
+def _fair(M: NDArray[np.float64], r: NDArray[np.float64],
+          start: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``argmax Σ log a_j`` subject to ``M a <= r``, from the feasible ``start``.
+
+    The log objective is convex in ``x = log a`` and so is ``M exp(x) <= r``; the result is
+    scaled back onto the feasible side if the solver overshoots by rounding, and ``start``
+    is kept if it does not improve on it.
+    """
+    from scipy.optimize import minimize
+
+    res = minimize(lambda x: -float(np.sum(x)), np.log(start), jac=lambda x: -np.ones_like(x),
+                   method="SLSQP", options={"ftol": 1e-12, "maxiter": 500},
+                   constraints=[{"type": "ineq", "fun": lambda x: r - M @ np.exp(x),
+                                 "jac": lambda x: -M * np.exp(x)[None, :]}])
+    a = np.exp(np.asarray(res.x, dtype=float))
+    a *= min(1.0, float(np.min(r / (M @ a))))
+    better = bool(np.sum(np.log(a)) > np.sum(np.log(start)))
+    return a if better else start
 
 
 def torque_accelerations(model: URDFModel, names: Sequence[str],

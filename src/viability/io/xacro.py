@@ -74,6 +74,7 @@ def expand_xacro(path: str | Path, args: Mapping[str, str] | None = None,
     """
     p = Path(path)
     xd = _xacrodoc(p)
+    xd.packages.reset()  # xacrodoc caches package folders process-wide: start clean each time
     if packages:
         for name, folder in packages.items():
             if not Path(folder).is_dir():
