@@ -196,7 +196,7 @@ def test_missing_optional_dependency_is_a_clear_import_error(
     with pytest.raises(ImportError) as e:
         helper(UR10, np.zeros(12))  # type: ignore[operator]
     assert str(e.value) == (f"{helper.__name__} needs the optional package {bad!r}: "  # type: ignore[attr-defined]
-                            f"pip install {bad}")
+                            f"pip install {bad} (or pip install 'viability[qp]')")
 
 
 def test_shape_errors_name_what_was_expected() -> None:

@@ -116,3 +116,14 @@ def test_cli_order_pinocchio_lists_joints_in_the_models_order() -> None:
     rc, model = _robot("talos_full_v2.urdf")
     assert doc["names"] == list(pinocchio_order(rc.names, model))
     assert [j["name"] for j in doc["joints"]] == doc["names"]
+
+
+def test_without_pinocchio_the_error_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    rc, _ = _robot("panda.urdf")
+    monkeypatch.setitem(sys.modules, "pinocchio", None)
+    with pytest.raises(DescriptionError) as e:
+        build_model(rc.description.model)
+    assert str(e.value) == (f"{URDFS['panda.urdf']}: a pinocchio model needs pinocchio: pip "
+                            "install 'viability[torque]'")

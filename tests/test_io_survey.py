@@ -2,6 +2,7 @@
 
 import pytest
 
+from viability.cli.robot import invoke
 from viability.io.survey import COMMAND, example_robot_urdfs, format_table, run_one, survey
 
 try:
@@ -14,7 +15,7 @@ NO_MOVABLE_JOINT = {"iris_simple", "quadrotor_base", "ur3"}
 
 @pytest.fixture(scope="module")
 def rows():
-    return {r.robot if r.robot != "anymal" else r.path: r for r in survey(URDFS)}
+    return {r.robot if r.robot != "anymal" else r.path: r for r in survey(URDFS, invoke)}
 
 
 def test_the_command_line_is_the_issues() -> None:
@@ -58,5 +59,5 @@ def test_the_table_has_one_row_per_file_and_the_tally(rows) -> None:
 
 
 def test_run_one_reports_a_usage_error_as_its_line() -> None:
-    row = run_one(URDFS[0], ("robot", "--urdf", "{urdf}", "--sides", "1"))
+    row = run_one(URDFS[0], invoke, ("robot", "--urdf", "{urdf}", "--sides", "1"))
     assert row.exit_code == 2 and row.error.startswith("Error: Invalid value for '--sides'")

@@ -15,7 +15,8 @@ Exit status: 0 every joint certified, 1 some joint not certified (the table says
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +33,7 @@ from viability.io import (
 from viability.io.export import save_json, save_npz
 from viability.sets import MAX_SIDES
 
-__all__ = ["format_summary", "robot"]
+__all__ = ["format_summary", "invoke", "robot", "survey_main"]
 
 _F = Callable[..., Any]
 
@@ -233,3 +234,35 @@ def _defaults(option: str, items: tuple[str, ...]) -> tuple[tuple[str, float], .
         return parse_defaults(option.lstrip("-").replace("-", "_"), list(items)) or None
     except DescriptionError as e:
         raise click.BadParameter(str(e), param_hint=f"'{option}'") from e
+
+
+def invoke(args: Sequence[str]) -> tuple[int, str, str, BaseException | None]:
+    """Run ``viability ARGS`` in this process: exit status, stdout, stderr, escaped exception.
+
+    The runner of :func:`viability.io.survey.survey`.
+    """
+    from click.testing import CliRunner
+
+    from viability.cli.main import cli
+
+    res = CliRunner().invoke(cli, list(args))
+    exc = res.exception if not isinstance(res.exception, SystemExit | None) else None
+    return int(res.exit_code), res.stdout, res.stderr, exc
+
+
+def survey_main(argv: Sequence[str] | None = None) -> int:
+    """Print the survey table for every example-robot-data URDF (or the files given).
+
+    ``python -m viability.cli.robot [FILE...]``: runs
+    :data:`viability.io.survey.COMMAND` on each file.
+    """
+    from viability.io.survey import example_robot_urdfs, format_table, survey
+
+    args = list(sys.argv[1:] if argv is None else argv)
+    paths = [Path(a) for a in args] or example_robot_urdfs()
+    click.echo(format_table(survey(paths, invoke)))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(survey_main())

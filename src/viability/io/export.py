@@ -12,12 +12,20 @@ For a robot also: ``schema``, ``state_order`` (``"q_1..q_n, qd_1..qd_n"``), ``n`
 ``sides``, ``period`` (s, or null for continuous time), ``certified`` (all joints),
 ``rows`` (n ``[start, stop)`` pairs into A), ``skipped`` (URDF joint -> reason), and
 ``joints``: in stacked order, objects with ``name``, ``type`` (revolute / prismatic /
-continuous), ``limits`` (``q_min``…``a_max``, null where the joint has none), ``A`` (the
+continuous), ``limits`` (``q_min``…``a_max``, null where the joint has none, and ``effort``
+[N m] or null), ``A`` (the
 joint's own rows on its ``(q, q̇)``, m_i × 2), ``b``, ``set`` (``polygon`` or
 ``velocity_band``), ``vertices``, ``area``, ``area_ratio``, ``quarter_area_ratio``,
 ``certified``, ``certificate`` (``viable``, ``worst_margin`` [rad/s²], ``vertices_checked``,
-``witness``, ``mode``, ``period``, ``margins``…) and ``sources``. Non-finite numbers are
-written as null.
+``witness``, ``mode``, ``period``, ``margins``…) and ``sources`` (quantity -> file,
+``default``, ``default PATTERN`` or ``torque``). With accelerations from torque limits, also
+``torque`` (``a_max``, ``effort``, ``b_bar``, ``M_bar_diag``, ``samples``, ``margin``,
+``convergence``, ``check_ratio``, ``guarantee``). ``skipped`` holds every joint without rows
+and why (fixed, mimic, passive, no range, ``velocity="0"``, excluded…); a robot whose movable
+joints are all skipped has ``n`` = 0 and no row. Non-finite numbers are written as null.
+:meth:`ExportedConstraints.select` / :meth:`~ExportedConstraints.reorder` pick joints by
+name, as :class:`~viability.io.RobotConstraints` does; :mod:`viability.io.pinocchio` maps
+either onto a pinocchio model's ``q`` / ``v``.
 
 **NPZ schema** (:func:`save_npz`, loads with ``allow_pickle=False``): ``A`` float64 (m, k)
 dense, ``b`` float64 (m,), ``names`` str (n,), ``rows`` int64 (n, 2), ``types`` str (n,),
@@ -352,7 +360,7 @@ def _optional(module: str, helper: str) -> Any:
         return importlib.import_module(module)
     except ImportError as e:
         raise ImportError(f"{helper} needs the optional package {module!r}: "
-                          f"pip install {module}") from e
+                          f"pip install {module} (or pip install 'viability[qp]')") from e
 
 
 def to_qpsolvers(constraints: Constraints, M: ArrayLike | None = None,

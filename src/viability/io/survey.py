@@ -1,29 +1,31 @@
 """Run one ``viability robot`` command line over many robot descriptions and tabulate it.
 
-``python -m viability.io.survey`` runs :data:`COMMAND` (the same command line for every
-file) on every URDF of the installed ``example-robot-data`` package (the ``robots`` extra)
-and prints a markdown table: robot, joints constrained, joints skipped and why, certified,
-and what happened (exit status, or the error line). Every run goes through the real CLI
-(:func:`viability.cli.main.cli`) in this process; an exception other than the CLI's own exit
-is counted as a traceback.
+:func:`survey` runs :data:`COMMAND` (the same command line for every file) on every URDF of
+the installed ``example-robot-data`` package (the ``robots`` extra) through a *runner* — the
+real CLI, :func:`viability.cli.robot.invoke`, which this layer does not import — and
+:func:`format_table` prints a markdown table: robot, joints constrained, joints skipped and
+why, certified, what happened (exit status, or the error line). An exception other than the
+CLI's own exit is counted as a traceback. ``python -m viability.cli.robot`` prints the table.
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["COMMAND", "SurveyRow", "example_robot_urdfs", "example_robots", "format_table",
-           "main", "survey"]
+__all__ = ["COMMAND", "Runner", "SurveyRow", "example_robot_urdfs", "example_robots",
+           "format_table", "run_one", "survey"]
 
 #: The command line run on every file (``{urdf}`` is replaced by the file).
 COMMAND: tuple[str, ...] = ("robot", "--urdf", "{urdf}", "--sides", "4", "--period", "0.008",
                             "--default-acceleration", "10", "--json")
+
+#: Runs CLI arguments: ``(exit status, stdout, stderr, exception escaped or None)``.
+Runner = Callable[[Sequence[str]], tuple[int, str, str, BaseException | None]]
 
 
 @dataclass(frozen=True)
@@ -95,32 +97,27 @@ def _kind(reason: str) -> str:
     return reason
 
 
-def run_one(path: Path, command: Sequence[str] = COMMAND) -> SurveyRow:
-    """Run ``command`` on ``path`` through the CLI and summarise the outcome."""
-    from click.testing import CliRunner
-
-    from viability.cli.main import cli
-
+def run_one(path: Path, run: Runner, command: Sequence[str] = COMMAND) -> SurveyRow:
+    """Run ``command`` on ``path`` through ``run`` and summarise the outcome."""
     args = [a.replace("{urdf}", str(path)) for a in command]
-    res = CliRunner().invoke(cli, args)
-    tb = res.exception is not None and not isinstance(res.exception, SystemExit)
-    doc = {}
-    if res.exit_code in (0, 1) and "--json" in args:
-        doc = json.loads(res.stdout)
+    code, stdout, stderr, exc = run(args)
+    doc = json.loads(stdout) if code in (0, 1) and "--json" in args else {}
     skipped = doc.get("skipped", {})
     structural = ("fixed joint", "floating joint", "planar joint")
     kinds = Counter(_kind(r) for r in skipped.values() if r not in structural)
-    error = (res.stderr.strip().splitlines() or [""])[-1] if res.exit_code == 2 else ""
-    if tb:
-        error = f"{type(res.exception).__name__}: {res.exception}"
-    return SurveyRow(path=str(path), exit_code=int(res.exit_code), constrained=int(doc.get(
-        "n", 0)), skipped=dict(kinds), fixed=sum(r in structural for r in skipped.values()),
-        certified=bool(doc.get("certified", False)), error=error, traceback=tb)
+    error = (stderr.strip().splitlines() or [""])[-1] if code == 2 else ""
+    if exc is not None:
+        error = f"{type(exc).__name__}: {exc}"
+    return SurveyRow(path=str(path), exit_code=int(code), constrained=int(doc.get("n", 0)),
+                     skipped=dict(kinds), fixed=sum(r in structural for r in skipped.values()),
+                     certified=bool(doc.get("certified", False)), error=error,
+                     traceback=exc is not None)
 
 
-def survey(paths: Sequence[Path], command: Sequence[str] = COMMAND) -> list[SurveyRow]:
+def survey(paths: Sequence[Path], run: Runner,
+           command: Sequence[str] = COMMAND) -> list[SurveyRow]:
     """:func:`run_one` on every path."""
-    return [run_one(p, command) for p in paths]
+    return [run_one(p, run, command) for p in paths]
 
 
 def format_table(rows: Sequence[SurveyRow]) -> str:
@@ -141,15 +138,3 @@ def format_table(rows: Sequence[SurveyRow]) -> str:
                f"{len(rows) - len(movable)} without one refused; "
                f"{sum(r.traceback for r in rows)} tracebacks; {len(rows)} files")
     return "\n".join(out)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Print the table for every example-robot-data URDF (or the files given)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    paths = [Path(a) for a in args] or example_robot_urdfs()
-    print(format_table(survey(paths)))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
