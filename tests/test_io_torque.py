@@ -126,3 +126,15 @@ def test_an_effort_below_gravity_is_an_error_naming_joint_and_torques() -> None:
         torque_accelerations(model, ["j"], [(-1.0, 1.0)], [1.0], [5.0], samples=64)
     assert str(e.value).startswith("effort limits cannot hold gravity and velocity terms over "
                                    "the joint box at full speed for 'j' (effort 5, needed ")
+
+
+def test_a_urdf_without_inertias_is_named_instead_of_dividing_by_zero() -> None:
+    from viability.io import example_path
+
+    with pytest.raises(DescriptionError) as e:
+        describe_robot(example_path("ur10"), accel_from_torque=True, torque_options=FAST)
+    assert str(e.value) == (f"{example_path('ur10')}: 'shoulder_pan_joint', "
+                            "'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint', "
+                            "'wrist_2_joint', 'wrist_3_joint' move no inertia (no <inertial> on "
+                            "the links they carry), so torque limits bound no acceleration; "
+                            "give max_acceleration in a joint_limits.yaml or a default instead")

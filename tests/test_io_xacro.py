@@ -104,7 +104,7 @@ def test_without_xacrodoc_the_error_names_the_extra(monkeypatch: pytest.MonkeyPa
 
 def test_cli_reads_the_ur_ros2_xacro_and_yaml_as_shipped() -> None:
     res = CliRunner().invoke(cli, ["robot", "--urdf", str(UR_XACRO), "--xacro-arg", "name=ur",
-                                   "--xacro-arg", "ur_type=ur10", "--limits", str(UR_YAML),
+                                   "ur_type=ur10", "--limits", str(UR_YAML),
                                    "-H", "4", "--default-acceleration", "3", "--json"])
     assert res.exit_code == 0, res.stderr
     doc = json.loads(res.stdout)

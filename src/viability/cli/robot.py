@@ -161,10 +161,10 @@ def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
 @click.option("--order", type=click.Choice(["urdf", "pinocchio"]), default="urdf",
               show_default=True, help="Joint order of the rows: the file's, or pinocchio's "
               "model order (needs the torque extra).")
-@click.option("--xacro-arg", "xacro_args", multiple=True, metavar="NAME=VALUE",
-              help="A xacro argument (name:=value), e.g. --xacro-arg ur_type=ur10.")
-@click.option("--package", "packages", multiple=True, metavar="NAME=DIR",
-              help="Folder of a ROS package a xacro file finds with $(find NAME).")
+@_greedy("--xacro-arg", "xacro_args", metavar="NAME=VALUE",
+         help="xacro arguments (name:=value), e.g. --xacro-arg name=ur ur_type=ur10.")
+@_greedy("--package", "packages", metavar="NAME=DIR",
+         help="Folder of a ROS package a xacro file finds with $(find NAME).")
 @click.option("--json", "as_json", is_flag=True, help="Print the stacked constraints as JSON.")
 @click.option("--npz", "npz", type=str, default=None, metavar="FILE",
               help="Write the stacked constraints to an NPZ archive.")

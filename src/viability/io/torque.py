@@ -246,6 +246,13 @@ def torque_accelerations(model: URDFModel, names: Sequence[str],
                  float(np.max((b_env - bs[:half].max(axis=0)) / np.maximum(b_env, 1e-300))))
     M_bar, b_bar = (1 + margin) * M_env, (1 + margin) * b_env
     fix = np.array([(fixed or {}).get(n, np.nan) for n in names], dtype=float)
+    massless = [n for n, m, f in zip(names, np.diag(M_bar), fix, strict=True)
+                if not m > 0 and np.isnan(f)]
+    if massless:
+        raise DescriptionError(f"{model.source}: {', '.join(map(repr, massless))} move no "
+                               f"inertia (no <inertial> on the links they carry), so torque "
+                               f"limits bound no acceleration; give max_acceleration in a "
+                               f"joint_limits.yaml or a default instead")
     a = _choose(M_bar, b_bar, tau, fix, names)
     rng = np.random.default_rng(seed)
     fresh = box[:, 0] + rng.random((check, len(names))) * (box[:, 1] - box[:, 0])
