@@ -121,8 +121,8 @@ def test_an_uncertified_joint_exits_1_and_prints_the_witness(
     (("--example", "ur10", "--period", "0"),
      "Error: Invalid value for '--period': period must be a finite number > 0, got 0.0"),
     (("--example", "ur10", "--default-acceleration", "-1"),
-     "Error: Invalid value for '--default-acceleration': default acceleration must be a "
-     "finite number > 0, got -1.0"),
+     "Error: Invalid value for '--default-acceleration': default_acceleration must be a "
+     "finite number > 0, got '-1'"),
 ])
 def test_usage_errors_exit_2(args: tuple[str, ...], message: str) -> None:
     code, out, err = run("-H", "3", *args)
@@ -156,25 +156,26 @@ def test_malformed_xml_is_one_line_naming_the_file(tmp_path: Path) -> None:
 
 def test_malformed_yaml_is_one_line_naming_the_file(tmp_path: Path) -> None:
     y = write(tmp_path, "bad.yaml", "joint_limits: [\n")
-    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3")
+    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3", "--default-acceleration", "3")
     assert code == 2 and err.startswith(f"Error: {y}: malformed YAML: ")
     assert err.count("\n") == 1
 
 
 def test_yaml_joint_the_urdf_lacks_is_named(tmp_path: Path) -> None:
     y = write(tmp_path, "l.yaml", "joint_limits:\n  gripper_joint: {max_acceleration: 1}\n")
-    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3")
+    code, _, err = run("--example", "ur10", "--limits", y, "-H", "3", "--default-acceleration", "3")
     assert (code, err) == (2, f"Error: {y}: joint 'gripper_joint' is not in "
-                              f"{example_path('ur10')}\n")
+                              f"{example_path('ur10')}; its joints are shoulder_pan_joint, "
+                              "shoulder_lift_joint, elbow_joint, wrist_1_joint, "
+                              "wrist_2_joint, wrist_3_joint\n")
 
 
 def test_joint_without_acceleration_limit_is_named_and_a_default_fixes_it() -> None:
     urdf = str(example_path("ur10"))
     code, _, err = run("--urdf", urdf, "-H", "3")
-    assert (code, err) == (2, "Error: joint 'shoulder_pan_joint' has no acceleration limit: a "
-                              "URDF has none and no joint_limits.yaml was given; give it "
-                              "max_acceleration in a joint_limits.yaml, or pass a default "
-                              "(default_acceleration, --default-acceleration)\n")
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith(f"Error: {urdf}: 6 joints without an acceleration limit (a URDF has "
+                          "none and no joint_limits.yaml was given): 'shoulder_pan_joint', ")
     code, out, _ = run("--urdf", urdf, "-H", "3", "--default-acceleration", "3")
     assert code == 0 and "6 of 6 joints certified viable" in out
 
@@ -182,3 +183,67 @@ def test_joint_without_acceleration_limit_is_named_and_a_default_fixes_it() -> N
 def test_unwritable_npz_target_is_one_line_exit_2(tmp_path: Path) -> None:
     code, _, err = run("--example", "ur10", "-H", "3", "--npz", str(tmp_path / "no" / "x.npz"))
     assert code == 2 and err.startswith(f"Error: cannot write {tmp_path / 'no' / 'x.npz'}: ")
+
+
+QUIRKY = ('<robot name="q">' + ARM.format(n="arm", v="2") + ARM.format(n="still", v="0")
+          + '<joint name="caster" type="continuous"><parent link="a"/><child link="b"/></joint>'
+          + ARM.format(n="finger_a", v="1") + ARM.format(n="finger_b", v="1") + "</robot>")
+
+
+def test_greedy_per_joint_defaults_first_match_wins(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, out, err = run("--urdf", u, "-H", "3", "--default-acceleration", "finger*=1", "*=10",
+                         "--json")
+    assert (code, err) == (0, "")
+    doc = json.loads(out)
+    assert [(j["name"], j["limits"]["a_max"]) for j in doc["joints"]] == [
+        ("arm", 10.0), ("finger_a", 1.0), ("finger_b", 1.0)]
+    assert doc["skipped"] == {
+        "still": 'has velocity="0": it may not move; give max_velocity in a joint_limits.yaml '
+                 "or --default-velocity",
+        "caster": "has no <limit> element, so no velocity limit (a passive joint?); give "
+                  "max_velocity in a joint_limits.yaml or --default-velocity"}
+
+
+def test_joints_exclude_and_default_velocity_from_the_command_line(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--joints",
+                       "finger*", "caster", "--exclude", "finger_b", "--default-velocity", "3",
+                       "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["names"] == ["caster", "finger_a"]
+    assert doc["joints"][0]["set"] == "velocity_band"
+    assert doc["joints"][0]["sources"] == {"velocity": "default", "acceleration": "default"}
+    assert doc["skipped"]["finger_b"] == "excluded (exclude=)"
+    assert doc["skipped"]["arm"] == "not selected (joints=)"
+
+
+def test_strict_lists_every_skipped_joint_in_one_error(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, _, err = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--strict")
+    assert code == 2
+    assert err == (f"Error: {u}: joint 'still' has velocity=\"0\": it may not move; give "
+                   "max_velocity in a joint_limits.yaml or --default-velocity\n"
+                   f"{u}: joint 'caster' has no <limit> element, so no velocity limit (a "
+                   "passive joint?); give max_velocity in a joint_limits.yaml or "
+                   "--default-velocity\n")
+
+
+def test_a_joints_pattern_matching_nothing_is_named_with_the_joints(tmp_path: Path) -> None:
+    u = write(tmp_path, "q.urdf", QUIRKY)
+    code, _, err = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--joints", "hand*")
+    assert (code, err) == (2, f"Error: {u}: joints= 'hand*' match no joint; the joints are "
+                              "arm, still, caster, finger_a, finger_b\n")
+
+
+def test_a_robot_whose_movable_joints_are_all_skipped_gives_no_row_and_says_why(
+        tmp_path: Path) -> None:
+    u = write(tmp_path, "s.urdf", '<robot name="s">' + ARM.format(n="still", v="0")
+              + "</robot>")
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5", "--json")
+    doc = json.loads(out)
+    assert (code, doc["n"], doc["A"], doc["certified"]) == (0, 0, [], True)
+    assert list(doc["skipped"]) == ["still"]
+    code, out, _ = run("--urdf", u, "-H", "3", "--default-acceleration", "5")
+    assert "no joint constrained: every movable joint was skipped (reasons above)" in out
