@@ -108,7 +108,7 @@ def test_an_uncertified_joint_exits_1_and_prints_the_witness(
                  + "</robot>")
     code, out, _ = run("--urdf", urdf, "-H", "4", "--default-acceleration", "20")
     assert code == 1
-    assert "    witness: no admissible acceleration at vertex" in out
+    assert "    witness: vertex 0 (q = 1.5, qd = " in out  # on q_max: no room for round-off
     assert out.rstrip().endswith("0 of 1 joints certified viable -- NOT all certified")
 
 

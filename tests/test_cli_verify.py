@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from viability.certify import certify_polygon
 from viability.cli import verify as verify_mod
 from viability.cli.main import cli
 from viability.limits import JointLimits
@@ -102,7 +101,7 @@ def test_the_files_limits_and_period_are_used_without_flags(tmp_path: Path) -> N
 
 def test_flags_override_the_files_limits_field_by_field(tmp_path: Path) -> None:
     path = polygon_file(tmp_path, "--q-min", "-0.5", "--q-max", "1.5", "--v-max", "2",
-                        "--a-max", "3", "--sides", "3")
+                        "--a-max", "3", "--sides", "3", "--period", "0.02")
     code, out, _ = run("verify", "--from", str(path), "--q-max", "2", "--a-min", "-5",
                        "--period", "0.01", "--json")
     assert code == 0
@@ -129,19 +128,21 @@ def test_a_file_without_limits_needs_the_flags(tmp_path: Path) -> None:
 def test_vertices_are_numbered_as_in_the_file(tmp_path: Path) -> None:
     slow = ["--q-min", "-0.5", "--q-max", "1.5", "--v-min", "-0.05", "--v-max", "0.08",
             "--a-min", "-20", "--a-max", "10"]  # asymmetric: no two vertices tie
-    path = polygon_file(tmp_path, *slow, "--sides", "4")
+    path = polygon_file(tmp_path, *slow, "--sides", "4", "--period", "0.001")
     file_vertices = json.loads(path.read_text())["vertices"]
     back = ConvexPolygon.from_halfplanes(*(json.loads(path.read_text())[k] for k in "Ab"))
     assert not np.allclose(back.vertices, file_vertices)  # the raw parse numbers them otherwise
-    code, out, _ = run("verify", "--from", str(path), "--json")
-    assert code == 1
+    code, out, _ = run("verify", "--from", str(path), "--period", "0.05", "--json")
+    assert code == 1  # built for 1 ms, it fails at 50 ms
     data = json.loads(out)
     k = data["worst_vertex"]
     np.testing.assert_allclose(data["vertices"], file_vertices, atol=1e-12)
-    np.testing.assert_allclose(data["witness"]["state"], file_vertices[k], atol=1e-12)
+    # (the state checked is that vertex moved out by the round-off allowance, ~1e-9)
+    np.testing.assert_allclose(data["witness"]["state"], file_vertices[k], atol=1e-8)
     assert f"at vertex {k} " in data["witness"]["reason"]
     # ... the same vertex as the one verify --sides reports for the same polygon
-    assert json.loads(run("verify", *slow, "--sides", "4", "--json")[1])["worst_vertex"] == k
+    again = run("verify", *slow, "--sides", "4", "--period", "0.05", "--json")[1]
+    assert json.loads(again)["worst_vertex"] == k
 
 
 def test_without_vertices_vertex_0_starts_the_edge_of_the_first_row(tmp_path: Path) -> None:
@@ -153,23 +154,23 @@ def test_without_vertices_vertex_0_starts_the_edge_of_the_first_row(tmp_path: Pa
 
 def test_a_box_polygon_reports_minus_inf_where_its_witness_says_inf(tmp_path: Path) -> None:
     path = write(tmp_path, BOX)
-    code, out, _ = run("verify", "--from", str(path), *UNIT)
+    code, out, _ = run("verify", "--from", str(path), *UNIT, "--tol", "0")
     assert code == 1
     lines = out.splitlines()
     assert lines[3] == "  worst margin: -inf rad/s^2 at vertex 1 (q = 1 rad, qd = 1 rad/s)"
     assert lines[5].endswith("require u <= -inf rad/s^2")
-    data = json.loads(run("verify", "--from", str(path), *UNIT, "--json")[1])
+    data = json.loads(run("verify", "--from", str(path), *UNIT, "--tol", "0", "--json")[1])
     assert data["worst_margin"] is None and data["margins"][1] is None
 
 
-def test_truthful_keeps_a_viable_certificate_and_fixes_only_failing_margins() -> None:
-    lim = JointLimits.symmetric(1.0, 1.0, 1.0)
-    good = optimal_polygon(lim, 4)
-    cert = certify_polygon(good, lim, 0.008)
-    assert verify_mod.truthful(cert, certify_polygon(good, lim, 0.008, tol=0.0)) is cert
-    box = ConvexPolygon.from_halfplanes(BOX["A"], BOX["b"])
-    cert = certify_polygon(box, lim, 0.008)
-    assert -1e10 < cert.worst_margin < -1e8  # the tolerance's artefact
-    fixed = verify_mod.truthful(cert, certify_polygon(box, lim, 0.008, tol=0.0))
-    assert fixed.worst_margin == -np.inf and fixed.viable is False
-    np.testing.assert_array_equal(fixed.margins[cert.margins >= 0], cert.margins[cert.margins >= 0])
+def test_an_exactly_viable_polygon_on_the_limits_is_not_certified_and_says_why(
+        tmp_path: Path) -> None:
+    lim = ["--q-max", "3.14", "--v-max", "2.16", "--a-max", "6"]
+    path = write(tmp_path, {k: v for k, v in optimal_polygon(
+        JointLimits.symmetric(3.14, 2.16, 6.0), 4).to_dict().items() if k in ("A", "b")})
+    code, out, _ = run("verify", "--from", str(path), *lim)
+    assert code == 1
+    assert out.splitlines()[-1].startswith("  exactly viable (--tol 0), but with no room for "
+                                          "round-off")
+    assert run("verify", "--from", str(path), *lim, "--tol", "0")[0] == 0
+    assert run("verify", *lim, "--sides", "4")[0] == 0  # ours: built inside the limits

@@ -128,7 +128,9 @@ def test_continuous_joint_gets_velocity_rows_only_and_is_certified() -> None:
         rc = robot_constraints(model, default_acceleration=3.0, sides=3, period=period)
         band = rc.joints[1]
         assert isinstance(band.viable_set, VelocityBand)
-        assert band.A.tolist() == [[0.0, 1.0], [0.0, -1.0]] and band.b.tolist() == [4.0, 4.0]
+        assert band.A.tolist() == [[0.0, 1.0], [0.0, -1.0]]
+        np.testing.assert_allclose(band.b, [4.0, 4.0], rtol=1e-7)  # 4 ε_v inside the limits
+        assert np.all(band.b < 4.0) == (period is not None)  # (continuous time: exact)
         A = rc.dense()[rc.rows[1]]
         assert np.all(A[:, 1] == 0.0) and A[:, 3].tolist() == [1.0, -1.0]
         assert band.certified and band.area_ratio == 1.0 and rc.certified
@@ -168,7 +170,8 @@ def test_band_certificate_without_an_admissible_acceleration_names_the_line() ->
     assert cert.to_dict() == {"viable": False, "worst_margin": -0.5, "vertices_checked": 2,
                               "witness": "no admissible acceleration on the line qd = qd_max",
                               "worst_vertex": 0, "mode": "continuous", "period": None,
-                              "in_maximal": True, "margins": [-0.5, 2.5]}
+                              "in_maximal": True, "margins": [-0.5, 2.5],
+                              "integration": "acceleration", "tolerance": {"q": 0.0, "v": 0.0}}
 
 
 def test_band_and_polygon_certificates_serialise_with_the_same_keys_in_the_same_order() -> None:

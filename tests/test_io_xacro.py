@@ -112,6 +112,5 @@ def test_cli_reads_the_ur_ros2_xacro_and_yaml_as_shipped() -> None:
     assert doc["joints"][2]["limits"]["q_max"] == pytest.approx(math.pi)
     res = CliRunner().invoke(cli, ["robot", "--urdf", str(UR_XACRO), "--xacro-arg", "ur10",
                                    "-H", "4"])
-    assert (res.exit_code, res.stderr) == (2, "Usage: cli robot [OPTIONS]\nTry 'cli robot --help' "
-                                              "for help.\n\nError: Invalid value for "
-                                              "'--xacro-arg': expected NAME=VALUE, got 'ur10'\n")
+    assert (res.exit_code, res.stderr) == (2, "Error: Invalid value for '--xacro-arg': "
+                                              "expected NAME=VALUE, got 'ur10'\n")

@@ -58,7 +58,7 @@ SUPPORTED: dict[str, float] = {"min_magnitude": 1e-9, "max_magnitude": 1e9,
 def _range_error(get: Any, label: Any = str) -> str | None:
     """The first message for a value outside :data:`SUPPORTED`, or None."""
     lo, hi = SUPPORTED["min_magnitude"], SUPPORTED["max_magnitude"]
-    for name in ("q_min", "q_max"):
+    for name in ("q_max", "q_min"):
         if abs(get(name)) > SUPPORTED["max_position"]:
             return (f"{label(name)} must be within ±{SUPPORTED['max_position']:g} (the supported "
                     f"range), got {get(name)!r}")

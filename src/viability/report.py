@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from viability.certify import tolerance
 from viability.paper import MPC_HORIZON, MPC_LAMBDA, MPC_PERIOD, ur10_joint1, ur10_limits
 from viability.sets import linear_set, optimal_polygon
 from viability.sim import (
@@ -61,8 +62,8 @@ FIGURES: dict[str, str] = {
     "measured tracking error on a log scale (bottom), styles as in Figure 8.",
     "fig_solve_times.png": "Solve time of every MPC step (6 joints, wall time of the whole step), "
     "per run: the orange line is the median, the box spans the 25th to 75th percentiles, the "
-    "whiskers the 1st and 99th, dots lie beyond. The steps that needed OSQP are the slow "
-    "ones; the others are the exact unconstrained shortcut.",
+    "whiskers the 1st and 99th, dots lie beyond. The steps that needed the QP solver are "
+    "the slow ones; the others are the exact unconstrained shortcut.",
 }
 #: Acceleration fractions of the f-sensitivity section.
 SENSITIVITY_F: tuple[float, ...] = (0.2, 0.225, 0.25, 0.35)
@@ -257,7 +258,7 @@ def _certification() -> list[dict[str, Any]]:
     for i, j in enumerate(ur10_limits()):
         for label, poly in (("eq8", linear_set(j)), ("h3", optimal_polygon(j, 3)),
                             ("h4", optimal_polygon(j, 4))):
-            cert = certify_polygon(poly, j, MPC_PERIOD)
+            cert = certify_polygon(poly, j, MPC_PERIOD, tol=0.0)  # the paper's, exactly
             row: dict[str, Any] = {"joint": i + 1, "set": label, "viable_at_T": bool(cert.viable),
                                    "worst_margin": _finite(cert.worst_margin),
                                    "area": poly.area}
@@ -439,13 +440,14 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
              "`viability reproduce` without `--quick` for them." if data["quick"] else ""), "",
           "## Setting", "",
           f"- MPC of Eq. 34: double integrator per joint, T = {s['period'] * 1e3:g} ms, "
-          f"N = {s['horizon']}, λ = {s['lam']:g}, velocity and acceleration bounds; sparse QP "
-          "built once, solved by OSQP (one problem per joint, vectors updated and warm-started "
-          "each step, polishing on), eps_abs = eps_rel = "
-          f"{s['eps']:g}; every set, velocity and box row tightened by "
-          f"{s['margin'] * 1e6:.1f} µrad (|q̈| T²/8) so the solver tolerance cannot push the "
-          "state out of its set. When the QP's unconstrained minimiser satisfies every row of a "
-          "joint it is the exact optimum and OSQP is skipped for that joint.",
+          f"N = {s['horizon']}, λ = {s['lam']:g}, velocity and acceleration bounds; condensed "
+          f"QP per joint (the {s['horizon']} accelerations) built once, solved by "
+          f"{s['solver'].upper()} (hot-started active set, vectors updated each step); the "
+          "first input bounded by its exact admissible interval (position between samples "
+          "included), every plan checked at 1e-9, the set rows and limits given the round-off "
+          f"allowance of the certificate (ε_q = {s['allowance_q'] * 1e9:.2g} nrad for joint 1). "
+          "When a joint's unconstrained minimiser meets every row it is the exact optimum and "
+          "the solver is skipped for that joint.",
           "- UR10 limits of Eqs. 31–32: Q ±3 rad, Q̇ ±(2, 2, 3, 3, 3, 3) rad/s, Q̈ ±3 rad/s².",
           f"- Reference of Eq. 33, trapezoidal timing law with acceleration phase f = {s['f']} "
           "· t_end (see 'Choice of f').",
@@ -479,14 +481,15 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
     L += ["## Runs", "",
           "| run | infeasible steps | fallback steps | max violation [mrad] | RMS error j1 "
           "[mrad] | max error j1 [mrad] | reference j1 inside set | solve median [µs] | "
-          "p99 [µs] | steps using OSQP |", "|---|---|---|---|---|---|---|---|---|---|"]
+          "p99 [µs] | steps using the solver |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name, block in data["experiments"].items():
         for mode, m in block["runs"].items():
             L.append(f"| {name}/{mode} | {m['infeasible_steps']} | {m['fallback_steps']} | "
                      f"{_fmt_m(m['max_violation'])} | {1e3 * m['rms_tracking_error'][0]:.3f} | "
                      f"{1e3 * m['max_tracking_error'][0]:.3f} | "
                      f"{m['reference_inside_set'][0]} | {1e6 * m['solve_time_median_s']:.0f} | "
-                     f"{1e6 * m['solve_time_p99_s']:.0f} | {100 * m['osqp_step_fraction']:.0f} % |")
+                     f"{1e6 * m['solve_time_p99_s']:.0f} | "
+                     f"{100 * m['solver_step_fraction']:.0f} % |")
     L += ["", "Per joint (joints 1–6): infeasible steps / measured position-limit violation "
           "[mrad] / RMS tracking error [mrad].", "",
           "| run | " + " | ".join(f"joint {i}" for i in range(1, 7)) + " |",
@@ -632,8 +635,8 @@ def build_report(out_dir: str | Path, quick: bool = False,
         "paper": "Faroni et al., Viability and Feasibility of Constrained Kinematic Control of "
                  "Manipulators, Robotics 2018",
         "settings": {"period": MPC_PERIOD, "horizon": MPC_HORIZON, "lam": MPC_LAMBDA, "f": f,
-                     "lag": lag, "kp": 7.0, "settle": SETTLE, "eps": cfg.eps_abs,
-                     "margin": cfg.margin_for(float(lim.a_min[0]), float(lim.a_max[0])),
+                     "lag": lag, "kp": 7.0, "settle": SETTLE, "solver": cfg.solver,
+                     "tol": cfg.tol, "allowance_q": tolerance(lim.joint(0), MPC_PERIOD).q,
                      "exceed_tol": EXCEED_TOL, "never_tol": NEVER_TOL},
         "experiments": {name: {"t_end": EXPERIMENTS[name][0],
                                "runs": {m: r.metrics() for m, r in runs.items()}}

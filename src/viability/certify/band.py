@@ -7,15 +7,16 @@ time (period ``T``) the admissible ``u`` keep ``q̇ + u T`` in the band; in cont
 (Nagumo) ``u`` must point inwards (``u <= 0`` on the top line, ``u >= 0`` on the bottom one).
 Either integration scheme gives the same velocity update, so the certificate covers both.
 
-Given the joint's ``limits``, the discrete check uses the round-off allowance of
-:mod:`viability.certify.tolerance`: the lines moved out by ``2.125 ε_v`` must reach the band
-widened by ``ε_v`` within the velocity limits tightened by ``ε_v``, which holds for the band
-of :func:`sampled_band` (the velocity limits moved in by ``4 ε_v``). Without ``limits`` the
-band is checked exactly against its own lines.
+Given the joint's velocity limits, the discrete check uses the round-off allowance of
+:mod:`viability.certify.tolerance` (:func:`band_allowance`): the lines moved out by
+``2.125 ε_v`` must reach the band widened by ``ε_v`` within the velocity limits tightened by
+``ε_v``, which holds for the band of :func:`sampled_band` (the velocity limits moved in by
+``4 ε_v``). Without them the band is checked exactly against its own lines.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,14 +30,14 @@ from viability.certify.tolerance import (
     CERT_STATES,
     REL_TOL,
     SHRINK,
+    ULPS,
     check_period,
-    tolerance,
+    check_tol,
 )
 from viability.errors import SetError
-from viability.limits import JointLimits, as_joint_limits
 from viability.sets.band import VelocityBand
 
-__all__ = ["BandCertificate", "certify_band", "sampled_band"]
+__all__ = ["BandCertificate", "band_allowance", "certify_band", "sampled_band"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,12 +54,15 @@ class BandCertificate:
         lo: Lower ends of the admissible intervals at ``q̇_max``, ``q̇_min`` [rad/s²], (2,).
         hi: Upper ends [rad/s²], shape (2,).
         period: Sampling period [s], or None for continuous time.
+        allowance: The velocity allowance ``ε_v`` used [rad/s] (0: exact check). Either
+            integration scheme has the same velocity update, so the verdict holds for both.
     """
 
     viable: bool
     lo: NDArray[np.float64]
     hi: NDArray[np.float64]
     period: float | None
+    allowance: float = 0.0
 
     @property
     def margins(self) -> NDArray[np.float64]:
@@ -94,29 +98,56 @@ class BandCertificate:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict with the keys of ``Certificate.to_dict`` (witness a string)."""
         margins = self.margins
-        return _verdict_dict(viable=self.viable, worst_margin=self.worst_margin,
-                             vertices_checked=self.vertices_checked, witness=self.witness,
-                             worst_vertex=int(np.argmin(margins)), period=self.period,
-                             in_maximal=self.in_maximal, margins=[float(m) for m in margins])
+        out = _verdict_dict(viable=self.viable, worst_margin=self.worst_margin,
+                            vertices_checked=self.vertices_checked, witness=self.witness,
+                            worst_vertex=int(np.argmin(margins)), period=self.period,
+                            in_maximal=self.in_maximal, margins=[float(m) for m in margins])
+        out.update(integration="acceleration", tolerance={"q": 0.0, "v": self.allowance})
+        return out
 
 
-def sampled_band(limits: JointLimits, period: float, tol: float = REL_TOL) -> VelocityBand:
-    """The velocity band of a continuous joint, inside its limits by ``4 ε_v`` (certifiable).
+def band_allowance(v_min: float, v_max: float, a_min: float, a_max: float, period: float,
+                   tol: float = REL_TOL) -> float:
+    """The velocity allowance ``ε_v`` [rad/s] of a continuous joint (no position limits).
+
+    As in :func:`~viability.certify.tolerance`: ``max(64 ulp(v̄), min(ρ V, a T / 32))``, with
+    ``V = q̇_max - q̇_min``, ``a = min(|q̈_min|, q̈_max)`` and ``v̄ = max(|q̇|, T |q̈|)``.
+    """
+    rho = check_tol(tol)
+    if rho == 0.0:
+        return 0.0
+    T = check_period(period)
+    a_abs, a_brake = max(-a_min, a_max), min(-a_min, a_max)
+    v_bar = max(-v_min, v_max, T * a_abs)
+    return max(ULPS * math.ulp(v_bar), min(rho * (v_max - v_min), a_brake * T / 32.0))
+
+
+def sampled_band(v_min: float, v_max: float, a_min: float, a_max: float, period: float,
+                 tol: float = REL_TOL) -> VelocityBand:
+    """The velocity band of a continuous joint, ``4 ε_v`` inside its velocity limits.
+
+    Args:
+        v_min: Lower velocity limit [rad/s], < 0.
+        v_max: Upper velocity limit [rad/s], > 0.
+        a_min: Lower acceleration limit [rad/s²], < 0.
+        a_max: Upper acceleration limit [rad/s²], > 0.
+        period: Sampling period ``T`` [s].
+        tol: Relative tolerance of the allowance.
 
     Example:
-        >>> from viability.limits import JointLimits
-        >>> lim = JointLimits.symmetric(1.0, 2.0, 3.0)
-        >>> band = sampled_band(lim, 0.008)
-        >>> band.v_max < 2.0, certify_band(band, -3.0, 3.0, 0.008, limits=lim).viable
-        (True, True)
+        >>> band = sampled_band(-2.0, 2.0, -3.0, 3.0, 0.008)
+        >>> band.v_max < 2.0
+        True
+        >>> certify_band(band, -3.0, 3.0, 0.008, v_limits=(-2.0, 2.0)).viable
+        True
     """
-    lim = as_joint_limits(limits)
-    eps = tolerance(lim, check_period(period), tol)
-    return VelocityBand(lim.v_min + SHRINK * eps.v, lim.v_max - SHRINK * eps.v)
+    ev = SHRINK * band_allowance(v_min, v_max, a_min, a_max, period, tol)
+    return VelocityBand(v_min + ev, v_max - ev)
 
 
 def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float | None, *,
-                 limits: JointLimits | None = None, tol: float = REL_TOL) -> BandCertificate:
+                 v_limits: tuple[float, float] | None = None,
+                 tol: float = REL_TOL) -> BandCertificate:
     """Certify a velocity band for accelerations in ``[a_min, a_max]`` [rad/s²].
 
     Args:
@@ -124,15 +155,16 @@ def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float |
         a_min: Lower acceleration limit [rad/s²].
         a_max: Upper acceleration limit [rad/s²].
         period: Sampling period ``T`` [s], or None for continuous time.
-        limits: The joint's limits, for the check with the round-off allowance (module
-            docstring); None checks the band exactly against its own lines.
-        tol: Relative tolerance of the allowance (used with ``limits``).
+        v_limits: The joint's velocity limits ``(q̇_min, q̇_max)`` [rad/s], for the check with
+            the round-off allowance (module docstring); None checks the band exactly against
+            its own lines.
+        tol: Relative tolerance of the allowance (used with ``v_limits``).
 
     Returns:
         The certificate (see :class:`BandCertificate`).
 
     Raises:
-        SetError: ``period`` not a supported number (nor None).
+        SetError: ``band`` not a band, or ``period`` not a supported number (nor None).
 
     Example:
         >>> from viability.sets import VelocityBand
@@ -149,17 +181,16 @@ def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float |
         return BandCertificate(viable=bool(np.all(hi >= lo)), lo=lo, hi=hi, period=period)
     T = check_period(period)
     v_lo, v_hi = band.v_min, band.v_max
-    if limits is not None:
-        lim = as_joint_limits(limits)
-        ev = tolerance(lim, T, tol).v
+    inside_lim, ev = True, 0.0
+    if v_limits is not None:
+        lo_lim, hi_lim = float(v_limits[0]), float(v_limits[1])
+        ev = band_allowance(lo_lim, hi_lim, a_min, a_max, T, tol)
         v = v + np.array([CERT_STATES, -CERT_STATES]) * ev
-        v_lo = max(v_lo - CERT_LAND * ev, lim.v_min + CERT_LIMIT * ev)
-        v_hi = min(v_hi + CERT_LAND * ev, lim.v_max - CERT_LIMIT * ev)
-        inside_lim = bool(np.all((v >= lim.v_min + CERT_LIMIT * ev)
-                                 & (v <= lim.v_max - CERT_LIMIT * ev)))
-    else:
-        inside_lim = True
+        v_lo = max(v_lo - CERT_LAND * ev, lo_lim + CERT_LIMIT * ev)
+        v_hi = min(v_hi + CERT_LAND * ev, hi_lim - CERT_LIMIT * ev)
+        inside_lim = bool(np.all((v >= lo_lim + CERT_LIMIT * ev)
+                                 & (v <= hi_lim - CERT_LIMIT * ev)))
     lo = np.maximum(a_min, (v_lo - v) / T)
     hi = np.minimum(a_max, (v_hi - v) / T)
     return BandCertificate(viable=inside_lim and bool(np.all(hi >= lo)), lo=lo, hi=hi,
-                           period=T)
+                           period=T, allowance=0.0 if v_limits is None else ev)

@@ -187,7 +187,7 @@ class Certificate:
                         f"rad, {self.tolerance.v:.3g} rad/s)")
         margin = self.worst_margin
         lines = [head, checked,
-                 f"  worst margin: {_fmt(margin) if math.isfinite(margin) else 'none'} "
+                 f"  worst margin: {_fmt(margin)} "
                  f"rad/s^2 at vertex {self.worst_vertex} (q = {q:.6g} rad, qd = {v:.6g} rad/s)",
                  f"  inside the {maximal}: {'yes' if self.in_maximal else 'no'}"]
         if self.witness is not None:

@@ -1,12 +1,17 @@
 """``viability verify``: certify a polygon for a sampling period (or for continuous time).
 
 Either build the polygon from the limits (``--sides H``: the continuous-time optimal polygon,
-or with ``--sampled`` the one certified for the period) or read one (``--from FILE.json``, as
+built four round-off allowances inside the limits as it would be handed to a controller, or
+with ``--sampled`` the one certified for the period) or read one (``--from FILE.json``, as
 written by ``viability polygon --json``: keys ``A`` and ``b``, optionally ``vertices``,
 ``limits`` and ``period``). A file's limits and period are used unless the flags override
 them (each limit flag replaces its own field). Vertices and edges are numbered as in the
 file: vertex 0 is the file's first vertex (without ``vertices``, the first vertex of the edge
 on ``A``'s first row), counter-clockwise.
+
+The certificate is the one with the round-off allowance (``--tol``, relative; see
+:mod:`viability.certify.tolerance`); ``--tol 0`` gives the exact, mathematical check. A polygon
+that passes only the exact check is reported as not viable, with a line saying so.
 
 Exit status: 0 viable, 1 not viable (the witness is printed), 2 bad input (one line naming the
 culprit).
@@ -24,7 +29,6 @@ import click
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify import Certificate
 from viability.cli.options import (
     OPTION,
     emit_json,
@@ -37,7 +41,7 @@ from viability.limits import FIELDS, JointLimits
 from viability.sets import ConvexPolygon, optimal_polygon
 from viability.sets.polygon import MAX_SIDES
 
-__all__ = ["MAX_FILE_BYTES", "PolygonFile", "load_polygon", "truthful", "verify"]
+__all__ = ["MAX_FILE_BYTES", "PolygonFile", "load_polygon", "verify"]
 
 #: Largest ``--from`` file read [bytes] (a polygon of MAX_SIDES edges per bound is ~0.5 MB).
 MAX_FILE_BYTES = 16 * 2**20
@@ -200,35 +204,21 @@ def load_polygon(path: str) -> PolygonFile:
                        _period(data, where))
 
 
-def truthful(cert: Certificate, exact: Certificate) -> Certificate:
-    """A failed ``cert`` with its negative margins (and their intervals) from the exact check.
-
-    ``cert`` is computed with the limits widened by its tolerance, so at a vertex that no
-    acceleration can save (its velocity carries it out of a position limit between samples)
-    it reports a huge finite margin (about ``-q̇²/(2 tol)``) where the truth, which its witness
-    states ("u >= inf"), is ``-inf``. A viable ``cert`` is returned as it is.
-
-    Args:
-        cert: The certificate with the default tolerance.
-        exact: The same check with ``tol=0``.
-    """
-    if cert.viable:
-        return cert
-    neg = cert.margins < 0
-    return dataclasses.replace(cert, margins=np.where(neg, exact.margins, cert.margins),
-                               lo=np.where(neg, exact.lo, cert.lo),
-                               hi=np.where(neg, exact.hi, cert.hi))
-
-
-def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None
+def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None, tol: float
            ) -> tuple[ConvexPolygon, str]:
+    """Our polygon: the paper's (4 allowances inside the limits), or the sampled one."""
+    from viability.certify import sampled_polygon, tolerance
+    from viability.certify.tolerance import SHRINK
+
     if not sampled:
-        return optimal_polygon(lim, sides), f"continuous-time optimal polygon, h = {sides}"
+        what = f"continuous-time optimal polygon, h = {sides}"
+        if period is None or tol == 0:
+            return optimal_polygon(lim, sides), what
+        inner = tolerance(lim, period, tol).inset(lim, SHRINK)
+        return optimal_polygon(inner, sides), what + " (4 round-off allowances inside)"
     if period is None:
         raise click.UsageError("--sampled needs a period; it cannot be used with --continuous")
-    from viability.certify import sampled_polygon
-
-    return sampled_polygon(lim, sides, period), f"sampled polygon, h = {sides}"
+    return sampled_polygon(lim, sides, period, tol=tol), f"sampled polygon, h = {sides}"
 
 
 def _resolve_limits(given: dict[str, float | None], loaded: PolygonFile | None) -> JointLimits:
@@ -269,12 +259,15 @@ def _resolve_period(period: float | None, continuous: bool, loaded: PolygonFile 
 @click.option("--sampled", is_flag=True,
               help="With --sides: verify the polygon built for the period (as 'polygon "
                    "--period T').")
+@click.option("--tol", type=click.FloatRange(0.0, 1e-3), default=1e-9, show_default=True,
+              help="Relative tolerance of the round-off allowance; 0 makes the check exact "
+                   "(the mathematical statement, with no room for round-off).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.pass_context
 def verify(ctx: click.Context, q_max: float | None, q_min: float | None, v_max: float | None,
            v_min: float | None, a_max: float | None, a_min: float | None, sides: int | None,
            source: str | None, period: float | None, continuous: bool, sampled: bool,
-           as_json: bool) -> None:
+           tol: float, as_json: bool) -> None:
     """Certify a polygon for the sampled joint; exit 0 viable, 1 not viable, 2 bad input."""
     from viability.certify import certify_polygon
 
@@ -291,14 +284,20 @@ def verify(ctx: click.Context, q_max: float | None, q_min: float | None, v_max: 
         poly, what = loaded.polygon, str(source)
     else:
         assert sides is not None  # exactly one of --sides and --from, checked above
-        poly, what = _build(lim, sides, sampled, T)
-    cert = truthful(certify_polygon(poly, lim, T), certify_polygon(poly, lim, T, tol=0.0))
+        poly, what = _build(lim, sides, sampled, T, tol)
+    cert = certify_polygon(poly, lim, T, tol)
+    exact = (cert.viable if T is None or tol == 0.0
+             else certify_polygon(poly, lim, T, 0.0).viable)
     if as_json:
         data: dict[str, Any] = cert.to_dict()
         data.update(source=what, limits=lim.to_dict(), area=poly.area,
-                    vertices=poly.vertices.tolist())
+                    vertices=poly.vertices.tolist(), exactly_viable=exact)
         emit_json(data)
     else:
         click.echo(f"{what}: {poly.n_edges} edges, area {poly.area:.6g} rad^2/s")
         click.echo(str(cert))
+        if exact and not cert.viable:
+            click.echo("  exactly viable (--tol 0), but with no room for round-off: a closed "
+                       "loop in floating point can leave it; keep it a few allowances inside "
+                       "the limits (as --sampled does)")
     ctx.exit(0 if cert.viable else 1)

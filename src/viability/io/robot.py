@@ -48,6 +48,7 @@ from viability.certify import (
     Certificate,
     certify_band,
     certify_polygon,
+    sampled_band,
     sampled_polygon,
 )
 from viability.io.describe import (
@@ -249,8 +250,12 @@ class RobotConstraints:
 
 def _joint_constraints(spec: JointSpec, sides: int, period: float | None) -> JointConstraints:
     if not spec.bounded:
-        band = VelocityBand(spec.v_min, spec.v_max)
-        return JointConstraints(spec, band, certify_band(band, spec.a_min, spec.a_max, period))
+        if period is None:
+            band = VelocityBand(spec.v_min, spec.v_max)
+            return JointConstraints(spec, band, certify_band(band, spec.a_min, spec.a_max, None))
+        band = sampled_band(spec.v_min, spec.v_max, spec.a_min, spec.a_max, period)
+        return JointConstraints(spec, band, certify_band(band, spec.a_min, spec.a_max, period,
+                                                         v_limits=(spec.v_min, spec.v_max)))
     lim = spec.limits()
     poly = optimal_polygon(lim, sides) if period is None else sampled_polygon(lim, sides, period)
     return JointConstraints(spec, poly, certify_polygon(poly, lim, period))
