@@ -57,7 +57,7 @@ def test_admissible_interval_matches_an_lp_with_the_inter_sample_bound_on_a_grid
         lim: JointLimits, T: float, h: int, s: tuple[float, float]) -> None:
     poly = optimal_polygon(lim, h)
     x = np.array([lim.q_min + s[0] * lim.q_range, lim.v_min + s[1] * (lim.v_max - lim.v_min)])
-    lo, hi = (float(a) for a in admissible_interval(poly, lim, x, T))
+    lo, hi = (float(a) for a in admissible_interval(poly, lim, x, T, tol=0))  # exact, as the LP
     ref = lp_interval(poly, lim, x, T)
     tol = 1e-6 * (lim.a_max - lim.a_min)
     if ref is None:

@@ -65,7 +65,7 @@ def lp_interval(poly: ConvexPolygon | None, lim: JointLimits, x: np.ndarray, T: 
     out = []
     for sign in (1.0, -1.0):
         res = linprog([sign], A_ub=A_ub, b_ub=b_ub, bounds=[(lim.a_min, lim.a_max)],
-                      method="highs")
+                      method="highs", options={"primal_feasibility_tolerance": 1e-10})
         if res.status != 0:
             return None
         out.append(float(res.x[0]))

@@ -6,9 +6,12 @@ import math
 from numbers import Integral, Real
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from viability.errors import SetError
 
-__all__ = ["check_int", "check_positive", "check_real"]
+__all__ = ["check_int", "check_positive", "check_real", "check_states"]
 
 
 def check_real(name: str, value: Any, exc: type[Exception] = SetError) -> float:
@@ -39,3 +42,22 @@ def check_int(name: str, value: Any, low: int, high: int | None = None,
         span = f">= {low}" if high is None else f"in [{low}, {high}]"
         raise exc(f"{name} must be {span}, got {out}")
     return out
+
+
+def check_states(x: Any, name: str = "x", width: int = 2) -> NDArray[np.float64]:
+    """``x`` as a float array of shape (..., width), or a :class:`SetError` naming ``name``.
+
+    Example:
+        >>> check_states([0.0, 0.0, 99.0])
+        Traceback (most recent call last):
+        ...
+        viability.errors.SetError: x must have shape (..., 2) as (q, qd), got shape (3,)
+    """
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise SetError(f"{name} must be an array of numbers (q, qd), got {x!r:.80}") from e
+    if arr.ndim == 0 or arr.shape[-1] != width:
+        what = "(q, qd)" if width == 2 else f"{width} columns"
+        raise SetError(f"{name} must have shape (..., {width}) as {what}, got shape {arr.shape}")
+    return arr

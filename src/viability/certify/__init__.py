@@ -45,10 +45,10 @@ from viability.certify.step import StepBounds
 from viability.certify.tolerance import REL_TOL, Tolerance, tolerance
 
 __all__ = [
-    "INTEGRATIONS",
-    "REL_TOL",
     "BandCertificate",
     "Certificate",
+    "INTEGRATIONS",
+    "REL_TOL",
     "StepBounds",
     "Tolerance",
     "Witness",

@@ -52,6 +52,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_states
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
     INSIDE,
@@ -100,13 +101,7 @@ GROUPS: tuple[str, ...] = ("acceleration limits", "velocity limits at the next s
 
 
 def _states(x: ArrayLike) -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise SetError(f"x must be an array of numbers (q, qd), got {x!r:.80}") from e
-    if arr.ndim == 0 or arr.shape[-1] != 2:
-        raise SetError(f"x must have shape (..., 2) as (q, qd), got shape {arr.shape}")
-    return arr
+    return check_states(x)
 
 
 def upper_position_bound(d: ArrayLike, v: ArrayLike, period: float) -> NDArray[np.float64]:

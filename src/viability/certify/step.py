@@ -26,12 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability.certify.braking import braking_acceleration
-from viability.certify.intervals import (
-    Interval,
-    _position_bounds,
-    _row_limits,
-    _velocity_bounds,
-)
+from viability.certify.intervals import Interval, _position_bounds, _row_limits
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
     INSIDE,
@@ -112,12 +107,32 @@ class StepBounds:
             raise SetError("a set row does not act on the input (normal along the input "
                            "direction); use admissible_interval for such a set")
         self._Aq, self._Av, self._joint = A[:, 0], A[:, 1], joint
-        self._beta = b + RUN_LAND * h
         self._inside_b = b + INSIDE * h
-        self._inv_c = 1.0 / c
-        self._pos = pos
         self._starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
         self._n = n
+        # Every row reads u <= a0 - a1 q - a2 q̇ (upper side) or u >= ... (lower side), grouped
+        # by side and joint: the set's rows, the velocity limits at the next sample and the
+        # acceleration limits (which also keep every joint's group non-empty).
+        beta = b + RUN_LAND * h
+        ar = np.arange(n)
+        self._sides = []
+        for mask, v_lim, a_lim in ((pos, self._v_hi, limits.a_max), (neg, self._v_lo,
+                                                                    limits.a_min)):
+            j = np.concatenate([joint[mask], ar, ar])
+            a0 = np.concatenate([beta[mask] / c[mask], v_lim / T, a_lim])
+            a1 = np.concatenate([A[mask, 0] / c[mask], np.zeros(2 * n)])
+            a2 = np.concatenate([(A[mask, 0] * T + A[mask, 1]) / c[mask], np.full(n, 1.0 / T),
+                                 np.zeros(n)])
+            order = np.argsort(j, kind="stable")
+            j = j[order]
+            starts = np.searchsorted(j, ar).astype(np.intp)
+            self._sides.append((j, a0[order], a1[order], a2[order], starts))
+        # Position over the period, both sides at once: distance d and speed w towards each
+        # bound, for the upper bounds (first n) and the lower ones (last n).
+        self._twice = np.concatenate([ar, ar])
+        self._sign = np.concatenate([np.ones(n), -np.ones(n)])
+        self._bound = np.concatenate([self._q_hi, -self._q_lo])
+        self._T2 = T * T
 
     @property
     def n(self) -> int:
@@ -137,18 +152,32 @@ class StepBounds:
         ``u_lo > u_hi`` marks a joint outside its certified set (no admissible input).
         """
         q, v = self._split(x)
-        T = self.period
-        qr, vr = q[self._joint], v[self._joint]
-        ratio = (self._beta - self._Aq * (qr + T * vr) - self._Av * vr) * self._inv_c
-        hi_r = np.where(self._pos, ratio, np.inf)
-        lo_r = np.where(self._pos, -np.inf, ratio)
-        p_lo, p_hi = _position_bounds(q, v, self._q_lo, self._q_hi, T, self.integration)
-        v_lo, v_hi = _velocity_bounds(v, self._v_lo, self._v_hi, T)
-        lo = np.maximum(np.maximum(np.maximum.reduceat(lo_r, self._starts), p_lo),
-                        np.maximum(v_lo, self._a_lo))
-        hi = np.minimum(np.minimum(np.minimum.reduceat(hi_r, self._starts), p_hi),
-                        np.minimum(v_hi, self._a_hi))
+        (jp, a0p, a1p, a2p, sp), (jn, a0n, a1n, a2n, sn) = self._sides
+        hi = np.minimum.reduceat(a0p - a1p * q[jp] - a2p * v[jp], sp)
+        lo = np.maximum.reduceat(a0n - a1n * q[jn] - a2n * v[jn], sn)
+        n = self._n
+        if self.integration == "acceleration":
+            sign = self._sign
+            U = self._between(self._bound - sign * q[self._twice], sign * v[self._twice])
+            np.minimum(hi, U[:n], out=hi)
+            np.maximum(lo, -U[n:], out=lo)
+        else:
+            p_lo, p_hi = _position_bounds(q, v, self._q_lo, self._q_hi, self.period,
+                                          self.integration)
+            np.minimum(hi, p_hi, out=hi)
+            np.maximum(lo, p_lo, out=lo)
         return lo, hi
+
+    def _between(self, d: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``U(d, v)`` of :func:`~viability.certify.upper_position_bound`, without warnings."""
+        T = self.period
+        out = (d - T * v) * (2.0 / self._T2)
+        peak = T * v > 2.0 * d
+        if peak.any():
+            safe = d > 0
+            ratio = np.divide(v * v, 2.0 * d, out=np.full_like(d, np.inf), where=safe)
+            out = np.where(peak, -ratio, out)
+        return np.asarray(np.where(d < 0, -np.inf, out), dtype=float)
 
     def velocity_box(self, x: ArrayLike) -> Interval:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s]: the next velocities of :meth:`acceleration_box`.

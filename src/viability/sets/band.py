@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_states
 from viability.sets.robot import halfplane_margin
 
 __all__ = ["VelocityBand"]
@@ -65,7 +66,7 @@ class VelocityBand:
 
     def margin(self, x: ArrayLike) -> NDArray[np.float64]:
         """``max(A x - b)`` [rad/s] per state ``x`` of shape (..., 2); ``<= 0`` inside."""
-        return halfplane_margin(self.A, self.b, x)
+        return halfplane_margin(self.A, self.b, check_states(x))
 
     def contains(self, x: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether each state (shape (..., 2)) is in the band, shape (...,)."""

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
+from viability._validate import check_states
 from viability.errors import SetError
 
 __all__ = ["ConvexPolygon", "shoelace_area"]
@@ -158,7 +159,7 @@ class ConvexPolygon:
         Returns:
             Shape (...,).
         """
-        x = np.asarray(x, dtype=float)
+        x = check_states(x)
         out: NDArray[np.float64] = np.max(x @ self.A.T - self.b, axis=-1)
         return out
 

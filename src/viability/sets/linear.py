@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viability.limits import JointLimits
+from viability.limits import JointLimits, as_joint_limits
 from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["box_halfplanes", "linear_set"]
@@ -27,11 +27,12 @@ def linear_set(limits: JointLimits) -> ConvexPolygon:
     """The Eq. 8 set of one joint, intersected with its position and velocity box.
 
     Example:
-        >>> from viability.limits import JointLimits
+        >>> from viability.limits import JointLimits, as_joint_limits
         >>> p = linear_set(JointLimits.symmetric(3.14, 2.16, 6.0))
         >>> len(p.vertices)
         6
     """
+    limits = as_joint_limits(limits)
     ku = -limits.a_min / limits.v_max
     kl = limits.a_max / -limits.v_min
     A = np.array([[ku, 1.0], [-kl, -1.0]])

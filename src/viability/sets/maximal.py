@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.limits import JointLimits
+from viability._validate import check_states
+from viability.limits import JointLimits, as_joint_limits
 
 __all__ = ["MaximalSet"]
 
@@ -46,6 +47,9 @@ class MaximalSet:
 
     limits: JointLimits
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "limits", as_joint_limits(self.limits))
+
     def margin(self, x: ArrayLike) -> NDArray[np.float64]:
         """Largest violation [rad or rad/s] of the set's inequalities per state (<= 0 inside).
 
@@ -55,7 +59,7 @@ class MaximalSet:
         Returns:
             Shape (...,).
         """
-        x = np.asarray(x, dtype=float)
+        x = check_states(x)
         q, v = x[..., 0], x[..., 1]
         lim = self.limits
         stop = lim.braking_distance(v)

@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from viability._validate import check_int
-from viability.limits import JointLimits, RobotLimits
+from viability.errors import SetError
+from viability.limits import JointLimits, RobotLimits, as_joint_limits
 from viability.sets.chain import BrakingChain, optimal_chain, optimal_chains
 from viability.sets.geometry import ConvexPolygon
 from viability.sets.maximal import MaximalSet
@@ -110,6 +111,7 @@ def optimal_polygon(limits: JointLimits, sides: int) -> ViablePolygon:
         0.9636
     """
     h = check_int("sides", sides, 2, MAX_SIDES)
+    limits = as_joint_limits(limits)
     up = optimal_chain(limits.q_range, limits.v_max, -limits.a_min, h - 1)
     lo = optimal_chain(limits.q_range, -limits.v_min, limits.a_max, h - 1)
     A, b, vertices = _assemble(limits, up, lo)
@@ -127,7 +129,8 @@ def quarter_area_ratio(polygon: ConvexPolygon, limits: JointLimits | None = None
     """
     lim = limits if limits is not None else getattr(polygon, "limits", None)
     if lim is None:
-        raise TypeError("limits must be given for a polygon that does not carry them")
+        raise SetError("limits must be given for a polygon that does not carry them")
+    lim = as_joint_limits(lim)
     part = polygon.clip_box(lim.q_mean, lim.q_max, 0.0, lim.v_max)
     return part / MaximalSet(lim).quarter_area
 

@@ -478,3 +478,47 @@ def mpc_campaign(runs: int, steps: int, seed: int = 0, workers: int = 1,
                  faults: bool = True) -> Outcome:
     """:func:`run_campaign` with :func:`mpc_run` (random variants, backends and faults)."""
     return run_campaign(runs, steps, seed, workers, job=_mpc_job, faults=faults)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m viability.sim.campaign``: the long campaign, printed and saved as JSON.
+
+    Returns:
+        0 when every count that must be 0 is, else 1.
+    """
+    import argparse
+    import json
+    import time
+
+    ap = argparse.ArgumentParser(prog="python -m viability.sim.campaign",
+                                 description="Closed-loop fuzz campaign of the guarantee.")
+    ap.add_argument("--one-step-runs", type=int, default=10_000)
+    ap.add_argument("--mpc-runs", type=int, default=1_000)
+    ap.add_argument("--steps", type=int, default=500)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--json", type=str, default=None, help="Write the outcome to this file.")
+    args = ap.parse_args(argv)
+    report: dict[str, Any] = {"steps_per_run": args.steps, "seed": args.seed}
+    for name, runs, fn in (("one_step", args.one_step_runs, run_campaign),
+                           ("mpc", args.mpc_runs, mpc_campaign)):
+        if runs <= 0:
+            continue
+        t0 = time.perf_counter()
+        out = fn(runs, args.steps, args.seed, args.workers)
+        report[name] = {**out.to_dict(), "wall_time_s": time.perf_counter() - t0}
+        print(f"{name}: {out.runs} runs, {out.steps} steps, {out.violation_steps} violating "
+              f"steps (max {out.max_violation:.3g}), {out.empty_inside} empty intervals inside, "
+              f"{out.left_set} steps outside the certified set, {out.exceptions} exceptions, "
+              f"{out.refused} refused at construction "
+              f"({report[name]['wall_time_s']:.0f} s)", flush=True)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(report, fh, indent=1)
+    clean = all(report[k]["violation_steps"] == report[k]["empty_inside"] == report[k][
+        "left_set"] == report[k]["exceptions"] == 0 for k in ("one_step", "mpc") if k in report)
+    return 0 if clean else 1
+
+
+if __name__ == "__main__":  # pragma: no cover - the long campaign, run by hand
+    raise SystemExit(main())
