@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability.certify.band import band_allowance
 from viability.certify.braking import braking_acceleration
 from viability.certify.intervals import Interval, _position_bounds, _row_limits
 from viability.certify.scheme import check_integration, position_gain
@@ -33,6 +34,7 @@ from viability.certify.tolerance import (
     REL_TOL,
     RUN_LAND,
     RUN_LIMIT,
+    Tolerance,
     check_period,
     check_tol,
     tolerance,
@@ -52,7 +54,8 @@ class StepBounds:
         sets: One certified set per joint: a polygon (e.g. from
             :func:`~viability.certify.sampled_polygon`) or, for a continuous joint, a
             :class:`~viability.sets.VelocityBand` (its position is unbounded).
-        limits: The joints' limits, in the same order.
+        limits: The joints' limits, in the same order (a velocity band's position limits
+            are not read).
         period: Sampling period ``T`` [s].
         integration: ``"acceleration"`` or ``"velocity"`` (:mod:`viability.certify.scheme`).
         tol: Relative tolerance of the round-off allowance.
@@ -86,7 +89,9 @@ class StepBounds:
         self.integration = scheme = check_integration(integration)
         self.tol = rho = check_tol(tol)
         n = limits.n
-        eps = [tolerance(j, T, rho) for j in limits]
+        eps = [Tolerance(0.0, band_allowance(j.v_min, j.v_max, j.a_min, j.a_max, T, rho))
+               if isinstance(s, VelocityBand) else tolerance(j, T, rho)
+               for s, j in zip(sets, limits, strict=True)]
         eq = np.array([e.q for e in eps])
         ev = np.array([e.v for e in eps])
         band = np.array([isinstance(s, VelocityBand) for s in sets])

@@ -60,6 +60,7 @@ from viability.io.describe import (
 from viability.io.export import SCHEMA, check_names
 from viability.io.moveit import LimitOverride
 from viability.io.urdf import URDFModel
+from viability.limits import RobotLimits
 from viability.sets import (
     MAX_SIDES,
     MaximalSet,
@@ -185,6 +186,21 @@ class RobotConstraints:
     def certified(self) -> bool:
         """Whether every joint's set is certified."""
         return all(j.certified for j in self.joints)
+
+    @property
+    def limits(self) -> RobotLimits:
+        """The joints' limits, in stacked order (e.g. for :class:`~viability.certify.StepBounds`).
+
+        A continuous joint has no position limit; its entries here are the placeholders
+        ``±1``, which nothing reads for a velocity band.
+        """
+        specs = [j.spec for j in self.joints]
+        return RobotLimits(
+            q_min=np.array([-1.0 if s.q_min is None else s.q_min for s in specs]),
+            q_max=np.array([1.0 if s.q_max is None else s.q_max for s in specs]),
+            v_min=np.array([s.v_min for s in specs]), v_max=np.array([s.v_max for s in specs]),
+            a_min=np.array([s.a_min for s in specs]), a_max=np.array([s.a_max for s in specs]),
+            names=tuple(s.name for s in specs))
 
     def dense(self) -> NDArray[np.float64]:
         """``A`` as a dense array, shape (m, 2 n)."""

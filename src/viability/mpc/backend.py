@@ -45,6 +45,8 @@ class BatchSolution:
             the wall time of its calls).
         screened: Joints whose unconstrained minimiser was their exact optimum, so that no
             solver ran for them (:class:`Screened`), shape (k,).
+        violation: Each plan's largest violation where the backend already measured it
+            (:meth:`~viability.mpc.build.CondensedQP.violation`; NaN where it did not), (k,).
     """
 
     z: NDArray[np.float64]
@@ -52,6 +54,7 @@ class BatchSolution:
     iterations: NDArray[np.int_]
     solve_time_s: float
     screened: NDArray[np.bool_] | None = None
+    violation: NDArray[np.float64] | None = None
 
 
 class QPBackend(Protocol):
@@ -146,4 +149,4 @@ class Screened:
             iters[rest] = sol.iterations
             t = sol.solve_time_s
         return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t,
-                             screened=ok)
+                             screened=ok, violation=np.where(ok, viol, np.nan))

@@ -234,7 +234,13 @@ class JointSpaceMPC:
                      first: tuple[NDArray[np.float64], NDArray[np.float64]],
                      vec: QPVectors) -> tuple[NDArray[np.float64], list[str], NDArray[np.float64]]:
         """The first inputs of the plans that pass, and each joint's verdict."""
-        viol = self.qp.violation(sol.z, vec)
+        known = sol.violation
+        if known is not None and not np.isnan(known).any():
+            viol = known
+        else:
+            viol = self.qp.violation(sol.z, vec)
+            if known is not None:
+                viol = np.where(np.isnan(known), viol, known)
         status = list(sol.status)
         screened = sol.screened if sol.screened is not None else np.zeros(self.n, bool)
         for i, st in enumerate(status):
