@@ -13,7 +13,8 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(viability.__path__, "viab
 
 #: Floor of each top-level subpackage/module; a module may import only from floors <= its own.
 FLOOR = {"errors": 0, "_validate": 0, "limits": 1, "paper": 1, "sets": 2, "certify": 3,
-         "io": 3, "mpc": 4, "sim": 5, "plots": 6, "report": 6, "cli": 6, "bench": 6}
+         "io": 3, "mpc": 4, "integrations": 4, "sim": 5, "plots": 6, "report": 6, "cli": 6,
+         "bench": 6}
 
 
 @pytest.mark.parametrize("name", ["viability", *MODULES])

@@ -31,6 +31,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "reproduce": ("viability.cli.reproduce", "reproduce",
                   "Reproduce the paper's experiments (report, JSON, figures)."),
     "bench": ("viability.cli.bench", "bench", "Benchmarks against the baselines."),
+    "demo": ("viability.cli.demo", "demo", "Demos: 'demo ik', the Panda in qp, pink and mink."),
 }
 
 

@@ -4,7 +4,10 @@ Reads ``--urdf FILE`` (URDF, xacro or MJCF; or the shipped ``--example ur10``) a
 MoveIt ``--limits joint_limits.yaml``, selects joints (``--joints``, ``--exclude``), fills
 missing limits (``--default-acceleration``, ``--default-velocity``, ``--accel-from-torque``),
 builds each joint's polygon for ``--sides H`` (a velocity band for a continuous joint),
-certifies it for the sampling period (``--period``, default 8 ms, or ``--continuous``), and
+certifies it for the sampling period (``--period``, default 8 ms, or ``--continuous``) and the
+controller's integration scheme (``--integration``: ``acceleration``, constant acceleration per
+period, for an MPC or an acceleration-level QP; ``velocity``, ``q⁺ = q + T v⁺``, for pink and
+mink), and
 prints a per-joint table (skipped joints with the reason), the stacked JSON (``--json``) or
 writes an NPZ archive (``--npz FILE``); see :mod:`viability.io.export` for both schemas.
 
@@ -22,6 +25,7 @@ from typing import Any
 
 import click
 
+from viability.certify import INTEGRATIONS
 from viability.errors import DescriptionError
 from viability.io import (
     EXAMPLES,
@@ -54,6 +58,8 @@ def format_summary(rc: RobotConstraints, label: str | None = None) -> str:
     d = rc.description
     what = ("continuous time (Nagumo)" if rc.period is None
             else f"sampling period T = {rc.period:g} s")
+    if rc.integration == "velocity":
+        what += ", velocity integration (q+ = q + T v+, as pink and mink)"
     src = label or (d.urdf + (f" + {d.limits_file}" if d.limits_file else ""))
     lines = [f"robot {d.name or '?'} ({src})",
              f"{rc.n} joints, h = {rc.sides} edges per bound, certified for {what}", ""]
@@ -142,6 +148,10 @@ def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
               help="Sampling period T [s] to certify for.")
 @click.option("--continuous", is_flag=True,
               help="Certify in continuous time (Nagumo) instead of for a period.")
+@click.option("--integration", type=click.Choice(INTEGRATIONS), default=None,
+              help="How the controller integrates: acceleration (constant per period: MPC, "
+                   "acceleration-level QP) or velocity (q+ = q + T v+: pink, mink)  "
+                   "[default: acceleration].")
 @_greedy("--default-acceleration", metavar="[PATTERN=]A",
          help="+-A [rad/s^2] for joints without an acceleration limit; several "
               "PATTERN=A (name or glob), the first match wins: 'panda_finger*=1' '*=10'.")
@@ -170,7 +180,8 @@ def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
               help="Write the stacked constraints to an NPZ archive.")
 @click.pass_context
 def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str | None,
-          sides: int, period: float, continuous: bool, default_acceleration: tuple[str, ...],
+          sides: int, period: float, continuous: bool, integration: str | None,
+          default_acceleration: tuple[str, ...],
           default_velocity: tuple[str, ...], accel_from_torque: bool, torque_samples: int,
           torque_margin: float, joints: tuple[str, ...], exclude: tuple[str, ...],
           strict: bool, order: str, xacro_args: tuple[str, ...], packages: tuple[str, ...],
@@ -189,6 +200,9 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
     if not continuous and not (math.isfinite(period) and period > 0):
         raise click.BadParameter(f"period must be a finite number > 0, got {period!r}",
                                  param_hint="'--period'")
+    if continuous and integration is not None:
+        raise click.UsageError("--integration applies to a sampling period; it cannot be used "
+                               "with --continuous")
     label = None
     if example is not None:
         urdf = str(example_path(example))
@@ -204,6 +218,7 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
                                f"--example {urdf})")
     rc = robot_constraints(
         urdf, limits, sides=sides, period=None if continuous else period,
+        integration=integration or "acceleration",
         default_acceleration=_defaults("--default-acceleration", default_acceleration),
         default_velocity=_defaults("--default-velocity", default_velocity),
         joints=list(joints) or None, exclude=list(exclude) or None, strict=strict,

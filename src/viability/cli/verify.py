@@ -5,7 +5,9 @@ built four round-off allowances inside the limits as it would be handed to a con
 with ``--sampled`` the one certified for the period) or read one (``--from FILE.json``, as
 written by ``viability polygon --json``: keys ``A`` and ``b``, optionally ``vertices``,
 ``limits`` and ``period``). A file's limits and period are used unless the flags override
-them (each limit flag replaces its own field). Vertices and edges are numbered as in the
+them (each limit flag replaces its own field), and likewise its ``integration`` (``--integration``:
+``acceleration``, constant acceleration over a period, for an MPC or an acceleration-level QP;
+``velocity``, ``q⁺ = q + T v⁺``, for pink and mink). Vertices and edges are numbered as in the
 file: vertex 0 is the file's first vertex (without ``vertices``, the first vertex of the edge
 on ``A``'s first row), counter-clockwise.
 
@@ -29,6 +31,7 @@ import click
 import numpy as np
 from numpy.typing import NDArray
 
+from viability.certify.scheme import INTEGRATIONS
 from viability.cli.options import (
     OPTION,
     emit_json,
@@ -57,11 +60,13 @@ class PolygonFile:
         polygon: The polygon ``A x <= b``, its vertices numbered as the file's.
         limits: The file's ``limits`` object (the six fields), or None.
         period: The file's ``period`` [s] (None when absent or null).
+        integration: The file's ``integration`` scheme (None when absent or null).
     """
 
     polygon: ConvexPolygon
     limits: dict[str, float] | None
     period: float | None
+    integration: str | None = None
 
 
 def _reject_constant(name: str) -> float:
@@ -150,6 +155,14 @@ def _period(data: dict[str, Any], where: str) -> float | None:
     return None if T is None else float(T)
 
 
+def _integration(data: dict[str, Any], where: str) -> str | None:
+    scheme = data.get("integration")
+    if scheme is not None and scheme not in INTEGRATIONS:
+        raise SetError(f"{where}: integration must be one of {', '.join(INTEGRATIONS)} or "
+                       f"null, got {scheme!r}")
+    return None if scheme is None else str(scheme)
+
+
 def _roll(poly: ConvexPolygon, k: int) -> ConvexPolygon:
     """``poly`` renumbered so that its vertex ``k`` (and edge ``k``, which starts there) is 0."""
     return ConvexPolygon(A=np.roll(poly.A, -k, axis=0), b=np.roll(poly.b, -k),
@@ -201,11 +214,11 @@ def load_polygon(path: str) -> PolygonFile:
     except SetError as e:
         raise SetError(f"{where}: {e}") from e
     return PolygonFile(_as_in_file(poly, data, A, b, where), _limits(data, where),
-                       _period(data, where))
+                       _period(data, where), _integration(data, where))
 
 
-def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None, tol: float
-           ) -> tuple[ConvexPolygon, str]:
+def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None, tol: float,
+           integration: str = "acceleration") -> tuple[ConvexPolygon, str]:
     """Our polygon: the paper's (4 allowances inside the limits), or the sampled one."""
     from viability.certify import sampled_polygon, tolerance
     from viability.certify.tolerance import SHRINK
@@ -218,7 +231,8 @@ def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None, to
         return optimal_polygon(inner, sides), what + " (4 round-off allowances inside)"
     if period is None:
         raise click.UsageError("--sampled needs a period; it cannot be used with --continuous")
-    return sampled_polygon(lim, sides, period, tol=tol), f"sampled polygon, h = {sides}"
+    return (sampled_polygon(lim, sides, period, tol=tol, integration=integration),
+            f"sampled polygon, h = {sides}")
 
 
 def _resolve_limits(given: dict[str, float | None], loaded: PolygonFile | None) -> JointLimits:
@@ -259,6 +273,10 @@ def _resolve_period(period: float | None, continuous: bool, loaded: PolygonFile 
 @click.option("--sampled", is_flag=True,
               help="With --sides: verify the polygon built for the period (as 'polygon "
                    "--period T').")
+@click.option("--integration", type=click.Choice(INTEGRATIONS), default=None,
+              help="How the controller integrates: acceleration (constant per period: MPC, "
+                   "acceleration-level QP) or velocity (q+ = q + T v+: pink, mink)  "
+                   "[default: the file's, else acceleration].")
 @click.option("--tol", type=click.FloatRange(0.0, 1e-3), default=1e-9, show_default=True,
               help="Relative tolerance of the round-off allowance; 0 makes the check exact "
                    "(the mathematical statement, with no room for round-off).")
@@ -267,7 +285,7 @@ def _resolve_period(period: float | None, continuous: bool, loaded: PolygonFile 
 def verify(ctx: click.Context, q_max: float | None, q_min: float | None, v_max: float | None,
            v_min: float | None, a_max: float | None, a_min: float | None, sides: int | None,
            source: str | None, period: float | None, continuous: bool, sampled: bool,
-           tol: float, as_json: bool) -> None:
+           integration: str | None, tol: float, as_json: bool) -> None:
     """Certify a polygon for the sampled joint; exit 0 viable, 1 not viable, 2 bad input."""
     from viability.certify import certify_polygon
 
@@ -280,14 +298,19 @@ def verify(ctx: click.Context, q_max: float | None, q_min: float | None, v_max: 
     loaded = None if source is None else load_polygon(source)
     lim = _resolve_limits(given, loaded)
     T = _resolve_period(period, continuous, loaded)
+    if continuous and integration is not None:
+        raise click.UsageError("--integration applies to a sampling period; it cannot be used "
+                               "with --continuous")
+    scheme = integration or (loaded.integration if loaded is not None else None) or (
+        "acceleration")
     if loaded is not None:
         poly, what = loaded.polygon, str(source)
     else:
         assert sides is not None  # exactly one of --sides and --from, checked above
-        poly, what = _build(lim, sides, sampled, T, tol)
-    cert = certify_polygon(poly, lim, T, tol)
+        poly, what = _build(lim, sides, sampled, T, tol, scheme)
+    cert = certify_polygon(poly, lim, T, tol, integration=scheme)
     exact = (cert.viable if T is None or tol == 0.0
-             else certify_polygon(poly, lim, T, 0.0).viable)
+             else certify_polygon(poly, lim, T, 0.0, integration=scheme).viable)
     if as_json:
         data: dict[str, Any] = cert.to_dict()
         data.update(source=what, limits=lim.to_dict(), area=poly.area,

@@ -51,6 +51,7 @@ from viability.certify import (
     sampled_band,
     sampled_polygon,
 )
+from viability.certify.scheme import check_integration
 from viability.io.describe import (
     Defaults,
     JointSpec,
@@ -186,6 +187,19 @@ class RobotConstraints:
         """Whether every joint's set is certified."""
         return all(j.certified for j in self.joints)
 
+    @property
+    def integration(self) -> str | None:
+        """The integration scheme the polygons are certified for, or None.
+
+        None in continuous time and when every joint is a velocity band (a band holds for
+        either scheme); polygons built in one call share one scheme.
+        """
+        if self.period is None:
+            return None
+        schemes = {j.certificate.integration for j in self.joints
+                   if isinstance(j.certificate, Certificate)}
+        return schemes.pop() if len(schemes) == 1 else None
+
     def dense(self) -> NDArray[np.float64]:
         """``A`` as a dense array, shape (m, 2 n)."""
         return np.asarray(self.A.toarray())
@@ -248,8 +262,9 @@ class RobotConstraints:
 # Sets, certificates and stacking.
 
 
-def _joint_constraints(spec: JointSpec, sides: int, period: float | None) -> JointConstraints:
-    if not spec.bounded:
+def _joint_constraints(spec: JointSpec, sides: int, period: float | None,
+                       integration: str = "acceleration") -> JointConstraints:
+    if not spec.bounded:  # the band's verdict holds for both schemes (same velocity update)
         if period is None:
             band = VelocityBand(spec.v_min, spec.v_max)
             return JointConstraints(spec, band, certify_band(band, spec.a_min, spec.a_max, None))
@@ -257,12 +272,15 @@ def _joint_constraints(spec: JointSpec, sides: int, period: float | None) -> Joi
         return JointConstraints(spec, band, certify_band(band, spec.a_min, spec.a_max, period,
                                                          v_limits=(spec.v_min, spec.v_max)))
     lim = spec.limits()
-    poly = optimal_polygon(lim, sides) if period is None else sampled_polygon(lim, sides, period)
-    return JointConstraints(spec, poly, certify_polygon(poly, lim, period))
+    poly = (optimal_polygon(lim, sides) if period is None
+            else sampled_polygon(lim, sides, period, integration=integration))
+    return JointConstraints(spec, poly, certify_polygon(poly, lim, period,
+                                                        integration=integration))
 
 
 def build_constraints(description: RobotDescription, sides: int = 4,
-                      period: float | None = 0.008) -> RobotConstraints:
+                      period: float | None = 0.008, *,
+                      integration: str = "acceleration") -> RobotConstraints:
     """Build, certify and stack every joint's viable set.
 
     Args:
@@ -270,13 +288,17 @@ def build_constraints(description: RobotDescription, sides: int = 4,
         sides: Edges per bound ``h`` (2 ≤ h ≤ ``MAX_SIDES``) of each polygon.
         period: Sampling period ``T`` [s] the sets are certified for; None for continuous
             time.
+        integration: How the controller integrates (:mod:`viability.certify.scheme`):
+            ``"acceleration"`` (constant acceleration over a period: MPC, acceleration-level
+            QP-IK) or ``"velocity"`` (semi-implicit Euler ``q⁺ = q + T v⁺``: pink, mink).
 
     Returns:
         The stacked constraints; ``.certified`` tells whether every joint passed.
     """
     h = check_int("sides", sides, 2, MAX_SIDES)
     T = None if period is None else check_positive("period", period)
-    joints = tuple(_joint_constraints(s, h, T) for s in description.joints)
+    scheme = check_integration(integration)
+    joints = tuple(_joint_constraints(s, h, T, scheme) for s in description.joints)
     return _stacked(joints, h, T, description)
 
 
@@ -297,7 +319,8 @@ def _stacked(joints: tuple[JointConstraints, ...], sides: int, period: float | N
 def robot_constraints(urdf_path: str | Path | URDFModel,
                       limits_yaml: str | Path | Mapping[str, LimitOverride] | None = None,
                       sides: int = 4, period: float | None = 0.008,
-                      default_acceleration: Defaults = None, **options: Any) -> RobotConstraints:
+                      default_acceleration: Defaults = None, *, integration: str = "acceleration",
+                      **options: Any) -> RobotConstraints:
     """Certified viable constraints for every joint of a robot description, in one call.
 
     Args:
@@ -308,6 +331,7 @@ def robot_constraints(urdf_path: str | Path | URDFModel,
             for continuous time.
         default_acceleration: ``±`` this [rad/s²] for joints without an acceleration limit
             (a number, or per-joint patterns: :func:`~viability.io.describe.parse_defaults`).
+        integration: ``"acceleration"`` or ``"velocity"`` (see :func:`build_constraints`).
         **options: Keyword arguments of :func:`describe_robot` (``default_velocity``,
             ``joints``, ``exclude``, ``strict``, ``accel_from_torque``, ``xacro_args``,
             ``packages``, ``torque_options``).
@@ -320,4 +344,4 @@ def robot_constraints(urdf_path: str | Path | URDFModel,
         DescriptionError: See :func:`describe_robot`.
     """
     return build_constraints(describe_robot(urdf_path, limits_yaml, default_acceleration,
-                                            **options), sides, period)
+                                            **options), sides, period, integration=integration)

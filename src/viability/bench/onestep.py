@@ -1,0 +1,268 @@
+r"""One-step robot bounds: :class:`~viability.certify.StepBounds` against looping per joint.
+
+The setting of issue 11: the Panda's seven arm joints (``example-robot-data`` URDF, Franka's
+datasheet accelerations, :func:`viability.sim.ik_demo.panda_constraints`), polygons with
+``h = 4``, ``T = 8 ms``, from stacked states ``x = (q_1..q_7, q̇_1..q̇_7)`` drawn inside the
+certified sets. Every candidate is timed on the same states, in the same process, batches of
+all candidates interleaved (so a change of load hits all alike), BLAS pinned to one thread;
+the figure is the median over batches of the mean time per call:
+
+* ``acceleration_box`` / ``velocity_box`` — :class:`StepBounds` (acceleration scheme for an
+  acceleration-level QP, velocity scheme for pink and mink);
+* ``loop_admissible_interval`` — the baseline: :func:`~viability.certify.admissible_interval`
+  called once per joint with its ``(q_i, q̇_i)`` (what a user writes without ``StepBounds``);
+* ``admissible_interval_all`` — one call with every joint's set and the ``(n, 2)`` states;
+* ``proposal_acceleration_box`` / ``proposal_velocity_box`` — a fused form of both
+  (:class:`FusedBox`: rows pre-sorted by the sign of their input coefficient, both position
+  bounds in one pass, one ``errstate``), checked to give the same box on every state timed,
+  measured as a proposal for :mod:`viability.certify.step`;
+* ``pink_compute_qp_inequalities`` / ``mink_compute_qp_inequalities`` — the adapters of
+  :mod:`viability.integrations` (hold the velocity, then the rows ``G Δq ≤ h`` on the stack's
+  own vectors: one step of a loop), when installed.
+
+``profile`` splits ``acceleration_box`` into its kernels (rows, position bounds, velocity
+bounds) timed alone, to show where the time goes.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from viability.bench.blas import limit_blas_threads, set_blas_threads
+from viability.bench.machine import machine_info
+from viability.certify import StepBounds, admissible_interval
+from viability.certify.intervals import _position_bounds, _velocity_bounds
+
+__all__ = ["TARGET_S", "FusedBox", "format_onestep", "run_onestep"]
+
+#: The issue's target for 7 joints [s].
+TARGET_S = 20e-6
+
+_Arr = NDArray[np.float64]
+
+
+class FusedBox:
+    """The proposal: :class:`StepBounds`' boxes with fewer numpy calls, the same result.
+
+    Rows are sorted once so that every row bounding ``u`` from above comes first (grouped by
+    joint), then the rows bounding it from below: no ``np.where`` per call. The upper and
+    lower position bounds are one closed form on stacked arrays ``D = (q_max - q, q - q_min)``,
+    ``V = (q̇, -q̇)`` (under one ``errstate`` for the acceleration scheme). Requires every
+    joint to have at least one row of each sign (polygons and velocity bands do).
+
+    Args:
+        bounds: The :class:`StepBounds` to mirror (either scheme).
+    """
+
+    def __init__(self, bounds: StepBounds) -> None:
+        b, n = bounds, bounds.n
+        self._accel = b.integration == "acceleration"
+        pos, neg = np.flatnonzero(b._pos), np.flatnonzero(~b._pos)
+        order = np.r_[pos, neg]
+        self._p = len(pos)
+        self._j = b._joint[order]
+        self._aq, self._av = b._Aq[order], b._Av[order]
+        self._beta, self._inv_c = b._beta[order], b._inv_c[order]
+        self._hi_starts = np.searchsorted(b._joint[pos], np.arange(n))
+        self._lo_starts = np.searchsorted(b._joint[neg], np.arange(n))
+        if len(np.unique(b._joint[pos])) != n or len(np.unique(b._joint[neg])) != n:
+            raise ValueError("every joint needs a row of each sign")
+        self._sign = np.r_[np.ones(n), -np.ones(n)]
+        self._bound = np.r_[b._q_hi, -b._q_lo]
+        self._T, self._n = b.period, n
+        self._v_hi_t, self._v_lo_t = b._v_hi / b.period, b._v_lo / b.period
+        self._a_lo, self._a_hi = b._a_lo, b._a_hi
+
+    def acceleration_box(self, x: _Arr) -> tuple[_Arr, _Arr]:
+        """``(u_lo, u_hi)`` [rad/s²], each (n,), from the stacked state ``x`` (2 n,)."""
+        n, T = self._n, self._T
+        q, v = x[:n], x[n:]
+        qr, vr = q[self._j], v[self._j]
+        ratio = (self._beta - self._aq * (qr + T * vr) - self._av * vr) * self._inv_c
+        r_hi = np.minimum.reduceat(ratio[:self._p], self._hi_starts)
+        r_lo = np.maximum.reduceat(ratio[self._p:], self._lo_starts)
+        D = self._bound - self._sign * np.concatenate((q, q))
+        V = self._sign * np.concatenate((v, v))
+        if self._accel:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                U = np.where(T * V <= 2.0 * D, (2.0 / T**2) * (D - T * V),
+                             -(V * V) / (2.0 * D))
+        else:
+            U = (D - T * V) / (T * T)
+        U = np.where(D >= 0, U, -np.inf)
+        vt = v / T
+        hi = np.minimum(np.minimum(r_hi, U[:n]), np.minimum(self._v_hi_t - vt, self._a_hi))
+        lo = np.maximum(np.maximum(r_lo, -U[n:]), np.maximum(self._v_lo_t - vt, self._a_lo))
+        return lo, hi
+
+    def velocity_box(self, x: _Arr) -> tuple[_Arr, _Arr]:
+        """``v + T (u_lo, u_hi)`` [rad/s], each (n,), as :meth:`StepBounds.velocity_box`."""
+        lo, hi = self.acceleration_box(x)
+        v = x[self._n:]
+        return v + self._T * lo, v + self._T * hi
+
+
+def _states(bounds: StepBounds, count: int, seed: int) -> list[_Arr]:
+    """``count`` stacked states inside every joint's certified set (seeded)."""
+    lim, rng = bounds.limits, np.random.default_rng(seed)
+    out: list[_Arr] = []
+    while len(out) < count:
+        x = np.r_[rng.uniform(lim.q_min, lim.q_max), rng.uniform(lim.v_min, lim.v_max)]
+        if bounds.inside(x).all():
+            out.append(x)
+    return out
+
+
+def _same_box(a: tuple[_Arr, _Arr], b: tuple[_Arr, _Arr]) -> bool:
+    return all(bool(np.all((x == y) | (np.isnan(x) & np.isnan(y)))) for x, y in zip(a, b,
+                                                                                   strict=True))
+
+
+def _interleaved(candidates: dict[str, Callable[[_Arr], Any]], states: list[_Arr],
+                 number: int, repeat: int) -> dict[str, float]:
+    """Median over ``repeat`` rounds of the mean time per call [s]; rounds interleave all."""
+    times: dict[str, list[float]] = {k: [] for k in candidates}
+    m = len(states)
+    for r in range(repeat):
+        for name, fn in candidates.items():
+            batch = [states[(r * number + i) % m] for i in range(number)]
+            t0 = time.perf_counter()
+            for x in batch:
+                fn(x)
+            times[name].append((time.perf_counter() - t0) / number)
+    return {k: float(np.median(v)) for k, v in times.items()}
+
+
+def _adapters(rc_v: Any) -> dict[str, Callable[[_Arr], Any]]:
+    """``compute_qp_inequalities`` of the pink and mink limits, on the stacked state's q."""
+    out: dict[str, Callable[[_Arr], Any]] = {}
+    try:
+        import pinocchio as pin
+
+        from viability.integrations.pink import ViabilityLimit as PinkLimit
+        from viability.sim.ik_demo import panda_urdf
+    except ImportError:
+        pin = None
+    if pin is not None:
+        model = pin.buildModelFromUrdf(str(panda_urdf()))
+        conf = SimpleNamespace(q=pin.neutral(model))  # what the limit reads of a Configuration
+        lim = PinkLimit(model, rc_v)
+
+        def pink_rows(x: _Arr) -> Any:
+            conf.q[:7] = x[:7]
+            lim.reset(np.r_[x[7:], 0.0, 0.0])  # hold the state's velocity (a loop's update)
+            return lim.compute_qp_inequalities(conf, rc_v.period)
+
+        out["pink_compute_qp_inequalities"] = pink_rows
+    try:
+        from viability.integrations.mink import ViabilityLimit as MinkLimit
+        from viability.sim.ik_demo import panda_mujoco_model
+    except ImportError:
+        return out
+    mj_model = panda_mujoco_model()
+    mconf = SimpleNamespace(data=SimpleNamespace(qpos=np.zeros(mj_model.nq)))
+    mlim = MinkLimit(mj_model, rc_v)
+
+    def mink_rows(x: _Arr) -> Any:
+        mconf.data.qpos[:7] = x[:7]
+        mlim.reset(np.r_[x[7:], 0.0, 0.0])
+        return mlim.compute_qp_inequalities(mconf, rc_v.period)
+
+    out["mink_compute_qp_inequalities"] = mink_rows
+    return out
+
+
+def run_onestep(quick: bool = False, seed: int = 0) -> dict[str, Any]:
+    """Run the benchmark (module docstring); JSON-ready result.
+
+    Args:
+        quick: Fewer calls per round (200 instead of 1000) and rounds (9 instead of 31).
+        seed: Seed of the states.
+
+    Returns:
+        ``machine``, the setting, ``median_s`` per candidate, ``ratios`` (baseline over
+        ours), ``profile`` (kernels of ``acceleration_box``), ``target_s``, ``met``, and
+        ``proposal_checked`` (states on which the proposal gave the same box).
+    """
+    from viability.sim.ik_demo import PERIOD, panda_constraints
+
+    rc_a, rc_v = panda_constraints("acceleration"), panda_constraints("velocity")
+    lim = rc_a.description.robot_limits()
+    sb_a = StepBounds(rc_a.polygons, lim, PERIOD, integration="acceleration")
+    sb_v = StepBounds(rc_v.polygons, lim, PERIOD, integration="velocity")
+    fused, fused_v = FusedBox(sb_a), FusedBox(sb_v)
+    states = _states(sb_a, 64 if quick else 256, seed)
+    checked = sum(_same_box(sb_a.acceleration_box(x), fused.acceleration_box(x))
+                  and _same_box(sb_v.velocity_box(x), fused_v.velocity_box(x)) for x in states)
+    sets, joints, n = rc_a.polygons, list(lim), lim.n
+
+    def loop(x: _Arr) -> list[Any]:
+        return [admissible_interval(sets[i], joints[i], (x[i], x[n + i]), PERIOD)
+                for i in range(n)]
+
+    def rows(x: _Arr) -> Any:
+        q, v = x[:n], x[n:]
+        ratio = (sb_a._beta - sb_a._Aq * (q[sb_a._joint] + PERIOD * v[sb_a._joint])
+                 - sb_a._Av * v[sb_a._joint]) * sb_a._inv_c
+        hi = np.minimum.reduceat(np.where(sb_a._pos, ratio, np.inf), sb_a._starts)
+        return hi, np.maximum.reduceat(np.where(sb_a._pos, -np.inf, ratio), sb_a._starts)
+
+    candidates: dict[str, Callable[[_Arr], Any]] = {
+        "acceleration_box": sb_a.acceleration_box,
+        "velocity_box": sb_v.velocity_box,
+        "proposal_acceleration_box": fused.acceleration_box,
+        "proposal_velocity_box": fused_v.velocity_box,
+        "loop_admissible_interval": loop,
+        "admissible_interval_all": lambda x: admissible_interval(
+            list(sets), lim, np.stack([x[:n], x[n:]], axis=1), PERIOD),
+        **_adapters(rc_v),
+    }
+    profile: dict[str, Callable[[_Arr], Any]] = {
+        "rows": rows,
+        "position_bounds": lambda x: _position_bounds(x[:n], x[n:], sb_a._q_lo, sb_a._q_hi,
+                                                      PERIOD, "acceleration"),
+        "velocity_bounds": lambda x: _velocity_bounds(x[n:], sb_a._v_lo, sb_a._v_hi, PERIOD),
+    }
+    number, repeat = (200, 9) if quick else (1000, 31)
+    saved = limit_blas_threads(1)
+    try:
+        med = _interleaved(candidates, states, number, repeat)
+        prof = _interleaved(profile, states, number, repeat)
+    finally:
+        set_blas_threads(saved)
+    base = med["loop_admissible_interval"]
+    return {"machine": machine_info(), "robot": "panda (example-robot-data)", "joints": n,
+            "sides": rc_a.sides, "period": PERIOD, "states": len(states),
+            "calls_per_round": number, "rounds": repeat, "quick": quick, "median_s": med,
+            "ratios": {k: base / v for k, v in med.items() if k != "loop_admissible_interval"},
+            "profile_s": prof, "target_s": TARGET_S,
+            "met": {"acceleration_box": med["acceleration_box"] <= TARGET_S,
+                    "velocity_box": med["velocity_box"] <= TARGET_S},
+            "proposal_checked": f"{checked}/{len(states)}"}
+
+
+def format_onestep(result: dict[str, Any]) -> str:
+    """The benchmark as a table (µs, ratio to the per-joint loop)."""
+    m = result["machine"]
+    lines = [f"one-step bounds, {result['robot']}: {result['joints']} joints, h = "
+             f"{result['sides']}, T = {result['period'] * 1e3:g} ms; {result['states']} "
+             f"states, median of {result['rounds']} rounds x {result['calls_per_round']} calls",
+             f"machine: {m['cpu']}, {m['cores']} cores, load {m.get('load_average')}, "
+             f"python {m['python']}, numpy {m['numpy']}", "",
+             f"{'candidate':<32} {'median [us]':>12} {'loop / this':>12}", "-" * 58]
+    for name, t in result["median_s"].items():
+        ratio = result["ratios"].get(name)
+        lines.append(f"{name:<32} {t * 1e6:>12.1f} "
+                     f"{'(baseline)' if ratio is None else f'{ratio:.1f}x':>12}")
+    lines += ["", "acceleration_box kernels alone: " + ", ".join(
+        f"{k} {v * 1e6:.1f} us" for k, v in result["profile_s"].items()),
+        f"target {result['target_s'] * 1e6:g} us: " + ", ".join(
+            f"{k} {'met' if ok else 'MISSED'}" for k, ok in result["met"].items()),
+        f"proposal gives the same box on {result['proposal_checked']} states"]
+    return "\n".join(lines)

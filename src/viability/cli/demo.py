@@ -1,0 +1,152 @@
+"""``viability demo ik``: the Panda driven into joint 4's limit and back, in three IK stacks.
+
+For each stack — an acceleration-level QP, pink, mink — three limit variants side by side:
+the stack's own limits, the one-step boxes of Eqs. 4–6, and ``viability``'s certified sets
+(:mod:`viability.sim.ik_demo` describes the setting). Prints a table (or ``--json``); with
+``--out DIR`` also writes ``DIR/ik_demo.json`` and the figure ``DIR/ik_demo.png`` (joint 4's
+position against its limits, joint 4 in the phase plane with its set, every arm joint within
+its range). A stack whose package is missing is skipped with the line to install it.
+
+Exit status: 0 when every ``viability`` run had no infeasible step and no limit violation,
+1 otherwise, 2 bad input (or no example-robot-data).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from viability.cli.options import emit_json, prepare_out_dir
+
+__all__ = ["demo", "ik", "plot_ik_demo"]
+
+#: Violations at most this [rad] count as none (round-off of the position update).
+NO_VIOLATION = 1e-9
+
+_STYLE = {"reference": dict(color="0.6", lw=2.2, label="reference"),
+          "own": dict(color="tab:purple", ls="-.", lw=1.4, label="own limits"),
+          "box": dict(color="tab:orange", ls="--", lw=1.4, label="box (Eqs. 4-6)"),
+          "viability": dict(color="tab:green", ls="-", lw=1.6, label="viability")}
+_TITLE = {"qp": "acceleration-level QP", "pink": "pink", "mink": "mink"}
+
+
+@click.group()
+def demo() -> None:
+    """Runnable demos of viability inside other stacks."""
+
+
+@demo.command()
+@click.option("--quick", is_flag=True, help="The short run (2.4 s of motion instead of 6.4 s).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the table.")
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Also write ik_demo.json and the figure ik_demo.png (plot extra) here.")
+@click.pass_context
+def ik(ctx: click.Context, quick: bool, as_json: bool, out: Path | None) -> None:
+    """The Panda driven into joint 4's limit and back: qp, pink and mink, three limits each.
+
+    Table: infeasible steps, worst overshoot of the position limits at and between samples,
+    worst excess over the acceleration limits, RMS tracking error, median step time.
+    """
+    from viability.sim.ik_demo import format_table, run_demo
+
+    if out is not None:
+        prepare_out_dir(out)
+    result = run_demo(quick=quick, progress=None if as_json else
+                      (lambda m: click.echo(f"running {m}", err=True)))
+    data = result.to_dict()
+    if out is not None:
+        (out / "ik_demo.json").write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
+        plot_ik_demo(result, out / "ik_demo.png")
+    if as_json:
+        emit_json(data)
+    else:
+        click.echo(format_table(result))
+        if out is not None:
+            click.echo(f"wrote {out / 'ik_demo.json'} and {out / 'ik_demo.png'}")
+    ours = [r for r in data["runs"] if r["limits"] == "viability"]
+    ok = bool(ours) and all(r["infeasible_steps"] == 0 and r["max_violation"] <= NO_VIOLATION
+                            for r in ours)
+    ctx.exit(0 if ok else 1)
+
+
+def plot_ik_demo(result: Any, path: Path) -> None:
+    """Draw the demo's figure: per stack, joint 4 over time, in the phase plane, all joints.
+
+    Args:
+        result: A :class:`viability.sim.ik_demo.IKDemo`.
+        path: Output PNG.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from viability.sim.ik_demo import JOINTS, LIMITED, SCHEME, panda_constraints
+    from viability.sim.ik_demo import STACKS as ORDER
+
+    stacks = [s for s in ORDER if any(r.stack == s for r in result.runs)]
+    fig, axes = plt.subplots(3, len(stacks), figsize=(5.2 * len(stacks), 11), squeeze=False)
+    j = JOINTS.index(LIMITED)
+    try:
+        for col, stack in enumerate(stacks):
+            runs = {r.limits: r for r in result.runs if r.stack == stack}
+            joint = panda_constraints(SCHEME[stack]).joints[j]
+            _positions(axes[0, col], runs, j, f"{_TITLE[stack]}: {LIMITED}")
+            _phase(axes[1, col], runs, j, joint, SCHEME[stack])
+            _ranges(axes[2, col], runs.get("viability"), JOINTS)
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize="small")
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+
+
+def _positions(ax: Any, runs: dict[str, Any], j: int, title: str) -> None:
+    any_run = next(iter(runs.values()))
+    ax.plot(any_run.t, any_run.q_ref[:, j], **_STYLE["reference"])
+    for name, run in runs.items():
+        ax.plot(run.t, run.q[:, j], **_STYLE[name])
+    for q in (any_run.limits_lo[0, j], any_run.limits_hi[0, j]):
+        ax.axhline(q, color="black", lw=0.9)
+    ax.set(title=title, xlabel="t [s]", ylabel="q [rad]")
+    ax.grid(True, alpha=0.3)
+
+
+def _phase(ax: Any, runs: dict[str, Any], j: int, joint: Any, scheme: str) -> None:
+    from viability.plots import plot_joint_sets
+
+    lim = joint.spec.limits()
+    plot_joint_sets(ax, lim, sides=(), eq8=False, legend=False,
+                    polygons={f"certified set ({scheme} scheme)": joint.viable_set})
+    for name, run in runs.items():
+        ax.plot(run.q[:, j], run.v[:, j], **_STYLE[name])
+    for q in (lim.q_min, lim.q_max):
+        ax.axvline(q, color="black", lw=0.9)
+    ax.set(title=f"phase plane, {scheme} integration")
+    ax.set_xlim(lim.q_min - 0.25, lim.q_max + 0.25)
+    ax.set_ylim(1.15 * lim.v_min, 1.15 * lim.v_max)
+    ax.legend(fontsize="x-small", loc="lower left")
+
+
+def _ranges(ax: Any, run: Any, names: tuple[str, ...]) -> None:
+    if run is None:
+        ax.set_axis_off()
+        return
+    lo, hi = run.limits_lo[0], run.limits_hi[0]
+    frac = (run.q - lo) / (hi - lo)
+    for i, name in enumerate(names):
+        ax.plot(run.t, frac[:, i], lw=1.0, label=name.replace("panda_", ""))
+    ax.axhline(0.0, color="black", lw=0.9)
+    ax.axhline(1.0, color="black", lw=0.9)
+    ax.set(title="viability: every arm joint in its range", xlabel="t [s]",
+           ylabel="(q - q_min) / (q_max - q_min)", ylim=(-0.08, 1.08))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small", ncol=4, loc="lower right")
+    worst = float(np.max(np.maximum(-frac, frac - 1)))
+    ax.text(0.01, 0.95, f"largest excursion past a limit: {worst:+.2e} of the range",
+            transform=ax.transAxes, fontsize="x-small")

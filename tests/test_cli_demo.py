@@ -1,0 +1,59 @@
+"""``viability demo ik``: the table, the JSON of the issue, the figure, exit codes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from viability.cli.main import cli
+from viability.io.survey import example_robots
+
+pytest.importorskip("pink")
+pytest.importorskip("mink")
+pytestmark = pytest.mark.skipif("panda.urdf" not in example_robots(),
+                                reason="example-robot-data is not installed")
+
+KEYS = {"stack", "limits", "infeasible_steps", "max_violation", "rms_error", "step_median_s"}
+
+
+def test_quick_json_has_nine_runs_and_viability_never_fails(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    res = CliRunner().invoke(cli, ["demo", "ik", "--quick", "--json", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.stderr
+    doc = json.loads(res.stdout)
+    runs = {(r["stack"], r["limits"]): r for r in doc["runs"]}
+    assert sorted(runs) == sorted((s, v) for s in ("qp", "pink", "mink")
+                                  for v in ("own", "box", "viability"))
+    assert all(KEYS <= set(r) for r in doc["runs"])
+    for stack in ("qp", "pink", "mink"):
+        ours, box = runs[stack, "viability"], runs[stack, "box"]
+        assert ours["infeasible_steps"] == 0 and ours["max_violation"] == 0.0
+        assert box["infeasible_steps"] > 0 and box["max_violation"] > 0.1
+        assert ours["rms_error"] < box["rms_error"]
+    assert json.loads((tmp_path / "ik_demo.json").read_text()) == doc
+    assert (tmp_path / "ik_demo.png").stat().st_size > 50_000
+
+
+def test_table_lists_every_run() -> None:
+    res = CliRunner().invoke(cli, ["demo", "ik", "--quick"])
+    assert res.exit_code == 0
+    rows = [line.split() for line in res.stdout.splitlines()[3:]]
+    assert [r[:2] for r in rows] == [[s, v] for s in ("qp", "pink", "mink")
+                                     for v in ("own", "box", "viability")]
+    assert "running pink / box" in res.stderr
+
+
+def test_an_out_path_that_is_a_file_is_one_line_exit_2(tmp_path: Path) -> None:
+    f = tmp_path / "f"
+    f.write_text("")
+    res = CliRunner().invoke(cli, ["demo", "ik", "--quick", "--out", str(f)])
+    assert res.exit_code == 2
+    assert res.stderr.count("\n") == 1 and res.stderr.startswith("Error: ")
+
+
+def test_demo_is_listed_in_the_help() -> None:
+    res = CliRunner().invoke(cli, ["--help"])
+    assert "demo" in res.stdout and "qp, pink and mink" in res.stdout
