@@ -57,3 +57,19 @@ def test_an_out_path_that_is_a_file_is_one_line_exit_2(tmp_path: Path) -> None:
 def test_demo_is_listed_in_the_help() -> None:
     res = CliRunner().invoke(cli, ["--help"])
     assert "demo" in res.stdout and "qp, pink and mink" in res.stdout
+
+
+def test_a_stack_whose_package_is_missing_is_skipped_with_the_install_line(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib.util
+
+    from viability.sim import ik_demo
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "mink" else real(name, *a))
+    demo = ik_demo.run_demo(quick=True, stacks=("qp", "mink"))
+    assert {r.stack for r in demo.runs} == {"qp"}
+    assert demo.skipped == {"mink": "needs mink: pip install 'viability[mink]'"}
+    assert ik_demo.format_table(demo).endswith("skipped mink: needs mink: pip install "
+                                               "'viability[mink]'")

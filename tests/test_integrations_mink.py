@@ -159,3 +159,17 @@ def test_without_mink_the_import_names_the_extra(monkeypatch: pytest.MonkeyPatch
         importlib.import_module("viability.integrations.mink")
     assert str(e.value) == ("viability.integrations.mink needs mink: pip install "
                             "'viability[mink]'")
+
+
+def test_from_files_reads_an_mjcf_and_a_joint_limits_yaml(tmp_path) -> None:
+    yaml = tmp_path / "joint_limits.yaml"
+    yaml.write_text("joint_limits:\n" + "".join(
+        f"  {n}:\n    has_velocity_limits: true\n    max_velocity: 1.5\n"
+        f"    has_acceleration_limits: true\n    max_acceleration: 6.0\n"
+        for n in ("joint1", "joint2", "joint3", "wrist_roll", "finger_joint2")))
+    model = mujoco.MjModel.from_xml_path(MJCF)
+    limit = ViabilityLimit.from_files(model, MJCF, yaml, dt=DT, sides=5)
+    rc = limit.constraints
+    assert rc.names == ("joint1", "joint2", "joint3", "wrist_roll", "finger_joint2")
+    assert rc.certified and rc.integration == "velocity" and rc.sides == 5
+    assert {(j.spec.v_max, j.spec.a_min) for j in rc.joints} == {(1.5, -6.0)}

@@ -22,6 +22,8 @@ QP-IK (``StepBounds.velocity_box``)                         Euler; affine betwee
   (``pip install 'viability[mink]'``);
 * :mod:`viability.integrations.step` — :class:`VelocityStep`, the stack-independent logic both
   wrap: the held velocity, the rows on ``Δq``, the braking of a joint outside its set;
+* :mod:`viability.integrations.limit` — :class:`StepLimit`, what both limits share
+  (``from_files``, ``set_last_integration``, ``reset``, ``velocity_box``);
 * :mod:`viability.integrations.layout` — :class:`JointLayout`: each constrained joint's index
   in a stack's ``q`` and ``v``, by name (pinocchio ``idx_q``/``idx_v``, MuJoCo
   ``jnt_qposadr``/``jnt_dofadr``);
@@ -38,6 +40,7 @@ from viability.integrations.constraints import (
 )
 from viability.integrations.errors import IntegrationError, MissingExtraError, StaleVelocityError
 from viability.integrations.layout import JointLayout, mujoco_layout, pinocchio_layout
+from viability.integrations.limit import StepLimit
 from viability.integrations.step import VelocityStep, step_limits
 
 __all__ = [
@@ -45,6 +48,7 @@ __all__ = [
     "JointLayout",
     "MissingExtraError",
     "StaleVelocityError",
+    "StepLimit",
     "VelocityStep",
     "constraints_from_specs",
     "joint_spec",

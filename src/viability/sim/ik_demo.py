@@ -498,14 +498,17 @@ class IKDemo:
                           "max_acceleration_excess": "rad/s^2"}}
 
 
-_NEEDS = {"pink": ("pink", "pinocchio"), "mink": ("mink", "mujoco"), "qp": ("qpsolvers",)}
+#: Packages each stack's runs import (DAQP is the QP solver of all three).
+_NEEDS = {"pink": ("pink", "pinocchio", "daqp"), "mink": ("mink", "mujoco", "daqp"),
+          "qp": ("qpsolvers", "daqp")}
 
 
 def _missing(stack: str) -> str | None:
     import importlib.util
 
     gone = [m for m in _NEEDS[stack] if importlib.util.find_spec(m) is None]
-    return f"needs {', '.join(gone)}: pip install 'viability[{stack}]'" if gone else None
+    extra = "qp,mpc" if stack == "qp" else stack
+    return f"needs {', '.join(gone)}: pip install 'viability[{extra}]'" if gone else None
 
 
 def run_demo(quick: bool = False, stacks: Sequence[str] = STACKS,
