@@ -38,7 +38,7 @@ from viability.sets import (
     stack,
 )
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "Certificate",
