@@ -1,6 +1,6 @@
-"""MPC step: ours vs cvxpy with Parameters and cvxpy rebuilt each step (issue 5, part 2).
+"""MPC: stress test of both backends, vs cvxpy + Parameters, DAQP figures, step profile.
 
-Run: `.venv/bin/python benchmarks/bench_mpc.py [--quick] [--json]`.
+Run: `python benchmarks/bench_mpc.py [--quick] [--json]`.
 """
 
 from viability.bench import script_main

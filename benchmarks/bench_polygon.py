@@ -1,6 +1,6 @@
-"""Polygon solver: closed form vs multistart SLSQP on Eq. 23 (issue 5, part 1).
+"""Polygon solver: closed form vs multistart SLSQP on Eq. 23 (fair and paper baselines).
 
-Run: `.venv/bin/python benchmarks/bench_polygon.py [--quick] [--json]`.
+Run: `python benchmarks/bench_polygon.py [--quick] [--json]`.
 """
 
 from viability.bench import script_main

@@ -1,6 +1,6 @@
-"""Scaling: our MPC step time against h and the number of joints (issue 5, part 4).
+"""Scaling: step time against the number of joints, every joint constrained, both backends.
 
-Run: `.venv/bin/python benchmarks/bench_scaling.py [--quick] [--json]`.
+Run: `python benchmarks/bench_scaling.py [--quick] [--json]`.
 """
 
 from viability.bench import script_main

@@ -1,6 +1,6 @@
-"""All benchmarks of issue 5 in one run (same as `viability bench`).
+"""All benchmarks in one run (same as `viability bench`).
 
-Run: `.venv/bin/python benchmarks/run_all.py [--quick] [--json]`.
+Run: `python benchmarks/run_all.py [--quick] [--json]`.
 """
 
 from viability.bench import script_main

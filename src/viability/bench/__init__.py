@@ -1,18 +1,35 @@
-"""Benchmarks of issue 5: every figure measured in one run, as a ratio to a baseline beside it.
+"""Benchmarks (issues 5 and 10): every figure measured in one run, beside its baseline.
 
 Top floor of the package (it imports :mod:`viability.mpc`, :mod:`viability.sim` and the
-optional ``cvxpy``/``casadi`` lazily). Parts:
+optional ``cvxpy``/``casadi`` lazily). Parts (:data:`PARTS`):
 
-* :mod:`~viability.bench.polygon`: closed-form polygon vs multistart SLSQP on Eq. 23;
-* :mod:`~viability.bench.mpc_step`: our MPC step vs cvxpy (Parameters / rebuilt), OSQP;
-* :mod:`~viability.bench.exact`: tracking vs the exact nonlinear MPC (Eq. 7, CasADi + IPOPT);
-* :mod:`~viability.bench.scaling`: step time against ``h`` and the number of joints;
-* :mod:`~viability.bench.runner`: all of them, one JSON object (``viability bench --json``);
-* :mod:`~viability.bench.blas`: run the BLAS libraries single-threaded while measuring.
+* ``polygon`` (:mod:`~viability.bench.polygon`): closed form vs SLSQP on Eq. 23 (20 random
+  starts, and one good start), the vectorised batch;
+* ``mpc``: the stress test of both backends (:mod:`~viability.bench.stress`), ours vs cvxpy
+  with Parameters (:mod:`~viability.bench.vs_cvxpy`), DAQP's iterations, shift, screening and
+  worst-case step (:mod:`~viability.bench.solver`), the step profile
+  (:mod:`~viability.bench.profile`);
+* ``scaling`` (:mod:`~viability.bench.scaling`): n = 6…48, every joint constrained;
+* ``quality`` (:mod:`~viability.bench.quality`): tracking vs the full-preview optimum and the
+  exact NMPC;
+* ``onestep``: the one-step robot bounds (``viability.bench.onestep``, when present).
+
+:mod:`~viability.bench.runner` runs them into one JSON object (``viability bench --json``);
+:mod:`~viability.bench.blas` runs the BLAS libraries single-threaded while measuring.
 """
 
 from viability.bench.machine import machine_info, machine_line
-from viability.bench.runner import PARTS, format_report, run_benchmarks, script_main
+from viability.bench.runner import (
+    FULL,
+    PARTS,
+    QUICK,
+    SMOKE,
+    Sizes,
+    available_parts,
+    format_report,
+    run_benchmarks,
+    script_main,
+)
 
-__all__ = ["PARTS", "format_report", "machine_info", "machine_line", "run_benchmarks",
-           "script_main"]
+__all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "format_report",
+           "machine_info", "machine_line", "run_benchmarks", "script_main"]

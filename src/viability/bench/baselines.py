@@ -1,40 +1,36 @@
-"""Baselines our solvers are measured against: the paper's NLP (Eq. 23) and cvxpy MPCs (Eq. 34).
+"""Baselines our solvers are measured against: the paper's NLP (Eq. 23) and a cvxpy MPC (Eq. 34).
 
 **Polygon.** The paper solves Eq. 23 for the upper bound of a joint with a multi-start local
 NLP solver. :func:`slsqp_polygon` does the same with scipy's SLSQP from ``starts`` random
-initial points, keeping the best feasible local solution. It is given exact gradients of the
+initial points, keeping the best feasible local solution, or (``parabola=True``, the *fair*
+baseline) from one good start: the free vertices on the braking parabola at evenly spaced
+speeds. It is given exact gradients of the
 cost and of every constraint (which only makes it faster and more reliable) and sane settings
 (:data:`SLSQP_OPTIONS`). Variables are the ``h - 1`` free vertices ``P_1 … P_{h-1}`` between
 the fixed ``P_0 = (q_mean, q̇_max)`` and ``P_h = (q_max, 0)``; the viability condition (22) is
 imposed on every edge (``j = 0 … h-1``, as our closed form does) or, with
 ``paper_variant=True``, on ``j = 1 … h-1`` only, as printed in Eq. 23.
 
-**MPC.** :class:`CvxpyMPC` writes the paper's Eq. 34 (plus the per-joint viable polygons on
-the predicted states) in cvxpy, independently of :mod:`viability.mpc`: states and inputs are
-decision variables tied by the double-integrator dynamics. It either compiles the problem once
-with cvxpy ``Parameter`` objects for the initial state and the reference (``mode="param"``)
-or rebuilds it from constants at every step (``mode="rebuild"``), and solves it with OSQP.
+**MPC.** :class:`~viability.bench.cvxpy_mpc.CvxpyMPC` (its own module) writes the MPC's QP in
+cvxpy, in the sparse state-space form a cvxpy user writes.
 """
 
 from __future__ import annotations
 
 import time
-import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability._validate import check_int, check_positive
+from viability._validate import check_int
 from viability.errors import SetError
 from viability.limits import JointLimits
 from viability.sets import MaximalSet
 
 __all__ = [
     "SLSQP_OPTIONS",
-    "CvxpyMPC",
-    "CvxpyStep",
     "SlsqpPolygon",
     "eq23_area",
     "eq23_violation",
@@ -167,6 +163,17 @@ class _Eq23:
         cols = np.r_[1:k + 1, h + 2:h + 2 + k]
         return np.asarray(full[:, cols])
 
+    def parabola_start(self) -> NDArray[np.float64]:
+        """The fair start: free vertices on the braking parabola, evenly spaced in speed.
+
+        ``q = q_max - q̇² / (2 |q̈_min|)`` at ``q̇ = q̇_max (1 - j / h)``, ``j = 1 … h-1``
+        (positions kept in ``[q_mean, q_max]``).
+        """
+        lim, h = self.lim, self.h
+        y = lim.v_max * (1.0 - np.arange(1, h) / h)
+        x = np.clip(lim.q_max - y * y / (-2.0 * lim.a_min), lim.q_mean, lim.q_max)
+        return np.concatenate([x, y])
+
     def random_start(self, rng: np.random.Generator) -> NDArray[np.float64]:
         lim, k = self.lim, self.k
         x = np.sort(rng.uniform(lim.q_mean, lim.q_max, k))
@@ -176,18 +183,20 @@ class _Eq23:
 
 def slsqp_polygon(limits: JointLimits, sides: int, starts: int = 20, seed: int = 0,
                   paper_variant: bool = False,
-                  options: dict[str, Any] | None = None) -> SlsqpPolygon:
+                  options: dict[str, Any] | None = None, parabola: bool = False) -> SlsqpPolygon:
     """Solve Eq. 23 (upper bound) by multistart SLSQP, as the paper does with a local solver.
 
     Args:
         limits: The joint's limits; the upper bound uses ``q_mean``, ``q_max``, ``q̇_max`` and
             ``q̈_min``.
         sides: ``h >= 2``, the number of edges ``P_0 P_1 … P_h``.
-        starts: Random initial points, >= 1.
+        starts: Random initial points, >= 1 (ignored with ``parabola``).
         seed: Seed of the random starts.
         paper_variant: Impose condition (22) on ``j = 1 … h-1`` only (Eq. 23 as printed)
             instead of on every edge.
         options: SLSQP options; default :data:`SLSQP_OPTIONS`.
+        parabola: One start only, the good one a competent user would pick: the free vertices
+            on the braking parabola at evenly spaced speeds (the *fair* baseline).
 
     Returns:
         The best feasible local solution.
@@ -214,9 +223,11 @@ def slsqp_polygon(limits: JointLimits, sides: int, starts: int = 20, seed: int =
     rng = np.random.default_rng(seed)
     best: tuple[float, NDArray[np.float64]] | None = None
     n_feasible = nfev = 0
+    n_starts = 1 if parabola else n_starts
     t0 = time.perf_counter()
     for _ in range(n_starts):
-        res = minimize(prob.cost, prob.random_start(rng), jac=prob.cost_grad, method="SLSQP",
+        z0 = prob.parabola_start() if parabola else prob.random_start(rng)
+        res = minimize(prob.cost, z0, jac=prob.cost_grad, method="SLSQP",
                        bounds=bounds, constraints=[cons], options=opts)
         nfev += int(res.nfev)
         x, y = prob.full(np.asarray(res.x, float))
@@ -233,156 +244,3 @@ def slsqp_polygon(limits: JointLimits, sides: int, starts: int = 20, seed: int =
     return SlsqpPolygon(px=x, py=y, area=area, quarter_ratio=area / MaximalSet(lim).quarter_area,
                         violation=eq23_violation(lim, x, y, first), starts=n_starts,
                         feasible_starts=n_feasible, nfev=nfev, wall_s=wall)
-
-
-# ---------------------------------------------------------------------------------------------
-# cvxpy MPC baselines (Eq. 34 + viable polygons on the predicted states)
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class CvxpyStep:
-    """One cvxpy MPC step.
-
-    Attributes:
-        u: First input (accelerations) [rad/s²], shape (n,).
-        status: cvxpy's status string.
-        wall_s: Wall time of the step [s] (build + solve for ``rebuild``; solve for ``param``).
-        solve_s: OSQP's own solve time as reported to cvxpy [s] (NaN if not reported).
-        iterations: OSQP iterations (-1 if not reported).
-        q: Predicted positions [rad], shape (N, n), steps 1…N.
-        qd: Predicted velocities [rad/s], shape (N, n), steps 1…N.
-    """
-
-    u: NDArray[np.float64]
-    status: str
-    wall_s: float
-    solve_s: float
-    iterations: int
-    q: NDArray[np.float64] = field(repr=False)
-    qd: NDArray[np.float64] = field(repr=False)
-
-
-def _solver_stats(prob: Any) -> tuple[float, int]:
-    stats = getattr(prob, "solver_stats", None)
-    solve = getattr(stats, "solve_time", None)
-    iters = getattr(stats, "num_iters", None)
-    return (float(solve) if solve is not None else float("nan"),
-            int(iters) if iters is not None else -1)
-
-
-class CvxpyMPC:
-    r"""The paper's Eq. 34 with ``A [q; q̇] <= b`` on predicted states, in cvxpy, solved by OSQP.
-
-    .. math::
-
-        \min \sum_{j=1}^N \|q^{ref}_j - q_j\|^2 + \lambda \sum_{j=0}^{N-1} \|u_j\|^2
-        \ \text{s.t. dynamics, } \dot q_{min} \le \dot q_j \le \dot q_{max},\
-        \ddot q_{min} \le u_j \le \ddot q_{max},\ A_q q_j + A_v \dot q_j \le b
-
-    Args:
-        limits_v: ``(v_min, v_max)`` [rad/s], each shape (n,).
-        limits_a: ``(a_min, a_max)`` [rad/s²], each shape (n,).
-        A: Stacked state constraints on ``x = (q_1…q_n, q̇_1…q̇_n)``, shape (m, 2 n)
-            (dense or scipy sparse); empty (m = 0) for none.
-        b: Offsets, shape (m,).
-        period: Sampling period T [s].
-        horizon: N [steps].
-        lam: Input weight λ.
-        mode: ``"param"`` (compiled once with Parameters) or ``"rebuild"`` (every step).
-        constrained_steps: Predicted steps ``j`` (1…N) on which ``A x_j <= b`` is imposed;
-            default every step.
-        margin: Tightening [rad, rad/s] of the velocity bounds and of the rows of ``A``, one
-            value or one per joint (shape (n,)), as :class:`viability.mpc.MPCConfig`'s
-            ``margin`` does; default 0.
-        solver_options: Keyword arguments for the solver passed through ``Problem.solve``.
-        solver: cvxpy solver name; ``"OSQP"`` (the baseline) or e.g. ``"CLARABEL"`` (an
-            interior-point check that the formulation is the same QP).
-    """
-
-    def __init__(self, limits_v: tuple[ArrayLike, ArrayLike],
-                 limits_a: tuple[ArrayLike, ArrayLike], A: Any, b: ArrayLike, period: float,
-                 horizon: int, lam: float, mode: str = "param",
-                 constrained_steps: tuple[int, ...] | None = None,
-                 solver_options: dict[str, Any] | None = None,
-                 margin: ArrayLike = 0.0, solver: str = "OSQP") -> None:
-        import scipy.sparse as sp
-
-        self.v_min, self.v_max = (np.asarray(v, float) for v in limits_v)
-        self.a_min, self.a_max = (np.asarray(a, float) for a in limits_a)
-        self.n = int(self.v_min.shape[0])
-        self.T = check_positive("period", period)
-        self.N = check_int("horizon", horizon, 1)
-        self.lam = float(lam)
-        if mode not in ("param", "rebuild"):
-            raise ValueError(f"mode must be 'param' or 'rebuild', got {mode!r}")
-        self.mode = mode
-        A_csr = sp.csr_matrix(A)
-        self.Aq, self.Av = A_csr[:, :self.n].tocsr(), A_csr[:, self.n:].tocsr()
-        d = np.broadcast_to(np.asarray(margin, float), (self.n,))
-        row_joint = (np.asarray(abs(A_csr).argmax(axis=1)).ravel() % self.n
-                     if A_csr.shape[0] else np.zeros(0, dtype=int))
-        self.b = np.asarray(b, float) - d[row_joint]
-        self.v_min, self.v_max = self.v_min + d, self.v_max - d
-        steps = tuple(range(1, self.N + 1)) if constrained_steps is None else constrained_steps
-        self.rows = np.array(sorted(steps), dtype=int) - 1
-        self.options = dict(solver_options or {})
-        self.solver = solver
-        self.compile_s = 0.0
-        self._warm = False
-        if mode == "param":
-            import cvxpy as cp
-
-            self.p_q0 = cp.Parameter(self.n)
-            self.p_v0 = cp.Parameter(self.n)
-            self.p_ref = cp.Parameter((self.N, self.n))
-            self.prob, self.vars = self._problem(self.p_q0, self.p_v0, self.p_ref)
-
-    def _problem(self, q0: Any, v0: Any, ref: Any) -> tuple[Any, tuple[Any, Any, Any]]:
-        import cvxpy as cp
-
-        sum_squares: Any = getattr(cp, "sum_squares")  # noqa: B009 (untyped in cvxpy stubs)
-        n, N, T = self.n, self.N, self.T
-        q = cp.Variable((N + 1, n))
-        v = cp.Variable((N + 1, n))
-        u = cp.Variable((N, n))
-        cons = [
-            q[0] == q0, v[0] == v0,
-            q[1:] == q[:-1] + T * v[:-1] + 0.5 * T**2 * u,
-            v[1:] == v[:-1] + T * u,
-            v[1:] <= np.tile(self.v_max, (N, 1)), v[1:] >= np.tile(self.v_min, (N, 1)),
-            u <= np.tile(self.a_max, (N, 1)), u >= np.tile(self.a_min, (N, 1)),
-        ]
-        if self.b.size and self.rows.size:
-            qs, vs = q[1:][self.rows], v[1:][self.rows]
-            cons.append(qs @ self.Aq.T + vs @ self.Av.T <= np.tile(self.b, (self.rows.size, 1)))
-        cost = sum_squares(q[1:] - ref) + self.lam * sum_squares(u)
-        return cp.Problem(cp.Minimize(cost), cons), (q, v, u)
-
-    def step(self, x0: ArrayLike, q_ref: ArrayLike) -> CvxpyStep:
-        """Solve one MPC step from state ``x0`` (shape (2 n,)) for ``q_ref`` (shape (N, n)).
-
-        Returns:
-            The :class:`CvxpyStep`; ``wall_s`` covers what a controller would run each period.
-        """
-        x = np.asarray(x0, float)
-        ref = np.asarray(q_ref, float)
-        t0 = time.perf_counter()
-        if self.mode == "param":
-            self.p_q0.value = x[:self.n]
-            self.p_v0.value = x[self.n:]
-            self.p_ref.value = ref
-            prob, (q, v, u) = self.prob, self.vars
-        else:
-            prob, (q, v, u) = self._problem(x[:self.n], x[self.n:], ref)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # cvxpy's "may be inaccurate"
-            prob.solve(solver=self.solver, warm_start=True, **self.options)
-        wall = time.perf_counter() - t0
-        solve_s, iters = _solver_stats(prob)
-        ok = u.value is not None
-        nan = np.full((self.N, self.n), np.nan)
-        return CvxpyStep(u=np.asarray(u.value[0]) if ok else np.full(self.n, np.nan),
-                         status=str(prob.status), wall_s=wall, solve_s=solve_s,
-                         iterations=iters, q=np.asarray(q.value[1:]) if ok else nan,
-                         qd=np.asarray(v.value[1:]) if ok else nan)

@@ -1,137 +1,237 @@
-"""A closed loop shared by every controller benchmarked, so all of them see the same plant.
+"""One closed loop for every controller benchmarked, so all of them see the same plant.
 
-The plant is the MPC's own model, each joint an exact double integrator driven by the applied
-acceleration held over the period ``T``; the reference is the paper's Eq. 33
-(:class:`viability.sim.trajectory.LineReference`). Each step is timed from outside the
-controller (the whole call, in wall time), and the controller's own solver time is kept too.
+The plant is exact: each joint a double integrator driven by the applied acceleration held
+over the period ``T``, stepped in floating point. Every step is timed from outside the
+controller, in wall time (:func:`time.perf_counter`) and in CPU time
+(:func:`time.process_time`), and checked by the independent oracle of
+:mod:`viability.sim.campaign`: the position's extremes over the period from the explicit
+parabola, the next velocity and the input against the limits, any excess ``> 0`` counted
+(no tolerance).
+
+Several controllers can run **interleaved** (:func:`run_loops`): at each step every
+controller takes its own step from its own state, in an order that rotates from step to step,
+so that a load spike on a shared machine hits all of them alike and their ratios stay fair.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LoopRecord", "StepFn", "mpc_step_fn", "nmpc_step_fn", "reference_samples",
-           "run_loop", "steps_for", "tracking_errors"]
+from viability.limits import RobotLimits
+from viability.sim.campaign import violation
 
-#: A controller step: ``(x (2 n,), q_ref (N, n)) -> (u (n,), solver_s, iterations, status)``.
-StepFn = Callable[[NDArray[np.float64], NDArray[np.float64]], tuple[Any, float, int, str]]
+__all__ = ["LoopRecord", "LoopStep", "StepFn", "mpc_step_fn", "nmpc_step_fn", "run_loop",
+           "run_loops", "tracking_rms"]
 
 
-@dataclass(frozen=True, eq=False)
-class LoopRecord:
-    """One closed-loop run.
+@dataclass(frozen=True)
+class LoopStep:
+    """What a controller reports for one step (solver-neutral).
 
     Attributes:
-        t: Sample times [s], shape (K + 1,).
-        q: Positions [rad], shape (K + 1, n).
-        qd: Velocities [rad/s], shape (K + 1, n).
-        q_des: Reference positions at ``t`` [rad], shape (K + 1, n).
-        u: Applied accelerations [rad/s²], shape (K, n).
-        wall_s: Wall time of each controller call [s], shape (K,).
-        solver_s: The controller's own solver time per step [s], shape (K,).
-        iterations: Solver iterations per step, shape (K,).
-        status: Status string per step.
-        states: The state handed to the controller at each step, shape (K, 2 n).
+        u: Accelerations [rad/s²], shape (n,).
+        status: The controller's status string.
+        fallback: Per-joint fallback flags, shape (n,).
+        infeasible: Per-joint infeasibility flags, shape (n,).
+        iterations: Solver iterations per joint, shape (n,) (0 where no solver ran).
+        n_solved: Joints sent to a solver.
+        solver_s: The solver's own time for the step [s].
     """
 
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    qd: NDArray[np.float64]
-    q_des: NDArray[np.float64]
     u: NDArray[np.float64]
-    wall_s: NDArray[np.float64]
-    solver_s: NDArray[np.float64]
-    iterations: NDArray[np.int64]
-    status: tuple[str, ...] = field(repr=False)
-    states: NDArray[np.float64] = field(repr=False)
+    status: str
+    fallback: NDArray[np.bool_]
+    infeasible: NDArray[np.bool_]
+    iterations: NDArray[np.int_]
+    n_solved: int
+    solver_s: float
 
 
-def reference_samples(reference: Any, period: float, steps: int,
-                      horizon: int) -> NDArray[np.float64]:
-    """Reference positions at ``t = j T`` for ``j = 0 … steps + horizon``, shape (K+N+1, n)."""
-    t = period * np.arange(steps + horizon + 1)
-    return np.asarray(reference(t)[0], dtype=float)
-
-
-def run_loop(step: StepFn, reference: Any, period: float, horizon: int, steps: int,
-             x0: NDArray[np.float64] | None = None,
-             limits: Any = None) -> LoopRecord:
-    """Run ``steps`` control steps of ``step`` on the double-integrator plant.
-
-    Args:
-        step: The controller (see :data:`StepFn`).
-        reference: Callable ``t (k,) -> (q (k, n), q̇, q̈)`` (a ``LineReference``).
-        period: ``T`` [s].
-        horizon: ``N`` [steps] (the length of each reference window).
-        steps: ``K``, number of control steps.
-        x0: Start state, shape (2 n,); default: at rest at the reference's start.
-        limits: Optional :class:`~viability.limits.RobotLimits` to clip the applied input to.
-
-    Returns:
-        The :class:`LoopRecord`.
-    """
-    q_all = reference_samples(reference, period, steps, horizon)
-    n = q_all.shape[1]
-    x = np.concatenate([q_all[0], np.zeros(n)]) if x0 is None else np.asarray(x0, float)
-    qs, vs, us = [x[:n].copy()], [x[n:].copy()], []
-    wall, solver, iters, status, states = [], [], [], [], []
-    T = period
-    for k in range(steps):
-        ref = q_all[k + 1:k + 1 + horizon]
-        states.append(x.copy())
-        t0 = time.perf_counter()
-        u, solve_s, it, st = step(x, ref)
-        wall.append(time.perf_counter() - t0)
-        u = np.asarray(u, float)
-        if limits is not None:
-            u = np.clip(u, limits.a_min, limits.a_max)
-        solver.append(solve_s)
-        iters.append(it)
-        status.append(st)
-        q, v = x[:n], x[n:]
-        x = np.concatenate([q + T * v + 0.5 * T * T * u, v + T * u])
-        qs.append(x[:n].copy())
-        vs.append(x[n:].copy())
-        us.append(u)
-    return LoopRecord(t=np.arange(steps + 1, dtype=float) * T, q=np.array(qs), qd=np.array(vs),
-                      q_des=q_all[:steps + 1], u=np.array(us), wall_s=np.array(wall),
-                      solver_s=np.array(solver), iterations=np.array(iters, dtype=np.int64),
-                      status=tuple(status), states=np.array(states))
-
-
-def tracking_errors(rec: LoopRecord, until: float | None = None) -> dict[str, list[float]]:
-    """Per-joint RMS and max of ``|q - q_des|`` [rad] over the run, or over ``t <= until``."""
-    err = rec.q - rec.q_des
-    if until is not None:
-        err = err[rec.t <= until + 1e-9]
-    return {"rms": [float(v) for v in np.sqrt(np.mean(err**2, axis=0))],
-            "max": [float(v) for v in np.max(np.abs(err), axis=0)]}
-
-
-def steps_for(t_end: float, period: float, tail: float) -> int:
-    """Control steps covering ``[0, t_end + tail]``, rounded as :func:`viability.sim.simulate`."""
-    return round((t_end + tail) / period)
+#: A controller step: ``(x (2 n,), q_ref (N, n)) -> LoopStep``.
+StepFn = Callable[[NDArray[np.float64], NDArray[np.float64]], LoopStep]
 
 
 def mpc_step_fn(mpc: Any) -> StepFn:
-    """Wrap a :class:`viability.mpc.JointSpaceMPC` as a :data:`StepFn` (OSQP time kept)."""
-    def step(x: NDArray[np.float64], ref: NDArray[np.float64]) -> tuple[Any, float, int, str]:
-        res = mpc.step(x, ref)
-        return res.u, float(res.osqp_time_s), int(res.iterations), str(res.status)
+    """Wrap a :class:`~viability.mpc.JointSpaceMPC` as a :data:`StepFn`."""
+    def step(x: NDArray[np.float64], ref: NDArray[np.float64]) -> LoopStep:
+        r = mpc.step(x, ref)
+        return LoopStep(u=r.u, status=r.status, fallback=r.joint_fallback,
+                        infeasible=r.joint_infeasible, iterations=r.joint_iterations,
+                        n_solved=r.n_solved, solver_s=r.solver_time_s)
 
     return step
 
 
 def nmpc_step_fn(nmpc: Any) -> StepFn:
-    """Wrap an :class:`~viability.bench.nmpc.ExactNMPC` as a :data:`StepFn` (IPOPT time)."""
-    def step(x: NDArray[np.float64], ref: NDArray[np.float64]) -> tuple[Any, float, int, str]:
-        res = nmpc.step(x, ref)
-        return res.u, float(res.solve_time_s), int(res.iterations), str(res.status)
+    """Wrap an :class:`~viability.bench.nmpc.ExactNMPC` as a :data:`StepFn` (input clipped)."""
+    lim: RobotLimits = nmpc.limits
+
+    def step(x: NDArray[np.float64], ref: NDArray[np.float64]) -> LoopStep:
+        r = nmpc.step(x, ref)
+        n = lim.n
+        u = np.clip(np.where(np.isfinite(r.u), r.u, 0.0), lim.a_min, lim.a_max)
+        return LoopStep(u=u, status=r.status, fallback=np.zeros(n, bool),
+                        infeasible=np.full(n, not r.success),
+                        iterations=np.full(n, r.iterations), n_solved=n,
+                        solver_s=r.solve_time_s)
 
     return step
+
+
+@dataclass(frozen=True, eq=False)
+class LoopRecord:
+    """One closed-loop run of ``K`` steps.
+
+    Attributes:
+        states: State handed to the controller at each step ``(q, q̇)``, shape (K + 1, 2 n)
+            (the last row is the final state).
+        u: Applied accelerations [rad/s²], shape (K, n).
+        wall_s: Wall time of each controller call [s], shape (K,).
+        cpu_s: CPU time of each call [s], shape (K,).
+        solver_s: The solver's own time per step [s], shape (K,).
+        iterations: Solver iterations per step and joint, shape (K, n).
+        n_solved: Joints sent to a solver per step, shape (K,).
+        fallback: Per-step, per-joint fallback flags, shape (K, n).
+        infeasible: Per-step, per-joint infeasibility flags, shape (K, n).
+        violation: Largest excess over a limit per step and joint, at or between samples
+            (0 when none) [rad, rad/s or rad/s²], shape (K, n).
+        status: Status per step.
+    """
+
+    states: NDArray[np.float64]
+    u: NDArray[np.float64]
+    wall_s: NDArray[np.float64]
+    cpu_s: NDArray[np.float64]
+    solver_s: NDArray[np.float64]
+    iterations: NDArray[np.int_]
+    n_solved: NDArray[np.int_]
+    fallback: NDArray[np.bool_]
+    infeasible: NDArray[np.bool_]
+    violation: NDArray[np.float64]
+    status: tuple[str, ...] = field(repr=False)
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Positions [rad], shape (K + 1, n)."""
+        return self.states[:, :self.u.shape[1]]
+
+    @property
+    def qd(self) -> NDArray[np.float64]:
+        """Velocities [rad/s], shape (K + 1, n)."""
+        return self.states[:, self.u.shape[1]:]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready timing, safety and solver figures of the run.
+
+        Keys: ``steps``, ``median_s``, ``p99_s``, ``max_s`` (wall), ``cpu_median_s``,
+        ``cpu_p99_s``, ``cpu_max_s``, ``solver_median_s``, ``fallback_steps``,
+        ``infeasible_steps``, ``violation_steps``, ``max_violation``,
+        ``solver_joint_fraction`` (share of joint-steps sent to the solver),
+        ``iterations_median``, ``iterations_max`` (per joint solve, over joint solves that
+        iterated), ``statuses``.
+        """
+        w, c = self.wall_s, self.cpu_s
+        n = self.u.shape[1]
+        it = self.iterations[self.iterations > 0]
+        return {
+            "steps": int(w.size), "median_s": float(np.median(w)),
+            "p99_s": float(np.percentile(w, 99)), "max_s": float(w.max()),
+            "cpu_median_s": float(np.median(c)), "cpu_p99_s": float(np.percentile(c, 99)),
+            "cpu_max_s": float(c.max()), "solver_median_s": float(np.median(self.solver_s)),
+            "fallback_steps": int(self.fallback.any(axis=1).sum()),
+            "infeasible_steps": int(self.infeasible.any(axis=1).sum()),
+            "violation_steps": int((self.violation > 0).any(axis=1).sum()),
+            "max_violation": float(self.violation.max()),
+            "solver_joint_fraction": float(self.n_solved.sum() / (n * w.size)),
+            "iterations_median": float(np.median(it)) if it.size else 0.0,
+            "iterations_max": int(it.max()) if it.size else 0,
+            "statuses": {s: self.status.count(s) for s in sorted(set(self.status))},
+        }
+
+
+class _Recorder:
+    """Accumulates one controller's loop (see :class:`LoopRecord`)."""
+
+    def __init__(self, x0: NDArray[np.float64], limits: RobotLimits, period: float) -> None:
+        self.x, self.lim, self.T = np.asarray(x0, dtype=float).copy(), limits, period
+        self.rows: dict[str, list[Any]] = {k: [] for k in (
+            "states", "u", "wall_s", "cpu_s", "solver_s", "iterations", "n_solved",
+            "fallback", "infeasible", "violation", "status")}
+
+    def step(self, fn: StepFn, ref: NDArray[np.float64]) -> None:
+        x = self.x
+        c0, t0 = time.process_time(), time.perf_counter()
+        r = fn(x, ref)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        n, T = self.lim.n, self.T
+        u = np.asarray(r.u, dtype=float)
+        q, v = x[:n], x[n:]
+        nxt = np.concatenate([q + T * v + 0.5 * T * T * u, v + T * u])
+        excess = [violation(self.lim.joint(i), float(q[i]), float(v[i]), float(u[i]),
+                            float(nxt[n + i]), T, "acceleration") for i in range(n)]
+        for key, val in (("states", x), ("u", u), ("wall_s", wall), ("cpu_s", cpu),
+                         ("solver_s", r.solver_s), ("iterations", r.iterations),
+                         ("n_solved", r.n_solved), ("fallback", r.fallback),
+                         ("infeasible", r.infeasible), ("violation", excess),
+                         ("status", r.status)):
+            self.rows[key].append(val)
+        self.x = nxt
+
+    def record(self) -> LoopRecord:
+        r = self.rows
+        return LoopRecord(
+            states=np.array([*r["states"], self.x]), u=np.array(r["u"]),
+            wall_s=np.array(r["wall_s"]), cpu_s=np.array(r["cpu_s"]),
+            solver_s=np.array(r["solver_s"]), iterations=np.array(r["iterations"], dtype=int),
+            n_solved=np.array(r["n_solved"], dtype=int), fallback=np.array(r["fallback"], bool),
+            infeasible=np.array(r["infeasible"], bool), violation=np.array(r["violation"]),
+            status=tuple(r["status"]))
+
+
+def run_loops(controllers: Mapping[str, StepFn], q_all: NDArray[np.float64],
+              limits: RobotLimits, period: float, horizon: int,
+              x0: NDArray[np.float64] | None = None,
+              steps: int | None = None) -> dict[str, LoopRecord]:
+    """Run several controllers interleaved, each on its own exact plant (module docstring).
+
+    Args:
+        controllers: Name -> controller step.
+        q_all: Reference positions at ``t = k T`` for ``k = 0 … K + N`` [rad], shape
+            (K + N + 1, n).
+        limits: Robot limits (the oracle's).
+        period: ``T`` [s].
+        horizon: ``N`` [steps]: step ``k`` sees ``q_all[k + 1 : k + 1 + N]``.
+        x0: Start state, shape (2 n,); default at rest at ``q_all[0]``.
+        steps: ``K`` (default ``len(q_all) - N - 1``).
+
+    Returns:
+        Name -> :class:`LoopRecord`.
+    """
+    n = limits.n
+    K = len(q_all) - horizon - 1 if steps is None else steps
+    start = np.concatenate([q_all[0], np.zeros(n)]) if x0 is None else np.asarray(x0, float)
+    recs = {name: _Recorder(start, limits, period) for name in controllers}
+    names = list(controllers)
+    for k in range(K):
+        ref = q_all[k + 1:k + 1 + horizon]
+        shift = k % len(names)
+        for name in names[shift:] + names[:shift]:
+            recs[name].step(controllers[name], ref)
+    return {name: rec.record() for name, rec in recs.items()}
+
+
+def run_loop(step: StepFn, q_all: NDArray[np.float64], limits: RobotLimits, period: float,
+             horizon: int, x0: NDArray[np.float64] | None = None) -> LoopRecord:
+    """:func:`run_loops` with one controller."""
+    return run_loops({"c": step}, q_all, limits, period, horizon, x0)["c"]
+
+
+def tracking_rms(q: NDArray[np.float64], q_des: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per-joint RMS of ``q - q_des`` [rad] over the samples, shapes (K + 1, n) -> (n,)."""
+    return np.asarray(np.sqrt(np.mean((q - q_des) ** 2, axis=0)), dtype=float)

@@ -1,10 +1,14 @@
 """Benchmark 1: our closed-form polygon against the paper's multistart NLP on Eq. 23.
 
 Per bound, :func:`~viability.sets.chain.optimal_chain` (one braking chain, the object Eq. 23
-optimises) is timed against :func:`~viability.bench.baselines.slsqp_polygon` (20 SLSQP starts,
-the best kept); :func:`~viability.sets.optimal_polygon` (both chains plus the half-plane form)
-is timed too. Our times are medians over batches of many calls, with the shape cache of
-:mod:`viability.sets.chain` cleared before every call (``cold``) and kept (``warm``).
+optimises) is timed against two baselines of :func:`~viability.bench.baselines.slsqp_polygon`:
+the paper's method (20 random SLSQP starts, the best kept) and the *fair* one a competent user
+would write (SLSQP from one good start: the vertices on the braking parabola at evenly spaced
+speeds), whose area is checked against ours; :func:`~viability.sets.optimal_polygon` (both
+chains plus the half-plane form) is timed too. The batch row times the vectorised
+:func:`~viability.sets.polygon.polygon_arrays` on many joints in one call, beside a loop of
+:func:`~viability.sets.optimal_polygon`. Our times are medians over batches of many calls,
+with the shape cache of :mod:`viability.sets.chain` cleared before every call (``cold``) and kept (``warm``).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from viability.bench.timing import per_call_time
 from viability.limits import JointLimits
 from viability.paper import ur10_joint1
 from viability.sets import optimal_chain, optimal_polygon, quarter_area_ratio
+from viability.sets.polygon import polygon_arrays
 
 __all__ = ["bench_batch", "bench_large_h", "bench_polygon", "random_limits", "time_ours"]
 
@@ -68,9 +73,9 @@ def time_ours(limits: JointLimits, sides: int, number: int = 200,
 
 
 def _slsqp_row(lim: JointLimits, h: int, starts: int, repeats: int,
-               paper_variant: bool = False) -> dict[str, Any]:
-    runs = [slsqp_polygon(lim, h, starts=starts, seed=0, paper_variant=paper_variant)
-            for _ in range(max(1, repeats))]
+               paper_variant: bool = False, parabola: bool = False) -> dict[str, Any]:
+    runs = [slsqp_polygon(lim, h, starts=starts, seed=0, paper_variant=paper_variant,
+                          parabola=parabola) for _ in range(max(1, repeats))]
     best = runs[0]
     return {"s": float(np.median([r.wall_s for r in runs])), "ratio": best.quarter_ratio,
             "violation": best.violation, "feasible_starts": best.feasible_starts,
@@ -104,8 +109,10 @@ def bench_polygon(sides: Sequence[int] = tuple(range(3, 12)),
 
     Returns:
         JSON-ready dict: ``rows`` (one per case and ``h``), ``speedup`` (median over rows of
-        SLSQP time / our per-bound time), ``speedup_polygon`` (SLSQP one bound / our whole
-        polygon), ``area_ok`` (ours ≥ SLSQP's for every row) and the baseline's settings.
+        20-start SLSQP time / our per-bound time), ``speedup_fair`` (the same against SLSQP
+        from the parabola start), ``fair_optimal`` (the fair baseline reached our area, to
+        1e-6, on every row), ``speedup_polygon`` (20-start SLSQP one bound / our whole
+        polygon), ``area_ok`` (ours ≥ SLSQP's for every row) and the baselines' settings.
     """
     rows = []
     for a in accels:
@@ -114,17 +121,21 @@ def bench_polygon(sides: Sequence[int] = tuple(range(3, 12)),
             ours = time_ours(lim, h, number=number)
             ratio = quarter_area_ratio(optimal_polygon(lim, h))
             base = _slsqp_row(lim, h, starts, repeats, paper_variant=False)
+            fair = _slsqp_row(lim, h, 1, max(3, repeats), parabola=True)
             row: dict[str, Any] = {"a_max": a, "h": h, **ours, "ours_ratio": ratio,
                                    "slsqp_s": base["s"], "slsqp_ratio": base["ratio"],
                                    "slsqp_violation": base["violation"],
                                    "slsqp_feasible_starts": base["feasible_starts"],
-                                   "slsqp_nfev": base["nfev"]}
+                                   "slsqp_nfev": base["nfev"], "fair_s": fair["s"],
+                                   "fair_ratio": fair["ratio"], "fair_nfev": fair["nfev"],
+                                   "fair_optimal": bool(fair["ratio"] >= ratio - 1e-6)}
             if paper_variant:
                 pv = _slsqp_row(lim, h, starts, 1, paper_variant=True)
                 row.update(slsqp_paper_s=pv["s"], slsqp_paper_ratio=pv["ratio"])
             if count_hits:
                 row["slsqp_hits"] = _hits(lim, h, starts, ratio)
             row["speedup"] = base["s"] / ours["chain_s"]
+            row["speedup_fair"] = fair["s"] / ours["chain_s"]
             row["speedup_polygon"] = base["s"] / ours["polygon_s"]
             row["area_ok"] = bool(ratio >= base["ratio"] - AREA_TOL)
             rows.append(row)
@@ -134,8 +145,15 @@ def bench_polygon(sides: Sequence[int] = tuple(range(3, 12)),
                      "starts": starts, "options": dict(SLSQP_OPTIONS), "repeats": repeats,
                      "start_distribution": "vertices uniform in [q_mean,q_max]x[0,qd_max], "
                                            "sorted"},
+        "fair_baseline": {"method": "scipy SLSQP, exact gradients, one start: free vertices "
+                                    "on the braking parabola at evenly spaced speeds",
+                          "repeats": max(3, repeats)},
         "rows": rows,
         "speedup": float(np.median([r["speedup"] for r in rows])),
+        "speedup_fair": float(np.median([r["speedup_fair"] for r in rows])),
+        "fair_s_range": [float(min(r["fair_s"] for r in rows)),
+                         float(max(r["fair_s"] for r in rows))],
+        "fair_optimal": all(r["fair_optimal"] for r in rows),
         "speedup_polygon": float(np.median([r["speedup_polygon"] for r in rows])),
         "area_ok": all(r["area_ok"] for r in rows),
         "area_gain_max": float(max(r["ours_ratio"] - r["slsqp_ratio"] for r in rows)),
@@ -164,17 +182,34 @@ def random_limits(count: int, seed: int = 0) -> list[JointLimits]:
 
 
 def bench_batch(count: int = 10_000, sides: int = 4, seed: int = 0) -> dict[str, Any]:
-    """Time :func:`optimal_polygon` over ``count`` random joints, per joint [s]."""
+    """Per-joint time [s] of :func:`polygon_arrays` (one vectorised call) on ``count`` joints.
+
+    Beside it: a Python loop of :func:`optimal_polygon` and of
+    :func:`~viability.sets.chain.optimal_chain` over the same joints. Each is the median of 3
+    timed runs.
+    """
     import time
 
+    from viability.limits import RobotLimits
+
     joints = random_limits(count, seed)
-    t0 = time.perf_counter()
+    robot = RobotLimits.from_joints(joints)
+
+    def timed(fn: Any) -> float:
+        runs = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            fn()
+            runs.append(time.perf_counter() - t0)
+        return float(np.median(runs))
+
+    arrays_s = timed(lambda: polygon_arrays(robot, sides))
+    loop_s = timed(lambda: [optimal_polygon(j, sides) for j in joints])
+    chain_s = timed(lambda: [optimal_chain(j.q_range, j.v_max, -j.a_min, sides - 1)
+                             for j in joints])
     polys = [optimal_polygon(j, sides) for j in joints]
-    total = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for j in joints:
-        optimal_chain(j.q_range, j.v_max, -j.a_min, sides - 1)
-    chain_total = time.perf_counter() - t0
     short = sum(not (p.upper.reaches_cap and p.lower.reaches_cap) for p in polys)
-    return {"joints": count, "sides": sides, "total_s": total, "per_joint_s": total / count,
-            "chain_per_bound_s": chain_total / count, "short_range_joints": int(short)}
+    return {"joints": count, "sides": sides, "per_joint_s": arrays_s / count,
+            "arrays_total_s": arrays_s, "loop_per_joint_s": loop_s / count,
+            "chain_per_bound_s": chain_s / count, "loop_over_arrays": loop_s / arrays_s,
+            "short_range_joints": int(short)}

@@ -1,104 +1,219 @@
-"""Run every benchmark of issue 5 in one process and assemble one JSON-ready result.
+"""Run every benchmark part in one process and assemble one JSON-ready result.
 
-``quick=True`` keeps each part but shrinks its repeats (one SLSQP run per polygon, one closed
-loop of ours, cvxpy rebuilt on every 20th step only, experiment 1 only for the exact
-reference, fewer scaling steps) so the whole run takes well under a minute; the full run takes
-a few minutes on a 2-core machine. Every ratio is measured within the same run.
+Parts (:data:`PARTS`, in run order): ``polygon`` (closed form vs SLSQP on Eq. 23), ``mpc``
+(the stress test of both backends side by side, ours vs cvxpy with Parameters, DAQP's
+iterations/shift/screening and the worst-case step, the step profile), ``scaling`` (n = 6…48,
+every joint constrained, both backends), ``quality`` (tracking vs the full-preview optimum and
+the exact NMPC), and ``onestep``, the one-step robot bounds: its module
+``viability.bench.onestep`` provides ``bench_onestep(quick: bool) -> dict`` (and optionally
+``format_onestep(result) -> list[str]``); until it exists the part is left out of the default
+run (:func:`available_parts`).
+
+Sizes (:class:`Sizes`): :data:`FULL` (the figures quoted in the README), :data:`QUICK`
+(``--quick``: every part, fewer steps and repeats, OSQP on a short prefix of the stress run;
+under a minute), :data:`SMOKE` (the tests: seconds). Every ratio is measured within one run.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from viability.bench.machine import machine_info, machine_line
 
-__all__ = ["PARTS", "format_report", "run_benchmarks", "script_main"]
+__all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "format_report",
+           "run_benchmarks", "script_main"]
 
 #: The benchmark parts, in run order.
-PARTS: tuple[str, ...] = ("polygon", "mpc", "nmpc", "scaling")
+PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep")
 
 
-def _polygon(quick: bool) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Sizes:
+    """How much each part runs (steps, repeats, which cases).
+
+    Attributes:
+        quick: Passed to parts that take only a flag (``onestep``).
+        polygon_sides: ``h`` values of the polygon table.
+        polygon_accels: ``q̈_max`` cases [rad/s²].
+        polygon_repeats: Timed repeats of each 20-start SLSQP run.
+        polygon_extras: Also run Eq. 23 as printed and count single-start hits.
+        polygon_number: Calls per timed batch of ours.
+        large_h: ``h`` values of the large-h rows.
+        batch: Joints of the batch row.
+        stress_steps: Steps of the default backend's stress run.
+        slow_steps: Steps of the side-by-side stress run (OSQP is ~1,000x slower).
+        cvxpy_steps: Stress steps of the cvxpy comparison.
+        cvxpy_every: cvxpy solves on every this-many-th step.
+        solver_steps: Stress steps of the DAQP measurements.
+        paper_runs: The paper's runs measured beside them.
+        profile_steps: Steps of the step profile.
+        scaling_joints: ``n`` values.
+        scaling_steps: Steps per ``n``, default backend.
+        scaling_slow_steps: Steps per ``n``, side by side.
+        quality_experiments: Experiments of the quality part.
+        quality_joints: Joints (0-based) of the full-preview optimum.
+        nmpc_joints: Joints of the exact NMPC runs.
+        nmpc_horizons: Horizons of the exact NMPC.
+    """
+
+    quick: bool
+    polygon_sides: tuple[int, ...]
+    polygon_accels: tuple[float, ...]
+    polygon_repeats: int
+    polygon_extras: bool
+    polygon_number: int
+    large_h: tuple[int, ...]
+    batch: int
+    stress_steps: int
+    slow_steps: int
+    cvxpy_steps: int
+    cvxpy_every: int
+    solver_steps: int
+    paper_runs: tuple[tuple[str, str], ...]
+    profile_steps: int
+    scaling_joints: tuple[int, ...]
+    scaling_steps: int
+    scaling_slow_steps: int
+    quality_experiments: tuple[str, ...]
+    quality_joints: tuple[int, ...]
+    nmpc_joints: tuple[int, ...]
+    nmpc_horizons: tuple[int, ...]
+
+
+_ALL_RUNS = (("exp1", "none"), ("exp1", "box"), ("exp1", "eq8"), ("exp2", "eq8"),
+             ("exp2", "h3"), ("exp2", "h4"))
+#: The full run.
+FULL = Sizes(quick=False, polygon_sides=tuple(range(3, 12)), polygon_accels=(6.0, 3.0),
+             polygon_repeats=3, polygon_extras=True, polygon_number=200,
+             large_h=(12, 16, 20, 30, 40, 50), batch=10_000, stress_steps=1500,
+             slow_steps=1500, cvxpy_steps=1500, cvxpy_every=3, solver_steps=1500,
+             paper_runs=_ALL_RUNS, profile_steps=1500, scaling_joints=(6, 12, 24, 48),
+             scaling_steps=500, scaling_slow_steps=20, quality_experiments=("exp1", "exp2"),
+             quality_joints=tuple(range(6)), nmpc_joints=tuple(range(6)),
+             nmpc_horizons=(20, 90))
+#: ``--quick``.
+QUICK = Sizes(quick=True, polygon_sides=tuple(range(3, 12)), polygon_accels=(6.0, 3.0),
+              polygon_repeats=1, polygon_extras=False, polygon_number=50,
+              large_h=(12, 20, 50), batch=10_000, stress_steps=1500, slow_steps=40,
+              cvxpy_steps=150, cvxpy_every=5, solver_steps=300,
+              paper_runs=(("exp1", "eq8"), ("exp2", "h4")), profile_steps=300,
+              scaling_joints=(6, 12, 24, 48), scaling_steps=100, scaling_slow_steps=1,
+              quality_experiments=("exp1",), quality_joints=(0,), nmpc_joints=(0,),
+              nmpc_horizons=(20, 90))
+#: The tests' run.
+SMOKE = Sizes(quick=True, polygon_sides=(3, 4), polygon_accels=(6.0,), polygon_repeats=1,
+              polygon_extras=False, polygon_number=5, large_h=(12,), batch=100,
+              stress_steps=60, slow_steps=3, cvxpy_steps=20, cvxpy_every=10, solver_steps=40,
+              paper_runs=(), profile_steps=20, scaling_joints=(6, 12), scaling_steps=10,
+              scaling_slow_steps=1, quality_experiments=("exp1",), quality_joints=(0,),
+              nmpc_joints=(0,), nmpc_horizons=(20,))
+
+
+def _polygon(s: Sizes) -> dict[str, Any]:
     from viability.bench.polygon import bench_batch, bench_large_h, bench_polygon
 
-    out = bench_polygon(repeats=1 if quick else 3, paper_variant=not quick,
-                        count_hits=not quick, number=50 if quick else 200)
-    out["large_h"] = bench_large_h(sides=(12, 20, 50) if quick else (12, 16, 20, 30, 40, 50),
-                                   number=50 if quick else 100)
-    out["batch"] = bench_batch(count=1_000 if quick else 10_000)
+    out = bench_polygon(sides=s.polygon_sides, accels=s.polygon_accels,
+                        repeats=s.polygon_repeats, paper_variant=s.polygon_extras,
+                        count_hits=s.polygon_extras, number=s.polygon_number)
+    out["large_h"] = bench_large_h(sides=s.large_h, number=s.polygon_number)
+    out["batch"] = bench_batch(count=s.batch)
     return out
 
 
-def _mpc(quick: bool) -> dict[str, Any]:
-    from viability.bench.mpc_step import bench_mpc_step
+def _mpc(s: Sizes) -> dict[str, Any]:
+    from viability.bench.profile import bench_profile
+    from viability.bench.solver import bench_solver
+    from viability.bench.stress import bench_stress
+    from viability.bench.vs_cvxpy import bench_vs_cvxpy
 
-    out = bench_mpc_step(repeats=1 if quick else 3, rebuild_every=20 if quick else 2)
-    if not quick and _has_screen():
-        out["no_screen"] = bench_mpc_step(repeats=3, baselines=False, screen=False)
-    return out
-
-
-def _has_screen() -> bool:
-    from viability.mpc import MPCConfig
-
-    return hasattr(MPCConfig(), "screen")
-
-
-def _nmpc(quick: bool) -> dict[str, Any]:
-    from viability.bench.exact import bench_exact
-
-    return bench_exact(experiments=(1,) if quick else (1, 2))
+    stress = bench_stress(steps=s.stress_steps, slow_steps=s.slow_steps)
+    cvx = bench_vs_cvxpy(stress_steps=s.cvxpy_steps, every=s.cvxpy_every)
+    return {"stress": stress, "median_s": stress["daqp"]["median_s"],
+            "p99_s": stress["daqp"]["p99_s"], "cvxpy": cvx,
+            "speedup_vs_cvxpy_param": cvx["speedup_vs_cvxpy_param"],
+            "speedup_vs_cvxpy_param_screened": cvx["speedup_vs_cvxpy_param_screened"],
+            "daqp": bench_solver(stress_steps=s.solver_steps, paper=s.paper_runs),
+            "profile": {"screen": bench_profile(s.profile_steps),
+                        "no_screen": bench_profile(s.profile_steps, screen=False)}}
 
 
-def _scaling(quick: bool) -> dict[str, Any]:
+def _scaling(s: Sizes) -> dict[str, Any]:
     from viability.bench.scaling import bench_scaling
 
-    out = bench_scaling(steps=40 if quick else 456)
-    if not quick and _has_screen():
-        out["no_screen"] = bench_scaling(steps=120, screen=False)
-    return out
+    return bench_scaling(joints=s.scaling_joints, steps=s.scaling_steps,
+                         slow_steps=s.scaling_slow_steps)
 
 
-_RUNNERS: dict[str, Callable[[bool], dict[str, Any]]] = {
-    "polygon": _polygon, "mpc": _mpc, "nmpc": _nmpc, "scaling": _scaling}
+def _quality(s: Sizes) -> dict[str, Any]:
+    from viability.bench.quality import bench_quality
+
+    return bench_quality(experiments=s.quality_experiments, joints=s.quality_joints,
+                         nmpc_joints=s.nmpc_joints, nmpc_horizons=s.nmpc_horizons)
 
 
-def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
+def _onestep(s: Sizes) -> dict[str, Any]:
+    from viability.bench import onestep  # type: ignore[attr-defined]  # the one-step work
+
+    result: dict[str, Any] = onestep.bench_onestep(quick=s.quick)
+    return result
+
+
+_RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
+    "polygon": _polygon, "mpc": _mpc, "scaling": _scaling, "quality": _quality,
+    "onestep": _onestep}
+
+
+def available_parts() -> tuple[str, ...]:
+    """The parts of :data:`PARTS` that can run here (``onestep`` once its module exists)."""
+    has_onestep = importlib.util.find_spec("viability.bench.onestep") is not None
+    return tuple(p for p in PARTS if p != "onestep" or has_onestep)
+
+
+def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
                    progress: Callable[[str], None] | None = None,
                    single_thread_blas: bool = True,
-                   done: Callable[[str], None] | None = None) -> dict[str, Any]:
+                   done: Callable[[str], None] | None = None,
+                   sizes: Sizes | None = None) -> dict[str, Any]:
     """Run the benchmark ``parts`` and return one JSON-ready dict.
 
     Args:
-        quick: Shrink repeats so the run takes well under a minute.
-        parts: Subset of :data:`PARTS`.
+        quick: Run :data:`QUICK` instead of :data:`FULL` (under a minute).
+        parts: Subset of :data:`PARTS` (default :func:`available_parts`).
         progress: Called with a short message before each part (e.g. ``click.echo`` to stderr).
         single_thread_blas: Pin the loaded OpenBLAS libraries to one thread while running (see
             :mod:`viability.bench.blas`: a multithreaded BLAS only slows these tiny problems,
             the SLSQP baseline most); both settings are recorded in ``machine`` and the
             previous one is restored at the end.
         done: Called with the part's name after each part (e.g. to advance a progress bar).
+        sizes: Explicit sizes (overrides ``quick``; :data:`SMOKE` for tests).
 
     Returns:
-        ``{"machine": …, "quick": …, "seconds": {part: s}, "polygon": …, "mpc": …,
-        "nmpc": …, "scaling": …}``; a part whose optional package (cvxpy, casadi) is missing
-        holds ``{"error": message}`` instead.
-        Top-level keys of issue 5: ``polygon.speedup``, ``polygon.area_ok``,
-        ``mpc.median_s``, ``mpc.p99_s``, ``mpc.speedup_vs_cvxpy_param``,
-        ``nmpc.rms_ratio``, ``scaling.rows``, ``machine``.
+        ``{"machine": …, "machine_line": …, "date": …, "quick": …, "seconds": {part: s},
+        "<part>": …}``; a part whose optional package (cvxpy, casadi) is missing holds
+        ``{"error": message}`` instead. Keys of issue 10: ``mpc.stress.<backend>.{median_s,
+        p99_s, max_s, cpu_p99_s, fallback_steps, infeasible_steps, max_violation}``,
+        ``mpc.speedup_vs_cvxpy_param``, ``mpc.speedup_vs_cvxpy_param_screened``,
+        ``mpc.daqp`` (iterations, cost per iteration, shift, screening, worst case),
+        ``mpc.profile``, ``scaling.rows``, ``polygon.speedup``, ``polygon.speedup_fair``,
+        ``polygon.batch``, ``quality.ceiling_rms``, ``quality.ratio.<mode>.<N>``.
     """
     from viability.bench.blas import blas_threads, limit_blas_threads, set_blas_threads
 
+    parts = available_parts() if parts is None else parts
     bad = [p for p in parts if p not in _RUNNERS]
     if bad:
         raise ValueError(f"parts must be among {', '.join(PARTS)}, got {', '.join(bad)}")
+    sz = sizes if sizes is not None else QUICK if quick else FULL
     info = machine_info()
     info["blas_threads_default"] = blas_threads()
     info["blas_threads"] = limit_blas_threads(1) if single_thread_blas else blas_threads()
-    out: dict[str, Any] = {"machine": info, "machine_line": machine_line(info), "quick": quick,
+    out: dict[str, Any] = {"machine": info, "machine_line": machine_line(info),
+                           "date": time.strftime("%Y-%m-%d %H:%M %Z"), "quick": sz.quick,
                            "seconds": {}}
     try:
         for part in parts:
@@ -108,7 +223,7 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 try:
-                    out[part] = _RUNNERS[part](quick)
+                    out[part] = _RUNNERS[part](sz)
                 except ImportError as e:
                     out[part] = {"error": f"{part} needs the 'bench' extra: {e}"}
             out["seconds"][part] = time.perf_counter() - t0
@@ -120,131 +235,20 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] = PARTS,
     return out
 
 
-def _us(x: float | None) -> str:
-    return "-" if x is None else f"{x * 1e6:,.1f}"
-
-
-def _fmt_polygon(p: dict[str, Any]) -> list[str]:
-    base = p["baseline"]
-    lines = [f"1. Polygon: ours (closed form) vs multistart SLSQP on Eq. 23 ({base['starts']} "
-             f"starts, ftol={base['options']['ftol']:g}, maxiter={base['options']['maxiter']}, "
-             f"exact gradients); {p['case']}",
-             "   time per polygon [µs]: ours per bound (optimal_chain, cache cleared), ours "
-             "whole polygon (optimal_polygon), SLSQP per bound",
-             f"   {'a':>3} {'h':>3} {'ours/bound':>11} {'ours/poly':>10} {'SLSQP':>12} "
-             f"{'speed-up':>9} {'(poly)':>7} {'ratio ours':>10} {'ratio SLSQP':>11} "
-             f"{'paper var.':>10} {'hits':>5} ok"]
-    for r in p["rows"]:
-        pv = r.get("slsqp_paper_ratio")
-        hits = r.get("slsqp_hits")
-        lines.append(
-            f"   {r['a_max']:>3g} {r['h']:>3} {_us(r['chain_s']):>11} {_us(r['polygon_s']):>10} "
-            f"{_us(r['slsqp_s']):>12} {r['speedup']:>8,.0f}x {r['speedup_polygon']:>6,.0f}x "
-            f"{r['ours_ratio']:>10.4f} {r['slsqp_ratio']:>11.4f} "
-            f"{'-' if pv is None else f'{pv:.4f}':>10} {'-' if hits is None else hits:>5} "
-            f"{'yes' if r['area_ok'] else 'NO'}")
-    lines.append(f"   median speed-up: {p['speedup']:,.0f}x per bound, "
-                 f"{p['speedup_polygon']:,.0f}x whole polygon; "
-                 f"area >= SLSQP's for every h: {p['area_ok']}")
-    lines.append("   ours for large h:  h  per bound [µs]  polygon [µs]  ratio")
-    for r in p.get("large_h", []):
-        lines.append(f"   {'':>17}{r['h']:>3} {_us(r['chain_s']):>15} {_us(r['polygon_s']):>13} "
-                     f"{r['ours_ratio']:.4f}")
-    b = p.get("batch")
-    if b:
-        lines.append(f"   batch of {b['joints']:,} random joints, h={b['sides']}: "
-                     f"{_us(b['per_joint_s'])} µs per joint (polygon), "
-                     f"{_us(b['chain_per_bound_s'])} µs per bound (chain); "
-                     f"{b['short_range_joints']} short-range joints")
-    return lines
-
-
-def _fmt_mpc(m: dict[str, Any]) -> list[str]:
-    cp, cr = m["cvxpy_param"], m["cvxpy_rebuild"]
-    lines = [f"2. MPC step: experiment 2, {m['joints']} joints, N={m['horizon']}, polygon "
-             f"h={m['sides']}, {m['steps']} steps x {m['repeats']} runs",
-             f"   {'':<26}{'median [µs]':>12}{'p99 [µs]':>12}{'OSQP median':>13}{'ratio':>9}",
-             f"   {'ours (whole step)':<26}{_us(m['median_s']):>12}{_us(m['p99_s']):>12}"
-             f"{_us(m['osqp']['median_s']):>13}{1.0:>8.1f}x"]
-    ns = m.get("no_screen")
-    if ns:
-        lines.append(f"   {'ours, screen off':<26}{_us(ns['median_s']):>12}{_us(ns['p99_s']):>12}"
-                     f"{_us(ns['osqp']['median_s']):>13}"
-                     f"{ns['median_s'] / m['median_s']:>8.1f}x")
-    for name, d in (("cvxpy + Parameters", cp), ("cvxpy rebuilt each step", cr)):
-        osqp = d.get("osqp", {}).get("median_s")
-        lines.append(f"   {name:<26}{_us(d['median_s']):>12}{_us(d['p99_s']):>12}{_us(osqp):>13}"
-                     f"{d['median_s'] / m['median_s']:>8.1f}x")
-    lines.append(f"   OSQP called on {m['osqp_called_steps']} of "
-                 f"{m['steps'] * m['repeats']} steps; max |u_cvxpy - u_ours| = "
-                 f"{cp['max_abs_du']:.2g} rad/s^2 (param), "
-                 f"{cr['max_abs_du']:.2g} (rebuild)")
-    return lines
-
-
-def _fmt_nmpc(x: dict[str, Any]) -> list[str]:
-    lines = ["3. Exact reference: NMPC with Eq. 7 on every predicted state (CasADi + IPOPT)"]
-    for e, ex in x["experiments"].items():
-        lines.append(f"   experiment {e} (t_end = {ex['t_end']} s): tracking RMS / max of "
-                     "q - q_des per joint [mrad], step time")
-        for r in ex["rows"]:
-            rms = " ".join(f"{v * 1e3:6.1f}" for v in r["rms"])
-            mx = " ".join(f"{v * 1e3:6.1f}" for v in r["max"])
-            ratio = r.get("rms_ratio")
-            win = r.get("rms_ratio_reference_window")
-            rr = ("" if ratio is None or win is None else
-                  f"  j1 RMS/exact {ratio[0]:.3f} (t<=t_end: {win[0]:.3f})")
-            tr = "" if "time_ratio" not in r else f"  time/exact {r['time_ratio']:.3f}"
-            lines.append(f"   {r['controller']:>6} RMS {rms} | max {mx} | "
-                         f"{_us(r['median_s'])} µs{rr}{tr}")
-    return lines
-
-
-def _fmt_scaling(s: dict[str, Any]) -> list[str]:
-    def table(d: dict[str, Any], title: str) -> list[str]:
-        hs = sorted({r["h"] for r in d["rows"]})
-        out = [title, "   " + f"{'n':>4}" + "".join(f"{'h=' + str(h):>11}" for h in hs)]
-        for n in sorted({r["n"] for r in d["rows"]}):
-            cells = {r["h"]: r["median_s"] for r in d["rows"] if r["n"] == n}
-            out.append("   " + f"{n:>4}" + "".join(f"{_us(cells[h]):>11}" for h in hs))
-        out.append("   slope of log t vs log n per h: " + ", ".join(
-            f"h={h}: {v:.2f}" for h, v in d["slope_n"].items()))
-        out.append("   slope of log t vs log h per n: " + ", ".join(
-            f"n={n}: {v:.2f}" for n, v in d["slope_h"].items()))
-        return out
-
-    lines = table(s, f"4. Scaling: our median step time [µs], experiment 2, first {s['steps']} "
-                     "steps")
-    if s.get("no_screen"):
-        lines += table(s["no_screen"], "   with screen=False (OSQP on every step)")
-    return lines
-
-
 def format_report(result: dict[str, Any]) -> str:
-    """Readable tables of a :func:`run_benchmarks` result."""
-    load = (result["machine"].get("load_average"), result.get("load_average_end"))
-    blas = result["machine"].get("blas_threads") or {}
-    lines = [f"machine: {result['machine_line']}",
-             f"load average (1/5/15 min) at start {load[0]}, at end {load[1]}; BLAS threads "
-             + (", ".join(f"{k} {v}" for k, v in blas.items()) or "unknown"), ""]
-    fmts = {"polygon": _fmt_polygon, "mpc": _fmt_mpc, "nmpc": _fmt_nmpc,
-            "scaling": _fmt_scaling}
-    for part in PARTS:
-        if part in result and "error" in result[part]:
-            lines += [f"{part}: {result[part]['error']}", ""]
-        elif part in result:
-            lines += [*fmts[part](result[part]), ""]
-    lines.append("seconds: " + ", ".join(f"{k} {v:.1f}" for k, v in result["seconds"].items()))
-    return "\n".join(lines)
+    """Readable tables of a :func:`run_benchmarks` result (:mod:`viability.bench.report`)."""
+    from viability.bench.report import format_result
+
+    return format_result(result)
 
 
-def script_main(description: str, parts: tuple[str, ...] = PARTS,
+def script_main(description: str, parts: tuple[str, ...] | None = None,
                 argv: list[str] | None = None) -> None:
     """Command-line entry of the ``benchmarks/*.py`` scripts: ``[--quick] [--json]``.
 
     Args:
         description: One line for ``--help``.
-        parts: Which benchmark parts to run (see :data:`PARTS`).
+        parts: Which benchmark parts to run (see :data:`PARTS`; default all available).
         argv: Arguments (default: ``sys.argv[1:]``).
     """
     import argparse

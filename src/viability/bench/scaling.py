@@ -1,9 +1,13 @@
-"""Benchmark 4: our MPC's step time against ``h`` and the number of joints ``n``.
+"""Scaling: step time against the number of joints, every joint constrained, both backends.
 
-The UR10's six joints (limits, start and end of Eq. 33) are replicated ``n / 6`` times and
-experiment 2 is run in closed loop for a fixed number of steps; the median step time is kept.
-The growth is summarised by least-squares slopes of ``log(time)`` against ``log(n)`` (per
-``h``) and against ``log(h)`` (per ``n``): a slope of 1 is linear growth.
+The UR10's six joints are replicated ``n / 6`` times (``n = 6 … 48``) and driven by the
+stress scenario with every target beyond a limit
+(:func:`~viability.bench.scenario.stress_reference` with ``beyond=True``), so that every
+joint is constrained at almost every step (``solver_joint_fraction`` reports the share of
+joint-steps that needed the solver). Both backends run side by side
+(:func:`~viability.bench.stress.side_by_side`); OSQP on fewer steps (it needs about 0.3 s per
+six joints here). The growth is summarised by the least-squares slope of ``log(time)``
+against ``log(n)``: 1 is linear growth.
 """
 
 from __future__ import annotations
@@ -13,24 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from viability.bench.closed_loop import mpc_step_fn, run_loop
-from viability.bench.mpc_step import our_mpc
-from viability.bench.timing import summarize
-from viability.limits import RobotLimits
-from viability.paper import MPC_HORIZON, MPC_PERIOD, Q_END, Q_START, T_END_EXP2
+from viability.bench.scenario import replicated
+from viability.bench.stress import BACKENDS, side_by_side
 
-__all__ = ["bench_scaling", "loglog_slope", "replicated"]
-
-
-def replicated(copies: int) -> tuple[RobotLimits, np.ndarray, np.ndarray]:
-    """The UR10 limits, ``Q_start`` and ``Q_end`` repeated ``copies`` times (6 copies joints)."""
-    from viability.paper import ur10_limits
-
-    base = ur10_limits()
-    names = tuple(f"{name}_{c}" for c in range(copies) for name in base.names)
-    lim = RobotLimits(**{f: np.tile(getattr(base, f), copies) for f in (
-        "q_min", "q_max", "v_min", "v_max", "a_min", "a_max")}, names=names)
-    return lim, np.tile(Q_START, copies), np.tile(Q_END, copies)
+__all__ = ["bench_scaling", "loglog_slope"]
 
 
 def loglog_slope(x: Sequence[float], y: Sequence[float]) -> float:
@@ -43,42 +33,29 @@ def loglog_slope(x: Sequence[float], y: Sequence[float]) -> float:
     return float(np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)[0])
 
 
-def bench_scaling(joints: Sequence[int] = (6, 12, 24, 48), sides: Sequence[int] = (2, 4, 8, 16),
-                  steps: int = 120, start: int = 0, **overrides: Any) -> dict[str, Any]:
-    """Median step time of our MPC for every ``(n, h)``.
+def bench_scaling(joints: Sequence[int] = (6, 12, 24, 48), steps: int = 500,
+                  slow_steps: int = 20, backends: Sequence[str] = BACKENDS) -> dict[str, Any]:
+    """Step times of both backends for every ``n`` (module docstring).
 
     Args:
         joints: Numbers of joints (multiples of 6).
-        sides: Polygon ``h`` values.
-        steps: Control steps timed per configuration (experiment 2 from its start).
-        start: Untimed steps run first (warm-up).
-        **overrides: Passed to ``MPCConfig`` (e.g. ``screen=False``).
+        steps: Steps of the default backend per ``n``.
+        slow_steps: Steps of the side-by-side run (all backends) per ``n``.
+        backends: Backends, the default first.
 
     Returns:
-        JSON-ready dict: ``rows`` of ``n, h, median_s, p99_s, osqp_median_s, qp_rows`` and the
-        fitted slopes ``slope_n`` (per ``h``) and ``slope_h`` (per ``n``).
+        JSON-ready: ``rows`` (one per ``n``: :func:`side_by_side`'s summaries), ``slope``
+        (backend -> slope of the median step time against ``n``), ``n48_p99_s`` (the default
+        backend's p99 at the largest ``n``).
     """
-    from viability.sim.trajectory import LineReference
-
     rows = []
     for n in joints:
         if n % 6:
             raise ValueError(f"joints must be multiples of 6, got {n}")
-        lim, qs, qe = replicated(n // 6)
-        ref = LineReference(qs, qe, T_END_EXP2)
-        for h in sides:
-            mpc = our_mpc(lim, sides=h, **overrides)
-            rec = run_loop(mpc_step_fn(mpc), ref, MPC_PERIOD, MPC_HORIZON, start + steps)
-            t = summarize(rec.wall_s[start:].tolist())
-            rows.append({"n": n, "h": h, "median_s": t["median_s"], "p99_s": t["p99_s"],
-                         "osqp_median_s": float(np.median(rec.solver_s[start:])),
-                         "qp_rows": int(sum(qp.shape[0] for qp in mpc.qps)),
-                         "qp_vars": int(sum(qp.shape[1] for qp in mpc.qps))})
-    slope_n = {str(h): loglog_slope([r["n"] for r in rows if r["h"] == h],
-                                    [r["median_s"] for r in rows if r["h"] == h])
-               for h in sides} if len(joints) > 1 else {}
-    slope_h = {str(n): loglog_slope([r["h"] for r in rows if r["n"] == n],
-                                    [r["median_s"] for r in rows if r["n"] == n])
-               for n in joints} if len(sides) > 1 else {}
-    return {"steps": steps, "experiment": 2, "rows": rows, "slope_n": slope_n,
-            "slope_h": slope_h, "overrides": dict(overrides)}
+        rows.append({"n": n, **side_by_side(replicated(n // 6), steps, slow_steps, backends,
+                                            beyond=True)})
+    slope = ({b: loglog_slope([r["n"] for r in rows], [r[b]["median_s"] for r in rows])
+              for b in backends} if len(rows) > 1 else {})
+    return {"steps": steps, "slow_steps": slow_steps, "targets": "beyond a limit", "rows": rows,
+            "slope": slope, "largest_n": rows[-1]["n"],
+            "largest_n_p99_s": rows[-1][backends[0]]["p99_s"]}

@@ -1,4 +1,4 @@
-"""``viability bench``: the benchmarks of issue 5 (tables, or one JSON object with --json).
+"""``viability bench``: the benchmarks (tables, or one JSON object with --json).
 
 A progress bar on stderr (one step per part, its elapsed time redrawn every second while a
 part runs) shows the run is alive; ``--no-progress`` hides it.
@@ -61,14 +61,14 @@ def _redraw(bar: Any, stop: threading.Event) -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.option("--quick", is_flag=True, help="Fewer repeats: finishes in under a minute.")
 @click.option("--only", "only", multiple=True,
-              type=click.Choice(["polygon", "mpc", "nmpc", "scaling"]),
+              type=click.Choice(["polygon", "mpc", "scaling", "quality", "onestep"]),
               help="Run only this part (repeatable).")
 @click.option("--no-progress", is_flag=True, help="Do not draw the progress bar.")
 def bench(as_json: bool, quick: bool, only: tuple[str, ...], no_progress: bool) -> None:
-    """Benchmarks against the baselines (SLSQP, cvxpy, exact NMPC), measured in one run."""
-    from viability.bench import PARTS, format_report, run_benchmarks
+    """Benchmarks against the baselines (SLSQP, cvxpy, OSQP, exact NMPC, full preview)."""
+    from viability.bench import PARTS, available_parts, format_report, run_benchmarks
 
-    parts = tuple(p for p in PARTS if p in only) if only else PARTS
+    parts = tuple(p for p in PARTS if p in only) if only else available_parts()
     with progress_bar(parts, disable=no_progress) as done:
         result = run_benchmarks(quick=quick, parts=parts, done=done)
     if as_json:

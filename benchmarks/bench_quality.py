@@ -1,0 +1,9 @@
+"""Quality: tracking vs the full-preview optimum and the exact NMPC (N = 20, 90).
+
+Run: `python benchmarks/bench_quality.py [--quick] [--json]`.
+"""
+
+from viability.bench import script_main
+
+if __name__ == "__main__":
+    script_main(__doc__.splitlines()[0], parts=("quality",))

@@ -1,0 +1,107 @@
+"""The stress benchmark of issue 10: every backend side by side on one hard closed loop.
+
+Scenario (:func:`~viability.bench.scenario.stress_reference`): the UR10's six joints with the
+paper's limits, polygons ``h = 4``, ``N = 20``, ``T = 8 ms`` (the default
+:class:`~viability.mpc.MPCConfig`), each joint's reference jumping every 0.4 s to a random
+target (a third beyond the position limits), 1,500 steps, exact double-integrator plant,
+fixed seed. The backends run **interleaved** in one process
+(:func:`~viability.bench.closed_loop.run_loops`), each on its own plant, so their ratios are
+measured under the same load. Reported per backend: median, p99 and max wall time of the whole
+``step`` call, CPU time, fallback and infeasible steps, and the worst violation at and between
+samples (:mod:`viability.sim.campaign`'s oracle, any excess > 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from viability.bench.closed_loop import LoopRecord, mpc_step_fn, run_loops
+from viability.bench.scenario import STRESS_SEED, STRESS_STEPS, stress_reference
+from viability.limits import RobotLimits
+from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits
+
+__all__ = ["BACKENDS", "bench_stress", "our_mpc", "scenario_info", "side_by_side",
+           "stress_runs"]
+
+#: The backends compared.
+BACKENDS: tuple[str, ...] = ("daqp", "osqp")
+
+
+def our_mpc(limits: RobotLimits, **config: Any) -> Any:
+    """:class:`~viability.mpc.JointSpaceMPC` with the default configuration and ``config``."""
+    from viability.mpc import JointSpaceMPC, MPCConfig
+
+    return JointSpaceMPC(limits, MPCConfig(**config))
+
+
+def stress_runs(configs: dict[str, dict[str, Any]], limits: RobotLimits | None = None,
+                steps: int = STRESS_STEPS, beyond: bool = False,
+                seed: int = STRESS_SEED) -> dict[str, LoopRecord]:
+    """Run MPCs of the given configurations interleaved on the stress scenario.
+
+    Args:
+        configs: Name -> :class:`~viability.mpc.MPCConfig` fields.
+        limits: Robot limits (default the UR10's).
+        steps: Steps.
+        beyond: Every target beyond a limit (see :func:`stress_reference`).
+        seed: Seed of the targets.
+
+    Returns:
+        Name -> :class:`~viability.bench.closed_loop.LoopRecord`.
+    """
+    lim = ur10_limits() if limits is None else limits
+    ref = stress_reference(lim, steps, MPC_HORIZON, MPC_PERIOD, seed, beyond)
+    fns = {name: mpc_step_fn(our_mpc(lim, **cfg)) for name, cfg in configs.items()}
+    return run_loops(fns, ref, lim, MPC_PERIOD, MPC_HORIZON)
+
+
+def scenario_info(steps: int, beyond: bool = False) -> dict[str, Any]:
+    """JSON-ready description of the stress scenario."""
+    return {"robot": "UR10, paper limits (Eqs. 31-32)", "sides": 4, "horizon": MPC_HORIZON,
+            "period_s": MPC_PERIOD, "steps": steps, "jump_s": 0.4, "seed": STRESS_SEED,
+            "targets": ("beyond a limit, 1.05-1.5 half-ranges from the midpoint" if beyond
+                        else "uniform in +-1.5 half-ranges around the midpoint"),
+            "plant": "exact double integrator", "order": "backends interleaved step by step"}
+
+
+def side_by_side(limits: RobotLimits | None = None, steps: int = STRESS_STEPS,
+                 slow_steps: int | None = None, backends: Sequence[str] = BACKENDS,
+                 beyond: bool = False) -> dict[str, Any]:
+    """Every backend on the stress scenario, interleaved, JSON-ready.
+
+    Args:
+        limits: Robot limits (default the UR10's).
+        steps: Steps of the default backend's run (``backends[0]``).
+        slow_steps: Steps of the side-by-side run of every backend (default ``steps``; a
+            smaller value for a quick run, since OSQP needs ~0.3 s per step here). When
+            smaller than ``steps``, ``backends[0]`` also runs alone for ``steps``.
+        backends: Backend names, the default first.
+        beyond: Every target beyond a limit.
+
+    Returns:
+        ``{"<backend>": summary, …, "side_by_side_steps": m, "p99_ratio": {other: p99(other)
+        / p99(default)}, "median_ratio": …, "cpu_p99_ratio": …}``; each summary is
+        :meth:`~viability.bench.closed_loop.LoopRecord.summary` (``median_s``, ``p99_s``,
+        ``max_s``, ``cpu_p99_s``, ``fallback_steps``, ``infeasible_steps``,
+        ``max_violation``, …). The ratios come from the side-by-side run.
+    """
+    m = steps if slow_steps is None else min(slow_steps, steps)
+    runs = stress_runs({b: {"solver": b} for b in backends}, limits, m, beyond)
+    side = {b: r.summary() for b, r in runs.items()}
+    out: dict[str, Any] = {"side_by_side_steps": m, **side}
+    first = backends[0]
+    if m < steps:
+        out[first] = stress_runs({first: {"solver": first}}, limits, steps, beyond)[
+            first].summary()
+        out[f"{first}_side_by_side"] = side[first]
+    for key in ("p99", "median", "cpu_p99"):
+        out[f"{key}_ratio"] = {b: side[b][f"{key}_s"] / side[first][f"{key}_s"]
+                               for b in backends[1:]}
+    return out
+
+
+def bench_stress(steps: int = STRESS_STEPS, slow_steps: int | None = None,
+                 backends: Sequence[str] = BACKENDS) -> dict[str, Any]:
+    """The stress table (module docstring): :func:`side_by_side` on the UR10, described."""
+    return {"scenario": scenario_info(steps), **side_by_side(None, steps, slow_steps, backends)}
