@@ -8,7 +8,8 @@ speeds), whose area is checked against ours; :func:`~viability.sets.optimal_poly
 chains plus the half-plane form) is timed too. The batch row times the vectorised
 :func:`~viability.sets.polygon.polygon_arrays` on many joints in one call, beside a loop of
 :func:`~viability.sets.optimal_polygon`. Our times are medians over batches of many calls,
-with the shape cache of :mod:`viability.sets.chain` cleared before every call (``cold``) and kept (``warm``).
+with the shape cache of :mod:`viability.sets.chain` cleared before every call (``cold``) and
+kept (``warm``).
 """
 
 from __future__ import annotations
