@@ -1,23 +1,32 @@
-"""Correctness of the benchmark baselines and of the bench output (no timing assertions)."""
+"""Correctness of the benchmark baselines, oracles and output (no timing assertions)."""
 
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from viability.bench import SMOKE, format_report, run_benchmarks
 from viability.bench.baselines import SlsqpPolygon, _Eq23, eq23_area, eq23_violation, slsqp_polygon
-from viability.bench.closed_loop import run_loop, tracking_errors
+from viability.bench.closed_loop import LoopStep, mpc_step_fn, run_loop, run_loops
+from viability.bench.cvxpy_mpc import CvxpyMPC
+from viability.bench.instrument import SolveLog, StalledBackend, recording
 from viability.bench.machine import machine_info
-from viability.bench.mpc_step import cvxpy_for, our_mpc
 from viability.bench.nmpc import ExactNMPC, eq7_margin
-from viability.bench.scaling import loglog_slope, replicated
+from viability.bench.profile import profile_step, profiled_mpc
+from viability.bench.quality import full_preview
+from viability.bench.scaling import loglog_slope
+from viability.bench.scenario import experiment_reference, replicated, stress_reference
+from viability.bench.solver import iteration_fit, recommend_cap
+from viability.bench.stress import our_mpc
 from viability.errors import SetError
+from viability.mpc import JointSpaceMPC, MPCConfig
 from viability.paper import ur10_joint1, ur10_limits
 from viability.sets import MaximalSet, optimal_polygon, quarter_area_ratio
+
+T, N = 0.008, 20
 
 
 def _chain_is_viable(lim, res: SlsqpPolygon) -> bool:
@@ -40,11 +49,14 @@ def test_slsqp_baseline_is_a_feasible_viable_chain_no_larger_than_ours(a_max, si
     assert res.quarter_ratio <= quarter_area_ratio(optimal_polygon(lim, sides)) + 1e-9
 
 
-def test_slsqp_baseline_reaches_our_optimum_for_small_h():
-    lim = ur10_joint1(6.0)
-    ours = quarter_area_ratio(optimal_polygon(lim, 3))
-    res = slsqp_polygon(lim, 3, starts=5)
-    assert res.quarter_ratio == pytest.approx(ours, abs=1e-7)
+@pytest.mark.parametrize("a_max", [6.0, 3.0])
+def test_fair_slsqp_from_the_parabola_start_reaches_our_optimum_for_every_h_up_to_11(a_max):
+    lim = ur10_joint1(a_max)
+    for h in range(3, 12):
+        res = slsqp_polygon(lim, h, parabola=True)
+        assert res.starts == 1 and _chain_is_viable(lim, res)
+        assert res.quarter_ratio == pytest.approx(quarter_area_ratio(optimal_polygon(lim, h)),
+                                                  abs=1e-6)
 
 
 def test_paper_variant_of_eq23_drops_condition_22_on_the_first_edge_only():
@@ -82,94 +94,150 @@ def test_slsqp_rejects_bad_sides_and_starts():
         slsqp_polygon(ur10_joint1(), 3, starts=0)
 
 
-def _active_state():
-    """A UR10 state whose joint-1 polygon rows bind over the horizon, and a reference."""
-    x0 = np.zeros(12)
-    x0[0], x0[6] = 2.2, 1.8
-    x0[5], x0[11] = -0.5, -1.0
-    ref = np.tile(np.array([3.5, 0.1, 0.0, 0.0, 0.0, -1.0]), (20, 1))
-    return x0, ref
+def test_stress_reference_jumps_every_0_4_s_and_a_third_of_its_targets_pass_the_limits():
+    lim = ur10_limits()
+    ref = stress_reference(lim, 1500)
+    assert ref.shape == (1521, 6) and np.all(ref[0] == 0.0)
+    jumps = np.flatnonzero(np.any(np.diff(ref[1:], axis=0) != 0, axis=1)) + 1
+    assert set(np.diff(jumps)) == {50}
+    beyond = np.mean(np.abs(ref[1:]) > 3.0)
+    assert 0.2 < beyond < 0.45
+    assert np.all(np.abs(stress_reference(lim, 200, beyond=True)[1:]) > 3.0)
 
 
-@pytest.mark.parametrize("mode", ["param", "rebuild"])
-def test_cvxpy_formulation_is_our_qp_solved_exactly_on_one_step(mode):
-    tight = {"eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True, "max_iter": 100_000}
-    mpc = our_mpc(ur10_limits(), sides=4, screen=False, **tight)
-    x0, ref = _active_state()
-    ours = mpc.step(x0, ref)
-    exact = cvxpy_for(mpc, mode, solver="CLARABEL").step(x0, ref)
-    assert ours.status == "solved" and exact.status == "optimal"
-    end = np.concatenate([ours.predicted_q[-1], ours.predicted_qd[-1]])
-    assert mpc.margins(end)[0] > -1e-4  # joint 1 ends on its (tightened) polygon
-    np.testing.assert_allclose(exact.q, ours.predicted_q, atol=1e-7)
-    np.testing.assert_allclose(exact.qd, ours.predicted_qd, atol=1e-5)
-    np.testing.assert_allclose(exact.u, ours.u, atol=1e-5)
+def _stress_states(steps=60):
+    lim = ur10_limits()
+    ref = stress_reference(lim, steps)
+    rec = run_loop(mpc_step_fn(our_mpc(lim)), ref, lim, T, N)
+    return lim, ref, rec
 
 
-@pytest.mark.parametrize("mode", ["param", "rebuild"])
-def test_cvxpy_osqp_baseline_with_our_settings_gives_our_first_input(mode):
-    mpc = our_mpc(ur10_limits(), sides=4)
-    x0, ref = _active_state()
-    ours = mpc.step(x0, ref)
-    base = cvxpy_for(mpc, mode).step(x0, ref)
-    assert base.iterations > 0 and base.wall_s > 0
-    np.testing.assert_allclose(base.u, ours.u, atol=1e-3)
-    np.testing.assert_allclose(base.q, ours.predicted_q, atol=5e-3)
+@pytest.mark.parametrize("mode", ["polygon", "eq8", "box"])
+def test_cvxpy_baseline_is_our_qp_the_same_first_input_on_binding_stress_states(mode):
+    lim, ref, rec = _stress_states(60)
+    mpc = our_mpc(lim, position_mode=mode)
+    base = CvxpyMPC(mpc, "CLARABEL", {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10,
+                                      "tol_feas": 1e-10})
+    worst = 0.0
+    for k in range(0, 60, 6):
+        ours = mpc.step(rec.states[k], ref[k + 1:k + 1 + N])
+        r = base.step(rec.states[k], ref[k + 1:k + 1 + N])
+        assert r.status == "optimal" and ours.n_solved == 6
+        worst = max(worst, float(np.max(np.abs(r.u - ours.u))))
+    assert worst <= 1e-5
 
 
-def test_cvxpy_baseline_rejects_an_unknown_mode():
-    with pytest.raises(ValueError, match=r"^mode must be 'param' or 'rebuild', got 'x'$"):
-        cvxpy_for(our_mpc(ur10_limits(), sides=4), "x")
+def test_cvxpy_baseline_refuses_position_mode_none():
+    with pytest.raises(ValueError, match=r"^CvxpyMPC needs position_mode box, eq8 or polygon"):
+        CvxpyMPC(our_mpc(ur10_limits(), position_mode="none"))
+
+
+def test_closed_loop_oracle_sees_a_violation_between_samples():
+    lim = ur10_limits()
+    ref = np.zeros((N + 11, 6))
+
+    def push(x, r):  # full acceleration towards q_max, however close it is
+        return LoopStep(u=np.full(6, 3.0), status="push", fallback=np.zeros(6, bool),
+                        infeasible=np.zeros(6, bool), iterations=np.zeros(6, int), n_solved=0,
+                        solver_s=0.0)
+
+    x0 = np.concatenate([np.full(6, 2.9999), np.zeros(6)])
+    rec = run_loop(push, ref, lim, T, N, x0=x0)
+    assert rec.violation.max() > 0 and rec.summary()["violation_steps"] > 0
+    assert rec.u.shape == (10, 6) and rec.states.shape == (11, 12)
+
+
+def test_interleaved_runs_equal_separate_runs_and_keep_every_limit():
+    lim, ref, rec = _stress_states(60)
+    both = run_loops({"a": mpc_step_fn(our_mpc(lim)),
+                      "b": mpc_step_fn(our_mpc(lim, solver="osqp"))}, ref[:N + 9], lim, T, N)
+    np.testing.assert_allclose(both["a"].u, rec.u[:8], atol=1e-12)
+    s = rec.summary()
+    assert s["max_violation"] == 0 and s["infeasible_steps"] == 0 and s["fallback_steps"] == 0
+
+
+def test_recording_backend_logs_every_joint_solve_and_changes_no_input():
+    lim, ref, rec = _stress_states(30)
+    log = SolveLog()
+    mpc = JointSpaceMPC(lim, MPCConfig(), backend=recording("daqp", log))
+    out = run_loop(mpc_step_fn(mpc), ref, lim, T, N)
+    np.testing.assert_allclose(out.u, rec.u, atol=1e-12)
+    its, times = log.arrays()
+    assert its.size == out.n_solved.sum() and np.all(times > 0)
+
+
+def test_stalled_backend_puts_every_joint_on_the_braking_law():
+    lim = ur10_limits()
+    mpc = JointSpaceMPC(lim, MPCConfig(), backend=StalledBackend)
+    res = mpc.step(np.zeros(12), np.full((N, 6), 5.0))
+    assert res.fallback and res.joint_fallback.all()
+    assert set(res.joint_status) == {"iteration_limit"}
+
+
+@pytest.mark.parametrize("screen", [True, False])
+def test_profiled_step_replays_step_exactly(screen):
+    _, ref, rec = _stress_states(30)
+    mpc, timer = profiled_mpc(screen=screen)
+    for k in range(30):
+        res, stages = profile_step(mpc, timer, rec.states[k], ref[k + 1:k + 1 + N])
+        np.testing.assert_allclose(res.u, rec.u[k], atol=1e-12)
+        assert all(v >= 0 for v in stages.values()) and stages["solver"] > 0
+
+
+def test_iteration_fit_recovers_a_line_and_the_cap_is_a_rounded_multiple():
+    it = np.array([1, 2, 5, 10, 20])
+    fit = iteration_fit(it, 4e-6 + 2e-6 * it)
+    assert fit["per_iteration_s"] == pytest.approx(2e-6) and fit["fixed_s"] == pytest.approx(4e-6)
+    assert fit["per_iteration_p99_s"] >= 2e-6
+    assert recommend_cap(65) == 200 and recommend_cap(10, factor=2, step=10) == 20
+
+
+def test_full_preview_is_a_ceiling_for_our_mpc_and_its_bounds_bracket_the_exact_optimum():
+    from viability.sim import run_experiment
+
+    lim = ur10_limits()
+    ref = experiment_reference("exp1")
+    K = len(ref) - N - 1
+    lo = full_preview(lim.joint(0), ref[:K + 1, 0])
+    hi = full_preview(lim.joint(0), ref[:K + 1, 0], tighten=True)
+    assert lo["status"] == hi["status"] == "optimal"
+    assert lo["cost"] <= hi["cost"] + 1e-9 and hi["max_excursion"] == 0.0
+    assert np.all(np.abs(np.diff(hi["q"])) <= T * 2.0 + 1e-9)  # velocity cap 2 rad/s
+    ours = run_experiment("exp1", "h4").metrics()["rms_tracking_error"][0]
+    assert lo["rms"] < ours < 2 * lo["rms"]
+
+
+def test_full_preview_tracks_a_feasible_reference_exactly():
+    lim = ur10_limits()
+    t = T * np.arange(101)
+    ref = 0.5 * (1.0 - np.cos(t))  # from rest; 0.5 rad/s, 0.5 rad/s²: inside the limits
+    res = full_preview(lim.joint(0), ref, lam=0.0)
+    assert res["rms"] < 1e-6
 
 
 def test_exact_nmpc_respects_eq7_and_touches_it_on_a_short_run():
     lim = ur10_limits()
-    nmpc = ExactNMPC(lim, period=0.008, horizon=20, lam=1e-6)
-    x0, ref = _active_state()
+    nmpc = ExactNMPC(lim, period=T, horizon=N, lam=1e-6)
+    x = np.zeros(12)
+    x[0], x[6] = 2.2, 1.8
+    x[5], x[11] = -0.5, -1.0
+    ref = np.tile(np.array([3.5, 0.1, 0.0, 0.0, 0.0, -1.0]), (N, 1))
     margins, statuses = [], []
-    x = x0
     for _ in range(15):
         res = nmpc.step(x, ref)
         statuses.append(res.success)
         margins.append(float(np.max(eq7_margin(lim, res.predicted_q, res.predicted_qd))))
-        q, v = x[:6], x[6:]
         u = np.clip(res.u, lim.a_min, lim.a_max)
-        x = np.concatenate([q + 0.008 * v + 0.5 * 0.008**2 * u, v + 0.008 * u])
+        x = np.concatenate([x[:6] + T * x[6:] + 0.5 * T**2 * u, x[6:] + T * u])
         assert float(eq7_margin(lim, x[:6], x[6:])) <= 1e-7
     assert all(statuses)
     assert max(margins) <= 1e-6
     assert max(margins) >= -1e-4  # Eq. 7 was active: the check could have failed
 
 
-def test_exact_nmpc_step_cost_is_no_worse_than_our_polygon_mpc():
-    lim = ur10_limits()
-    x0, ref = _active_state()
-    exact = ExactNMPC(lim, horizon=20).step(x0, ref)
-    ours = our_mpc(lim, sides=4, eps_abs=1e-9, eps_rel=1e-9, polish=True).step(x0, ref)
-
-    def cost(q, qd):
-        u = np.diff(np.vstack([x0[6:], qd]), axis=0) / 0.008
-        return float(np.sum((q - ref) ** 2) + 1e-6 * np.sum(u**2))
-
-    assert cost(exact.predicted_q, exact.predicted_qd) <= cost(ours.predicted_q,
-                                                               ours.predicted_qd) + 1e-6
-
-
-def test_closed_loop_tracks_a_reference_inside_the_set_and_reports_errors():
-    from viability.sim.trajectory import LineReference
-
-    lim = ur10_limits()
-    ref = LineReference(np.zeros(6), np.full(6, 0.2), 1.0)
-    rec = run_loop(lambda x, r: (np.zeros(6), 0.0, 0, "zero"), ref, 0.008, 20, 10)
-    assert rec.q.shape == (11, 6) and rec.u.shape == (10, 6) and rec.wall_s.shape == (10,)
-    err = tracking_errors(rec)
-    np.testing.assert_allclose(err["max"], np.abs(rec.q_des[-1]), rtol=1e-12)
-    assert float(eq7_margin(lim, rec.q, rec.qd).max()) < 0
-
-
 def test_replicated_limits_repeat_the_ur10_and_loglog_slope_of_a_line_is_one():
-    lim, qs, qe = replicated(2)
-    assert lim.n == 12 and qs.shape == qe.shape == (12,)
+    lim = replicated(2)
+    assert lim.n == 12
     np.testing.assert_array_equal(lim.v_max[6:], ur10_limits().v_max)
     assert loglog_slope([6, 12, 24], [1.0, 2.0, 4.0]) == pytest.approx(1.0)
 
@@ -181,46 +249,44 @@ def test_machine_info_names_cpu_cores_and_versions():
 
 
 @pytest.fixture(scope="module")
-def quick_json():
-    from viability.cli.main import cli
-
-    res = CliRunner().invoke(cli, ["bench", "--quick", "--json"])
-    assert res.exit_code == 0, res.output
-    return json.loads(res.stdout)
+def smoke():
+    return run_benchmarks(sizes=SMOKE)
 
 
-def test_quick_bench_json_has_the_keys_of_issue_5(quick_json):
-    out = quick_json
-    assert out["polygon"]["speedup"] > 0
-    assert isinstance(out["polygon"]["area_ok"], bool)
-    assert {r["h"] for r in out["polygon"]["rows"]} == set(range(3, 12))
-    assert out["mpc"]["median_s"] > 0 and out["mpc"]["p99_s"] >= out["mpc"]["median_s"]
+def test_bench_json_has_the_keys_of_issue_10(smoke):
+    out = json.loads(json.dumps(smoke))
+    for b in ("daqp", "osqp"):
+        s = out["mpc"]["stress"][b]
+        for key in ("median_s", "p99_s", "max_s", "cpu_p99_s", "fallback_steps",
+                    "infeasible_steps", "max_violation"):
+            assert key in s, (b, key)
+        assert s["median_s"] > 0 and s["p99_s"] >= s["median_s"] and s["max_s"] >= s["p99_s"]
     assert out["mpc"]["speedup_vs_cvxpy_param"] > 0
-    assert set(out["nmpc"]["rms_ratio"]) == {"eq8", "h3", "h4", "h6", "h11"}
-    rows = out["scaling"]["rows"]
-    assert {(r["n"], r["h"]) for r in rows} == {(n, h) for n in (6, 12, 24, 48)
-                                                for h in (2, 4, 8, 16)}
-    assert all(r["median_s"] > 0 for r in rows)
+    assert out["mpc"]["speedup_vs_cvxpy_param_screened"] > 0
+    assert out["polygon"]["speedup"] > out["polygon"]["speedup_fair"] > 0
+    assert out["quality"]["ceiling_rms"] > 0
+    assert set(out["quality"]["ratio"]) == {"eq8", "h3", "h4", "h6", "h11"}
+    assert all(set(v) == {"20", "40"} for v in out["quality"]["ratio"].values())
+    assert {r["n"] for r in out["scaling"]["rows"]} == {6, 12}
+    assert set(out["mpc"]["profile"]["screen"]["stages"]) >= {"step_bounds", "solver"}
+    assert out["mpc"]["daqp"]["recommendation"]["iter_limit"] >= 25
     for key in ("cpu", "cores", "python", "numpy", "osqp"):
         assert out["machine"][key]
+    assert out["date"]
 
 
-def test_quick_bench_area_is_never_below_the_baselines(quick_json):
-    assert quick_json["polygon"]["area_ok"] is True
-    for r in quick_json["polygon"]["rows"]:
-        assert r["ours_ratio"] >= r["slsqp_ratio"] - 1e-9
+def test_bench_stress_keeps_every_limit_and_our_mpc_never_beats_the_ceiling(smoke):
+    s = smoke["mpc"]["stress"]["daqp"]
+    assert s["max_violation"] == 0 and s["infeasible_steps"] == 0
+    assert all(v["20"] >= 1.0 - 1e-6 for v in smoke["quality"]["ratio"].values())
+    assert smoke["polygon"]["area_ok"] is True and smoke["polygon"]["fair_optimal"] is True
 
 
-def test_bench_closed_loop_is_the_sims_experiment_loop():
-    from viability.bench.exact import run_controller
-    from viability.bench.mpc_step import TAIL_S
-    from viability.sim.experiments import SETTLE, run_experiment
-
-    assert TAIL_S == SETTLE
-    ours = tracking_errors(run_controller("h4", ur10_limits(), 1))
-    sim = run_experiment("exp1", "h4").metrics()
-    np.testing.assert_allclose(ours["rms"], sim["rms_tracking_error"], rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(ours["max"], sim["max_tracking_error"], rtol=1e-9, atol=1e-12)
+def test_bench_report_names_the_machine_and_every_part(smoke):
+    text = format_report(smoke)
+    assert text.startswith("machine: ")
+    for title in ("1. Polygon", "2. MPC stress", "3. Scaling", "4. Quality", "profile (screen)"):
+        assert title in text
 
 
 def test_blas_threads_are_pinned_and_restored():

@@ -33,10 +33,12 @@ def fake(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_bench_draws_a_progress_bar_that_names_the_running_part(fake: None) -> None:
     res = CliRunner().invoke(cli, ["bench", "--json"])
     assert res.exit_code == 0, res.output
-    assert json.loads(res.stdout) == {"parts": ["polygon", "mpc", "nmpc", "scaling"]}
+    parts = list(runner.available_parts())
+    assert json.loads(res.stdout) == {"parts": parts}
+    assert parts[:4] == ["polygon", "mpc", "scaling", "quality"]
     frames = [f for f in res.stderr.replace("\r", "\n").splitlines() if f.strip()]
-    assert frames[-1].startswith("bench: 100%") and "4/4" in frames[-1]
-    during_mpc = [f for f in frames if "1/4" in f and f.rstrip().endswith("mpc]")]
+    assert frames[-1].startswith("bench: 100%") and f"{len(parts)}/{len(parts)}" in frames[-1]
+    during_mpc = [f for f in frames if f"1/{len(parts)}" in f and f.rstrip().endswith("mpc]")]
     assert len(during_mpc) >= 2  # redrawn while the part runs, not only when it ends
 
 
@@ -47,11 +49,29 @@ def test_bench_no_progress_draws_nothing(fake: None) -> None:
 
 def test_run_benchmarks_calls_done_after_each_part(monkeypatch: pytest.MonkeyPatch) -> None:
     seen: list[tuple[str, str]] = []
-    monkeypatch.setattr(runner, "_RUNNERS", {"polygon": lambda quick: {"ran": quick},
-                                             "mpc": lambda quick: {"ran": quick}})
+    monkeypatch.setattr(runner, "_RUNNERS", {"polygon": lambda s: {"ran": s.quick},
+                                             "mpc": lambda s: {"ran": s.quick}})
     out = runner.run_benchmarks(quick=True, parts=("polygon", "mpc"),
                                 progress=lambda m: seen.append(("start", m)),
                                 done=lambda p: seen.append(("done", p)))
     assert seen == [("start", "bench: polygon ..."), ("done", "polygon"),
                     ("start", "bench: mpc ..."), ("done", "mpc")]
     assert out["polygon"] == {"ran": True}
+
+
+def test_onestep_part_has_a_place_in_the_runner_and_is_left_out_until_its_module_exists(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib.util
+
+    assert runner.PARTS[-1] == "onestep"
+    present = importlib.util.find_spec("viability.bench.onestep") is not None
+    assert ("onestep" in runner.available_parts()) == present
+    if not present:
+        out = runner.run_benchmarks(parts=("onestep",), sizes=runner.SMOKE)
+        assert out["onestep"]["error"].startswith("onestep is not available here: ")
+
+
+def test_run_benchmarks_rejects_an_unknown_part() -> None:
+    with pytest.raises(ValueError, match=r"^parts must be among polygon, mpc, scaling, "
+                                         r"quality, onestep, got nmpc$"):
+        runner.run_benchmarks(parts=("nmpc",))

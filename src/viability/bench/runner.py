@@ -225,7 +225,9 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
                 try:
                     out[part] = _RUNNERS[part](sz)
                 except ImportError as e:
-                    out[part] = {"error": f"{part} needs the 'bench' extra: {e}"}
+                    ours = (e.name or "").startswith("viability")
+                    out[part] = {"error": f"{part} is not available here: {e}" if ours
+                                 else f"{part} needs the 'bench' extra: {e}"}
             out["seconds"][part] = time.perf_counter() - t0
             if done is not None:
                 done(part)
