@@ -5,7 +5,8 @@ Each wraps a real :class:`~viability.mpc.QPBackend` and is handed to
 place of ``mpc.backend`` / ``mpc.backend.inner``):
 
 * :class:`RecordingBackend` solves the joints one call each and records, per joint solve, the
-  iterations and the solver's own time (for the cost of one DAQP iteration);
+  iterations, the solver's own time (for the cost of one DAQP iteration) and the whole call's
+  (the difference is the backend adapter's Python work);
 * :class:`TimingBackend` records the wall time of each batch call (adapter + solver);
 * :class:`StalledBackend` answers ``"iteration_limit"`` for every joint without solving, so
   that the controller's fallback path can be timed.
@@ -29,16 +30,21 @@ __all__ = ["RecordingBackend", "SolveLog", "StalledBackend", "TimingBackend", "r
 
 @dataclass
 class SolveLog:
-    """Per joint solve: joint index, iterations, the solver's own time [s] and status."""
+    """Per joint solve: joint, iterations, the solver's own time and the call's [s], status."""
 
     joint: list[int] = field(default_factory=list)
     iterations: list[int] = field(default_factory=list)
     time_s: list[float] = field(default_factory=list)
+    call_s: list[float] = field(default_factory=list)
     status: list[str] = field(default_factory=list)
 
     def arrays(self) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
         """``(iterations, time_s)`` as arrays, each shape (solves,)."""
         return np.array(self.iterations, dtype=int), np.array(self.time_s, dtype=float)
+
+    def adapter_s(self) -> NDArray[np.float64]:
+        """The backend's own work around each solve (call time minus solver time) [s]."""
+        return np.array(self.call_s, dtype=float) - np.array(self.time_s, dtype=float)
 
 
 class RecordingBackend:
@@ -60,9 +66,14 @@ class RecordingBackend:
 
     def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
         """Solve joint by joint, logging each."""
-        parts = [self.inner.solve(joints[k:k + 1], vec) for k in range(len(joints))]
-        for i, p in zip(joints.tolist(), parts, strict=True):
+        parts, calls = [], []
+        for k in range(len(joints)):
+            t0 = perf_counter()
+            parts.append(self.inner.solve(joints[k:k + 1], vec))
+            calls.append(perf_counter() - t0)
+        for i, p, c in zip(joints.tolist(), parts, calls, strict=True):
             self.log.joint.append(int(i))
+            self.log.call_s.append(c)
             self.log.iterations.append(int(p.iterations[0]))
             self.log.time_s.append(float(p.solve_time_s))
             self.log.status.append(p.status[0])

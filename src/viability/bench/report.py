@@ -62,7 +62,7 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
              f"   {'backend':<10}{'steps':>6} {'median':>9} {'p99':>11} {'max':>11} "
              f"{'CPU p99':>11} {'fallb':>5} {'infs':>5} {'max viol':>9} {'solver':>6}",
              "   " + " " * 16 + "[µs]" + " " * 8 + "[µs]" + " " * 8 + "[µs]" + " " * 8 + "[µs]"]
-    for b in ("daqp", "osqp", "daqp_side_by_side"):
+    for b in ("daqp", "osqp", "daqp_side_by_side", "daqp_alone"):
         if b in st:
             lines.append(_stress_row(b, st[b]))
     lines.append("   side by side (" + str(st["side_by_side_steps"]) + " steps): p99 ratio "
@@ -78,9 +78,11 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
                          f"{_us(d['p99_s']):>11} µs, x{d['ratio']:,.1f} (screened "
                          f"x{d['ratio_screened']:,.1f}), max |du| {d['max_abs_du']:.2g} "
                          f"rad/s^2, {d['statuses']}")
+    fa = cv["stress"]["fastest_any"]
     lines.append(f"   speedup_vs_cvxpy_param {m['speedup_vs_cvxpy_param']:.1f}x, screened "
                  f"{m['speedup_vs_cvxpy_param_screened']:.1f}x (vs cvxpy+"
-                 f"{cv['stress']['baseline']}, the fastest that agrees)")
+                 f"{cv['stress']['baseline']}, the fastest that agrees to "
+                 f"{cv['agree_tol']:g} rad/s^2; fastest of all: {fa['name']}, x{fa['ratio']:.1f})")
     lines += _fmt_daqp(m["daqp"])
     for key, prof in m["profile"].items():
         stages = ", ".join(f"{k} {_us(v['median_s'])} ({100 * v['share']:.0f}%)"
@@ -104,10 +106,12 @@ def _fmt_daqp(d: dict[str, Any]) -> list[str]:
                  f"{_us(f['per_iteration_p99_s'])} µs; fixed {_us(f['fixed_s'])} µs per solve; "
                  f"worst iterations {d['iterations_max']}")
     lines.append(f"   worst-case step with cap {w['cap']}: {_ms(w['bound_s'])} ms (fallback step "
-                 f"max {_ms(w['fallback_step']['max_s'])} ms + {w['joints']} x {w['cap']} x "
-                 f"{_us(w['per_iteration_s'])} µs); check at cap {w['check']['cap']}: max "
-                 f"{_ms(w['check']['max_s'])} ms <= {_ms(w['check']['bound_s'])} ms: "
-                 f"{w['check']['holds']}")
+                 f"p99 {_ms(w['fallback_step']['p99_s'])} ms + {w['joints']} x ("
+                 f"{_us(w['adapter_s'])} µs adapter + {w['cap']} x "
+                 f"{_us(w['per_iteration_s'])} µs)); typical {_ms(w['bound_typical_s'])} ms; "
+                 f"check at cap {w['check']['cap']}: p99 "
+                 f"{_ms(w['check']['p99_s'])} ms (max {_ms(w['check']['max_s'])}) <= "
+                 f"{_ms(w['check']['bound_s'])} ms: {w['check']['holds_p99']}")
     r = d["recommendation"]
     lines.append(f"   recommended iteration cap {r['iter_limit']} (bound "
                  f"{_ms(r['iter_limit_bound_s'])} ms); screening beats the solver on every "
@@ -174,12 +178,17 @@ def format_result(result: dict[str, Any]) -> str:
              f"load average (1/5/15 min) at start {load[0]}, at end {load[1]}; BLAS threads "
              + (", ".join(f"{k} {v}" for k, v in blas.items()) or "unknown"), ""]
     for part, d in result.items():
-        if not isinstance(d, dict) or part in ("machine", "seconds"):
+        if not isinstance(d, dict) or part in ("machine", "seconds", "targets"):
             continue
         if "error" in d:
             lines += [f"{part}: {d['error']}", ""]
         else:
             fmt = _FORMATS.get(part)
             lines += [*(fmt(d) if fmt else _fmt_other(part, d)), ""]
+    if result.get("targets"):
+        lines.append("Targets (issue 10):")
+        lines += [f"   {'met   ' if t['met'] else 'MISSED'} {t['target']}: {t['measured']}"
+                  for t in result["targets"]]
+        lines.append("")
     lines.append("seconds: " + ", ".join(f"{k} {v:.1f}" for k, v in result["seconds"].items()))
     return "\n".join(lines)

@@ -26,7 +26,7 @@ from typing import Any
 from viability.bench.machine import machine_info, machine_line
 
 __all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "format_report",
-           "run_benchmarks", "script_main"]
+           "run_benchmarks", "script_main", "targets"]
 
 #: The benchmark parts, in run order.
 PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep")
@@ -133,8 +133,8 @@ def _mpc(s: Sizes) -> dict[str, Any]:
 
     stress = bench_stress(steps=s.stress_steps, slow_steps=s.slow_steps)
     cvx = bench_vs_cvxpy(stress_steps=s.cvxpy_steps, every=s.cvxpy_every)
-    return {"stress": stress, "median_s": stress["daqp"]["median_s"],
-            "p99_s": stress["daqp"]["p99_s"], "cvxpy": cvx,
+    return {"stress": stress, "median_s": stress["daqp_alone"]["median_s"],
+            "p99_s": stress["daqp_alone"]["p99_s"], "cvxpy": cvx,
             "speedup_vs_cvxpy_param": cvx["speedup_vs_cvxpy_param"],
             "speedup_vs_cvxpy_param_screened": cvx["speedup_vs_cvxpy_param_screened"],
             "daqp": bench_solver(stress_steps=s.solver_steps, paper=s.paper_runs),
@@ -166,6 +166,41 @@ def _onestep(s: Sizes) -> dict[str, Any]:
 _RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
     "polygon": _polygon, "mpc": _mpc, "scaling": _scaling, "quality": _quality,
     "onestep": _onestep}
+
+
+def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """The targets of issue 10 against a result: ``{"target", "measured", "met"}`` each.
+
+    Stress figures of the default backend are those of its run alone (``daqp_alone``); the
+    ratio to OSQP is the side-by-side one. A part that did not run gives no rows.
+    """
+    rows: list[dict[str, Any]] = []
+
+    def add(target: str, measured: str, met: bool) -> None:
+        rows.append({"target": target, "measured": measured, "met": bool(met)})
+
+    st = result.get("mpc", {}).get("stress")
+    if st:
+        d, side = st["daqp_alone"], st.get("daqp_side_by_side", st["daqp"])
+        add("stress, default backend: p99 step <= 250 µs",
+            f"{d['p99_s'] * 1e6:.0f} µs alone, {side['p99_s'] * 1e6:.0f} µs side by side",
+            d["p99_s"] <= 250e-6)
+        add("stress: max step < 2 ms", f"{d['max_s'] * 1e3:.2f} ms alone, "
+            f"{side['max_s'] * 1e3:.2f} ms side by side", d["max_s"] < 2e-3)
+        add("stress: 0 infeasible steps", str(d["infeasible_steps"]), d["infeasible_steps"] == 0)
+        add("stress: 0 violations at and between samples",
+            f"{d['violation_steps']} steps, max {d['max_violation']:.3g}",
+            d["violation_steps"] == 0)
+        add("stress: fallback only where the plan check fails (expect 0)",
+            f"{d['fallback_steps']} steps", d["fallback_steps"] == 0)
+        if "osqp" in st["p99_ratio"]:
+            r = st["p99_ratio"]["osqp"]
+            add("stress: p99 >= 10x below OSQP's (same run)", f"{r:,.0f}x", r >= 10)
+    sc = result.get("scaling", {})
+    if sc.get("largest_n") == 48:
+        p = sc["largest_n_p99_s"]
+        add("n = 48, all joints constrained: p99 <= 2 ms", f"{p * 1e3:.2f} ms", p <= 2e-3)
+    return rows
 
 
 def available_parts() -> tuple[str, ...]:
@@ -234,6 +269,7 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
     finally:
         set_blas_threads(info["blas_threads_default"])
     out["load_average_end"] = machine_info()["load_average"]
+    out["targets"] = targets(out)
     return out
 
 

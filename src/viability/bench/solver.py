@@ -15,10 +15,11 @@ on/off (``solver_settings={"shift": False}``).
   the braking law, its rollout predicted) timed on the stress states, plus ``n`` times the
   cap times a conservative cost per iteration (the 99th percentile of ``t / iterations`` over
   solves of at least ``MIN_ITERS`` iterations, which also carries each solve's fixed cost):
-  ``bound = fallback_max + n · cap · c_iter``. The bound is checked on a stress run with a cap
-  of :data:`CHECK_CAP` iterations, where many solves hit it: its max against the bound, and
-  its p99 against the same bound built from the fallback step's p99 (a max on a shared
-  machine also holds the scheduler's preemptions, which no bound of the code can cover).
+  ``bound = fallback_p99 + n · (adapter_p99 + cap · c_iter)``, ``adapter`` the backend's
+  Python work around one joint's solve (p99s, not maxima: a maximum on a shared machine
+  holds the scheduler's preemptions, which no bound of the code can cover). The bound is
+  checked on a stress run with a cap of :data:`CHECK_CAP` iterations, where many solves hit
+  it: its p99 (and, reported, its max) against the bound at that cap.
 """
 
 from __future__ import annotations
@@ -219,14 +220,17 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     its = np.concatenate([p[0] for p in pooled])
     ts = np.concatenate([p[1] for p in pooled])
     fit = iteration_fit(its, ts)
+    adapter = np.concatenate([log.adapter_s() for by in logs.values() for log in by.values()])
+    fit["adapter_median_s"] = float(np.median(adapter))
+    fit["adapter_p99_s"] = float(np.percentile(adapter, 99))
+    a_p99 = fit["adapter_p99_s"]
     stress = timed["stress"]["screen+shift"]
     ref = stress_reference(ur10_limits(), stress_steps)
     fb = fallback_step_times(stress.states[:-1], ref)
     n = ur10_limits().n
     c_iter = fit["per_iteration_p99_s"]
-    bound = fb["max_s"] + n * cap * c_iter
-    check_bound = fb["max_s"] + n * CHECK_CAP * c_iter
-    check_bound_p99 = fb["p99_s"] + n * CHECK_CAP * c_iter
+    bound = fb["p99_s"] + n * (a_p99 + cap * c_iter)
+    check_bound = fb["p99_s"] + n * (a_p99 + CHECK_CAP * c_iter)
     check = scenario_runs(stress_steps, (), variants={"cap": {"max_iter": CHECK_CAP}})[0]
     chk = check["stress"]["cap"].summary()
     worst = int(its.max()) if its.size else 0
@@ -239,17 +243,18 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
         "iterations_max": worst,
         "worst_case": {"cap": cap, "joints": n, "per_iteration_s": c_iter,
                        "fallback_step": fb, "bound_s": bound,
-                       "bound_typical_s": fb["median_s"] + n * cap * fit["per_iteration_s"],
+                       "adapter_s": a_p99,
+                       "bound_typical_s": fb["median_s"] + n * (fit["adapter_median_s"]
+                                                                + cap * fit["per_iteration_s"]),
                        "check": {"cap": CHECK_CAP, "bound_s": check_bound,
                                  "max_s": chk["max_s"], "p99_s": chk["p99_s"],
-                                 "bound_p99_s": check_bound_p99,
                                  "fallback_steps": chk["fallback_steps"],
-                                 "holds": bool(chk["max_s"] <= check_bound),
-                                 "holds_p99": bool(chk["p99_s"] <= check_bound_p99)}},
+                                 "holds_p99": bool(chk["p99_s"] <= check_bound),
+                                 "holds_max": bool(chk["max_s"] <= check_bound)}},
         "screen_speedup": screen_gain,
         "recommendation": {"iter_limit": recommend_cap(worst),
-                           "iter_limit_bound_s": fb["max_s"] + n * recommend_cap(worst)
-                           * c_iter,
+                           "iter_limit_bound_s": fb["p99_s"] + n * (
+                               a_p99 + recommend_cap(worst) * c_iter),
                            "screen_beats_solver_everywhere":
                                bool(min(screen_gain.values()) > 1.05)},
     }

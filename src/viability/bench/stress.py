@@ -74,14 +74,19 @@ def side_by_side(limits: RobotLimits | None = None, steps: int = STRESS_STEPS,
         limits: Robot limits (default the UR10's).
         steps: Steps of the default backend's run (``backends[0]``).
         slow_steps: Steps of the side-by-side run of every backend (default ``steps``; a
-            smaller value for a quick run, since OSQP needs ~0.3 s per step here). When
-            smaller than ``steps``, ``backends[0]`` also runs alone for ``steps``.
+            smaller value for a quick run, since OSQP needs ~0.3 s per step here).
         backends: Backend names, the default first.
         beyond: Every target beyond a limit.
 
     Returns:
-        ``{"<backend>": summary, …, "side_by_side_steps": m, "p99_ratio": {other: p99(other)
-        / p99(default)}, "median_ratio": …, "cpu_p99_ratio": …}``; each summary is
+        ``{"<backend>": summary, …, "<default>_alone": summary, "side_by_side_steps": m,
+        "p99_ratio": {other: p99(other) / p99(default)}, "median_ratio": …,
+        "cpu_p99_ratio": …}``. ``<backend>`` is the side-by-side run (every backend
+        interleaved step by step, ``m`` steps); ``<default>_alone`` the default backend run
+        alone right after it for ``steps`` (nothing else between its steps: what a user
+        sees; interleaving with a slow solver costs the fast one cache misses). When
+        ``m < steps``, ``<default>`` is the run alone and the short side-by-side run is
+        ``<default>_side_by_side``. Each summary is
         :meth:`~viability.bench.closed_loop.LoopRecord.summary` (``median_s``, ``p99_s``,
         ``max_s``, ``cpu_p99_s``, ``fallback_steps``, ``infeasible_steps``,
         ``max_violation``, …). The ratios come from the side-by-side run.
@@ -91,9 +96,10 @@ def side_by_side(limits: RobotLimits | None = None, steps: int = STRESS_STEPS,
     side = {b: r.summary() for b, r in runs.items()}
     out: dict[str, Any] = {"side_by_side_steps": m, **side}
     first = backends[0]
+    alone = stress_runs({first: {"solver": first}}, limits, steps, beyond)[first].summary()
+    out[f"{first}_alone"] = alone
     if m < steps:
-        out[first] = stress_runs({first: {"solver": first}}, limits, steps, beyond)[
-            first].summary()
+        out[first] = alone
         out[f"{first}_side_by_side"] = side[first]
     for key in ("p99", "median", "cpu_p99"):
         out[f"{key}_ratio"] = {b: side[b][f"{key}_s"] / side[first][f"{key}_s"]

@@ -9,7 +9,8 @@ follow their own trajectory. Each cvxpy answer's first input is compared with ou
 
 ``speedup_vs_cvxpy_param`` is the median cvxpy step over our median step with screening off,
 against the **fastest** cvxpy configuration whose first inputs agree with ours to
-:data:`AGREE_TOL` on every step; ``speedup_vs_cvxpy_param_screened`` the same with our default
+:data:`AGREE_TOL` on every compared step (``fastest_any`` names the fastest one whatever its
+answers); ``speedup_vs_cvxpy_param_screened`` the same with our default
 (screening on). Our step includes everything (the exact first-input interval, building,
 checking, predicting); cvxpy's includes assigning the Parameters and ``solve``, not the
 first-input interval it is given.
@@ -32,16 +33,22 @@ from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits
 __all__ = ["AGREE_TOL", "CVXPY_SOLVERS", "bench_vs_cvxpy", "compare"]
 
 #: cvxpy configurations: name -> (solver, solve keyword arguments, sparsity): each runs on
-#: every ``every * sparsity``-th step. cvxpy's own defaults (OSQP: eps 1e-5 and polishing;
-#: Clarabel: 1e-8); DAQP through cvxpy (~60 ms a step here, no hot start) checks that the two
-#: formulations are the same QP, on fewer steps.
+#: every ``every * sparsity``-th step. ``osqp`` and ``clarabel`` at cvxpy's defaults (OSQP:
+#: eps 1e-5 and polishing, 10,000 iterations; Clarabel: 1e-8); ``clarabel_tight`` at 1e-12,
+#: the tolerance at which its first inputs match ours (the state-space QP's cost is flat in
+#: the inputs, λ = 1e-6: looser tolerances leave errors up to 0.1 rad/s² on the stress run);
+#: DAQP through cvxpy (no hot start, ~60 ms a step) checks that the two formulations are the
+#: same QP. OSQP (~0.2 s a step on the stress run) and DAQP run on fewer steps.
 CVXPY_SOLVERS: dict[str, tuple[str, dict[str, Any], int]] = {
-    "osqp": ("OSQP", {}, 1),
+    "osqp": ("OSQP", {}, 5),
     "clarabel": ("CLARABEL", {}, 1),
+    "clarabel_tight": ("CLARABEL", {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12,
+                                    "tol_feas": 1e-12, "tol_ktratio": 1e-10}, 1),
     "daqp": ("DAQP", {}, 10),
 }
-#: First inputs agree when they differ by at most this [rad/s²] on every step.
-AGREE_TOL = 1e-4
+#: First inputs agree when they differ by at most this [rad/s²] on every compared step
+#: (0.03 % of the UR10's ±3 rad/s²; a looser threshold only admits faster baselines).
+AGREE_TOL = 1e-3
 
 
 def compare(ref: NDArray[np.float64], every: int = 1, mode: dict[str, Any] | None = None,
@@ -117,6 +124,9 @@ def compare(ref: NDArray[np.float64], every: int = 1, mode: dict[str, Any] | Non
     fastest = min(agree or list(base), key=lambda n: out["cvxpy"][n]["median_s"])
     out["baseline"] = fastest
     out["baseline_agrees"] = fastest in agree
+    quickest = min(base, key=lambda n: out["cvxpy"][n]["median_s"])
+    out["fastest_any"] = {"name": quickest, "ratio": out["cvxpy"][quickest]["ratio"],
+                          "agrees": quickest in agree}
     out["speedup"] = out["cvxpy"][fastest]["ratio"]
     out["speedup_screened"] = out["cvxpy"][fastest]["ratio_screened"]
     return out
