@@ -44,7 +44,8 @@ class SolveLog:
 
     def adapter_s(self) -> NDArray[np.float64]:
         """The backend's own work around each solve (call time minus solver time) [s]."""
-        return np.array(self.call_s, dtype=float) - np.array(self.time_s, dtype=float)
+        out: NDArray[np.float64] = np.subtract(self.call_s, self.time_s, dtype=float)
+        return out
 
 
 class RecordingBackend:
