@@ -157,12 +157,12 @@ def _fmt_other(name: str, d: dict[str, Any]) -> list[str]:
     try:
         from viability.bench import onestep  # type: ignore[attr-defined]
 
-        fmt: Callable[[dict[str, Any]], list[str]] | None = getattr(
+        fmt: Callable[[dict[str, Any]], str] | None = getattr(
             onestep, "format_onestep", None) if name == "onestep" else None
     except ImportError:
         fmt = None
     if fmt is not None:
-        return fmt(d)
+        return ["5. " + fmt(d)]
     return [f"{name}:", *("   " + line for line in json.dumps(d, indent=1).splitlines()[:40])]
 
 

@@ -5,8 +5,8 @@ Parts (:data:`PARTS`, in run order): ``polygon`` (closed form vs SLSQP on Eq. 23
 iterations/shift/screening and the worst-case step, the step profile), ``scaling`` (n = 6…48,
 every joint constrained, both backends), ``quality`` (tracking vs the full-preview optimum and
 the exact NMPC), and ``onestep``, the one-step robot bounds: its module
-``viability.bench.onestep`` provides ``bench_onestep(quick: bool) -> dict`` (and optionally
-``format_onestep(result) -> list[str]``); until it exists the part is left out of the default
+``viability.bench.onestep`` provides ``run_onestep(quick: bool) -> dict`` and
+``format_onestep(result) -> str``; where it is missing the part is left out of the default
 run (:func:`available_parts`).
 
 Sizes (:class:`Sizes`): :data:`FULL` (the figures quoted in the README), :data:`QUICK`
@@ -159,7 +159,7 @@ def _quality(s: Sizes) -> dict[str, Any]:
 def _onestep(s: Sizes) -> dict[str, Any]:
     from viability.bench import onestep  # type: ignore[attr-defined]  # the one-step work
 
-    result: dict[str, Any] = onestep.bench_onestep(quick=s.quick)
+    result: dict[str, Any] = onestep.run_onestep(quick=s.quick)
     return result
 
 
