@@ -105,8 +105,8 @@ def _fmt_daqp(d: dict[str, Any]) -> list[str]:
     lines.append(f"   cost per iteration {_us(f['per_iteration_s'])} µs (fit), p99 "
                  f"{_us(f['per_iteration_p99_s'])} µs; fixed {_us(f['fixed_s'])} µs per solve; "
                  f"worst iterations {d['iterations_max']}")
-    lines.append(f"   worst-case step with cap {w['cap']}: {_ms(w['bound_s'])} ms (fallback step "
-                 f"p99 {_ms(w['fallback_step']['p99_s'])} ms + {w['joints']} x ("
+    lines.append(f"   worst-case step (CPU) with cap {w['cap']}: {_ms(w['bound_s'])} ms (fallback "
+                 f"step p99 {_ms(w['fallback_step']['p99_s'])} ms + {w['joints']} x ("
                  f"{_us(w['adapter_s'])} µs adapter + {w['cap']} x "
                  f"{_us(w['per_iteration_s'])} µs)); typical {_ms(w['bound_typical_s'])} ms; "
                  f"check at cap {w['check']['cap']}: p99 "

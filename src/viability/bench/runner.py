@@ -172,7 +172,9 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
     """The targets of issue 10 against a result: ``{"target", "measured", "met"}`` each.
 
     Stress figures of the default backend are those of its run alone (``daqp_alone``); the
-    ratio to OSQP is the side-by-side one. A part that did not run gives no rows.
+    ratio to OSQP is the side-by-side one. Wall time decides; CPU time is shown beside it (a
+    wall-time tail on a shared machine holds the scheduler's preemptions). A part that did
+    not run gives no rows.
     """
     rows: list[dict[str, Any]] = []
 
@@ -183,10 +185,11 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
     if st:
         d, side = st["daqp_alone"], st.get("daqp_side_by_side", st["daqp"])
         add("stress, default backend: p99 step <= 250 µs",
-            f"{d['p99_s'] * 1e6:.0f} µs alone, {side['p99_s'] * 1e6:.0f} µs side by side",
-            d["p99_s"] <= 250e-6)
-        add("stress: max step < 2 ms", f"{d['max_s'] * 1e3:.2f} ms alone, "
-            f"{side['max_s'] * 1e3:.2f} ms side by side", d["max_s"] < 2e-3)
+            f"{d['p99_s'] * 1e6:.0f} µs alone (CPU {d['cpu_p99_s'] * 1e6:.0f} µs), "
+            f"{side['p99_s'] * 1e6:.0f} µs side by side", d["p99_s"] <= 250e-6)
+        add("stress: max step < 2 ms", f"{d['max_s'] * 1e3:.2f} ms alone (CPU "
+            f"{d['cpu_max_s'] * 1e3:.2f} ms), {side['max_s'] * 1e3:.2f} ms side by side",
+            d["max_s"] < 2e-3)
         add("stress: 0 infeasible steps", str(d["infeasible_steps"]), d["infeasible_steps"] == 0)
         add("stress: 0 violations at and between samples",
             f"{d['violation_steps']} steps, max {d['max_violation']:.3g}",
@@ -199,7 +202,9 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
     sc = result.get("scaling", {})
     if sc.get("largest_n") == 48:
         p = sc["largest_n_p99_s"]
-        add("n = 48, all joints constrained: p99 <= 2 ms", f"{p * 1e3:.2f} ms", p <= 2e-3)
+        cpu = sc["rows"][-1]["daqp"]["cpu_p99_s"]
+        add("n = 48, all joints constrained: p99 <= 2 ms",
+            f"{p * 1e3:.2f} ms (CPU {cpu * 1e3:.2f} ms)", p <= 2e-3)
     return rows
 
 

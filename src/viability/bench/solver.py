@@ -12,14 +12,15 @@ on/off (``solver_settings={"shift": False}``).
   iteration, ``a``: the fixed cost of a solve).
 * **Worst case of a step** (issue 10, item 4): the fallback step
   (:class:`~viability.bench.instrument.StalledBackend`: every joint at its cap, every joint on
-  the braking law, its rollout predicted) timed on the stress states, plus ``n`` times the
-  cap times a conservative cost per iteration (the 99th percentile of ``t / iterations`` over
-  solves of at least ``MIN_ITERS`` iterations, which also carries each solve's fixed cost):
+  the braking law, its rollout predicted) timed in CPU time on the stress states, plus ``n``
+  times the cap times a conservative cost per iteration (the 99th percentile of
+  ``t / iterations`` over solves of at least ``MIN_ITERS`` iterations, which also carries
+  each solve's fixed cost):
   ``bound = fallback_p99 + n · (adapter_p99 + cap · c_iter)``, ``adapter`` the backend's
   Python work around one joint's solve (p99s, not maxima: a maximum on a shared machine
   holds the scheduler's preemptions, which no bound of the code can cover). The bound is
   checked on a stress run with a cap of :data:`CHECK_CAP` iterations, where many solves hit
-  it: its p99 (and, reported, its max) against the bound at that cap.
+  it: its CPU-time p99 (and, reported, its max) against the bound at that cap.
 """
 
 from __future__ import annotations
@@ -134,23 +135,29 @@ def iteration_fit(iterations: NDArray[np.int_], times: NDArray[np.float64]) -> d
 
 def fallback_step_times(states: NDArray[np.float64], refs: NDArray[np.float64],
                         limits: RobotLimits | None = None) -> dict[str, float]:
-    """Whole-step times [s] when every joint falls back, on the given states.
+    """CPU times [s] of whole steps in which every joint falls back, on the given states.
+
+    CPU time (:func:`time.process_time`), not wall time: the bound is the code's cost, and a
+    wall-time percentile on a shared machine holds the scheduler's preemptions.
 
     Args:
         states: States, shape (k, 2 n).
         refs: Reference positions at ``t = j T`` (the run's), shape (k + N + 1, n).
         limits: Robot limits (default the UR10's).
     """
+    from time import process_time
+
     from viability.mpc import JointSpaceMPC, MPCConfig
 
     lim = ur10_limits() if limits is None else limits
     mpc = JointSpaceMPC(lim, MPCConfig(), backend=StalledBackend)
     times = []
     for k, x in enumerate(states):
+        c0 = process_time()
         res = mpc.step(x, refs[k + 1:k + 1 + MPC_HORIZON])
+        times.append(process_time() - c0)
         if not res.fallback:
             raise RuntimeError("the stalled backend did not force a fallback")
-        times.append(res.step_time_s)
     return summarize(times)
 
 
@@ -233,6 +240,7 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     check_bound = fb["p99_s"] + n * (a_p99 + CHECK_CAP * c_iter)
     check = scenario_runs(stress_steps, (), variants={"cap": {"max_iter": CHECK_CAP}})[0]
     chk = check["stress"]["cap"].summary()
+    chk["p99_s"], chk["max_s"] = chk["cpu_p99_s"], chk["cpu_max_s"]
     worst = int(its.max()) if its.size else 0
     timing = _timing_table(timed)
     screen_gain = {s: timing[s]["shift"]["median_s"] / timing[s]["screen+shift"]["median_s"]
@@ -252,6 +260,8 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
                                  "holds_p99": bool(chk["p99_s"] <= check_bound),
                                  "holds_max": bool(chk["max_s"] <= check_bound)}},
         "screen_speedup": screen_gain,
+        "bounds_by_cap": {str(c): fb["p99_s"] + n * (a_p99 + c * c_iter)
+                          for c in (50, 100, 150, 200, 300, 500)},
         "recommendation": {"iter_limit": recommend_cap(worst),
                            "iter_limit_bound_s": fb["p99_s"] + n * (
                                a_p99 + recommend_cap(worst) * c_iter),
