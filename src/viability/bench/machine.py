@@ -10,7 +10,7 @@ from typing import Any
 
 __all__ = ["cpu_model", "machine_info", "machine_line"]
 
-_PACKAGES = ("numpy", "scipy", "osqp", "cvxpy", "casadi")
+_PACKAGES = ("numpy", "scipy", "daqp", "osqp", "clarabel", "cvxpy", "casadi")
 
 
 def cpu_model() -> str:
@@ -46,7 +46,7 @@ def machine_info() -> dict[str, Any]:
         A JSON-ready dict with keys ``cpu``, ``cores``, ``platform``, ``python``,
         ``load_average`` (1, 5 and 15 min, None where unavailable: other work on a shared
         machine inflates every time) and one key per package of
-        ``numpy, scipy, osqp, cvxpy, casadi`` (None when not installed).
+        ``numpy, scipy, daqp, osqp, clarabel, cvxpy, casadi`` (None when not installed).
 
     Example:
         >>> info = machine_info()
