@@ -4,11 +4,13 @@ DAQP (D. Arnström, A. Bemporad, D. Axehill, "A dual active-set solver for embed
 programming using recursive LDLᵀ updates", IEEE TAC 2022) is made for small dense QPs like
 these: ``N`` variables, a few hundred rows. :class:`DAQPBackend` sets up one ``daqp.Model`` per
 joint once (``H``, ``G``: factorised there) and, each step, only updates ``f`` and the bounds.
-The working set of the previous solve is the hot start, shifted one stage along the horizon
-(what is active at stage ``k`` now was active at stage ``k + 1`` one step ago) by passing it as
-the ``sense`` flags (``1`` = active at its upper bound, ``1 + 2`` at its lower one: DAQP's
-warm-start convention, the sign of the multiplier telling which; equality and immutable
-flags are not used).
+The working set of the previous solve is the hot start: DAQP keeps it between solves. It can
+also be shifted one stage along the horizon (``solver_settings={"shift": True}``: what is
+active at stage ``k`` now was active at stage ``k + 1`` one step ago), passed as the ``sense``
+flags (``1`` = active at its upper bound, ``1 + 2`` at its lower one: DAQP's warm-start
+convention, the sign of the multiplier telling which). Measured on the stress benchmark the
+shift does not reduce the iterations (median 1, p99 9 against 11 without) and costs the time
+of building the flags, so it is off by default.
 
 Exit flags: 1 (optimal) and 2 (soft optimal) are ``"solved"``, -1 ``"infeasible"``, -4
 ``"iteration_limit"``, every other one ``"failed"``.
@@ -29,9 +31,10 @@ from viability.mpc.build import CondensedQP, QPVectors
 
 __all__ = ["BACKEND", "DAQPBackend"]
 
-#: Iteration cap: a generous multiple of the worst case measured on the stress benchmark
-#: (``viability bench``), so that it only ends solves that would not end.
-ITER_LIMIT = 500
+#: Iteration cap: 1.5 times the worst case measured on the stress benchmark (65 iterations;
+#: medians are 1, p99 9–11, ``viability bench``), so that it only ends solves that would not
+#: end and bounds a step: 100 × 4.7 µs (p99 cost of an iteration) per joint.
+ITER_LIMIT = 100
 _ACTIVE, _LOWER = 1, 2
 _STATUS = {1: "solved", 2: "solved", -1: "infeasible", -4: "iteration_limit"}
 
@@ -42,7 +45,7 @@ class DAQPBackend:
     Args:
         qp: The QPs; ``H`` and ``G`` are handed to DAQP once, here.
         settings: DAQP settings (``primal_tol``, ``iter_limit``, ...), ``"max_iter"`` (the
-            controller's name for ``iter_limit``) and ``"shift"`` (bool, default True: shift
+            controller's name for ``iter_limit``) and ``"shift"`` (bool, default False: shift
             the hot start along the horizon).
 
     Raises:
@@ -61,7 +64,7 @@ class DAQPBackend:
         opts.update({k: v for k, v in settings.items() if k not in ("shift", "max_iter")})
         if "max_iter" in settings:
             opts["iter_limit"] = int(settings["max_iter"])
-        self.shift = bool(settings.get("shift", True))
+        self.shift = bool(settings.get("shift", False))
         self.qp = qp
         N = qp.horizon
         self._models = []
@@ -82,14 +85,14 @@ class DAQPBackend:
                 raise SolverError(f"DAQP rejected solver_settings {opts}: {e}") from e
             self._models.append(model)
         self._hot = [False] * qp.n
-        self._bu = [np.empty(N + r) for r in self._rows]
-        self._bl = [np.empty(N + r) for r in self._rows]
+        self._clear = [False] * qp.n
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the hot starts of ``joints`` (default: all)."""
         for i in range(self.qp.n) if joints is None else joints.tolist():
             self._hot[i] = False
             self._sense[i][:] = 0
+            self._clear[i] = True
 
     def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
         """Solve the QPs of ``joints`` (module docstring)."""
@@ -97,35 +100,42 @@ class DAQPBackend:
         z = np.full((len(joints), N), np.nan)
         status: list[str] = []
         iters = np.zeros(len(joints), dtype=int)
+        active = np.zeros(len(joints), dtype=bool)
         t_solve = 0.0
+        bu_all = np.concatenate([vec.ub, vec.ru], axis=1)  # one copy for every joint
+        bl_all = np.concatenate([vec.lb, vec.rl], axis=1)
+        shift = self.shift
         for k, i in enumerate(joints.tolist()):
-            r = self._rows[i]
-            bu, bl = self._bu[i], self._bl[i]
-            bu[:N], bu[N:] = vec.ub[i], vec.ru[i, :r]
-            bl[:N], bl[N:] = vec.lb[i], vec.rl[i, :r]
+            r = N + self._rows[i]
             model = self._models[i]
-            if self._hot[i] and self.shift:
-                model.update(f=vec.f[i], bupper=bu, blower=bl, sense=self._sense[i])
-            else:
-                model.update(f=vec.f[i], bupper=bu, blower=bl)
+            if (shift and self._hot[i]) or self._clear[i]:  # the shifted or an empty set
+                model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r],
+                             sense=self._sense[i])
+                self._clear[i] = False
+            else:  # DAQP's own working set of the previous solve
+                model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r])
             t0 = time.perf_counter()
             x, _, flag, info = model.solve()
             t_solve += time.perf_counter() - t0
-            st = _STATUS.get(int(flag), "failed")
+            st = _STATUS.get(flag, "failed")
             status.append(st)
-            iters[k] = int(info["iterations"])
+            iters[k] = info["iterations"]
             if st == "solved":
                 z[k] = x
-                lam = np.asarray(info["lam"])[self.qp.shift[i, :N + r]]
-                self._sense[i][:] = np.where(lam > 0, _ACTIVE,
-                                             np.where(lam < 0, _ACTIVE | _LOWER, 0))
-                self._hot[i] = True
+                active[k] = bool(info["lam"].any())
+                if shift:
+                    lam = info["lam"][self.qp.shift[i, :r]]
+                    self._sense[i][:] = np.where(lam > 0, _ACTIVE,
+                                                 np.where(lam < 0, _ACTIVE | _LOWER, 0))
+                    self._hot[i] = True
             else:
-                if np.all(np.isfinite(x)):
+                if np.isfinite(x).all():
                     z[k] = x
                 self._hot[i] = False
                 self._sense[i][:] = 0
-        return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve)
+                self._clear[i] = True
+        return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve,
+                             active=active)
 
 
 BACKEND = DAQPBackend

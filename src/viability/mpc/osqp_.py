@@ -15,7 +15,10 @@ that reason (a file-descriptor swap, a few µs).
 
 Defaults: ``eps_abs = eps_rel = 1e-9`` and polishing on, because the controller checks every
 plan at 1e-9 (a looser OSQP answer is reported as solved and then rejected by that check);
-``max_iter`` 20,000. Statuses: ``"solved"`` is ``"solved"``; ``"primal infeasible"`` (and
+``max_iter`` 4,000 (so that a step is bounded). On these condensed, dense QPs ADMM needs
+thousands of iterations under stress (median 294 ms a step at 1e-9, ``viability bench``):
+this backend is for comparison and for users who already trust OSQP, not for real time; the
+default backend is DAQP. Statuses: ``"solved"`` is ``"solved"``; ``"primal infeasible"`` (and
 its inaccurate variant) ``"infeasible"``; ``"maximum iterations reached"``
 ``"iteration_limit"``; everything else ``"failed"``.
 """
@@ -81,7 +84,7 @@ class OSQPBackend:
         except ImportError as e:  # pragma: no cover - osqp is a declared extra
             raise SolverError("the osqp backend needs osqp: pip install 'viability[mpc]'") from e
         opts: dict[str, Any] = dict(verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
-                                    warm_starting=True, max_iter=20_000)
+                                    warm_starting=True, max_iter=4_000)
         opts.update(settings)
         self.qp = qp
         N = qp.horizon
@@ -110,6 +113,7 @@ class OSQPBackend:
         z = np.full((len(joints), N), np.nan)
         status: list[str] = []
         iters = np.zeros(len(joints), dtype=int)
+        active = np.ones(len(joints), dtype=bool)
         t_solve = 0.0
         for k, i in enumerate(joints.tolist()):
             r = self._rows[i]
@@ -130,7 +134,11 @@ class OSQPBackend:
             if x.shape == (N,) and np.all(np.isfinite(x)):
                 z[k] = x
             self._prev[i] = z[k].copy() if st == "solved" else None
-        return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve)
+            y = np.asarray(res.y, dtype=float)
+            if st == "solved" and y.shape == (N + r,):
+                active[k] = bool(np.any(np.abs(y) > 1e-12 * (1.0 + np.abs(y).max())))
+        return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve,
+                             active=active)
 
 
 BACKEND = OSQPBackend
