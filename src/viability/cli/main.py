@@ -24,6 +24,8 @@ __all__ = ["COMMANDS", "main"]
 #: Command name -> (module, attribute, one-line help).
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "polygon": ("viability.cli.polygon", "polygon", "Optimal viable polygon of one joint."),
+    "polytope": ("viability.cli.polytope", "polytope",
+                 "Certified viable polytope of one jerk-limited joint."),
     "tables": ("viability.cli.tables", "tables", "The paper's Tables 1-2, ours beside theirs."),
     "verify": ("viability.cli.verify", "verify", "Certify a polygon for a sampling period."),
     "robot": ("viability.cli.robot", "robot", "Certified constraints for every joint of a URDF."),
