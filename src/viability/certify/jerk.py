@@ -109,9 +109,9 @@ __all__ = [
     "JerkWitness",
     "braking_jerk",
     "certify_polytope",
+    "inside_polytope",
     "jerk_interval",
     "jerk_tolerance",
-    "inside_polytope",
     "limit_intervals",
     "offset_vertices",
     "polytope_for_facets",
@@ -289,9 +289,10 @@ def rows_interval(A: Array, beta: Array, x: ArrayLike, period: float) -> Interva
 
 
 def _combine(groups: dict[str, Interval]) -> Interval:
-    lo = np.max(np.stack([g[0] for g in groups.values()]), axis=0)
-    hi = np.min(np.stack([g[1] for g in groups.values()]), axis=0)
-    return lo, hi
+    los = np.broadcast_arrays(*(np.asarray(g[0], dtype=float) for g in groups.values()))
+    his = np.broadcast_arrays(*(np.asarray(g[1], dtype=float) for g in groups.values()))
+    return (np.asarray(np.max(np.stack(los), axis=0), dtype=float),
+            np.asarray(np.min(np.stack(his), axis=0), dtype=float))
 
 
 def inside_polytope(polytope: JerkPolytope, x: ArrayLike, tol: float = REL_TOL) -> NDArray[
@@ -698,8 +699,10 @@ def polytope_for_facets(limits: JerkLimits, facets: int, period: float = 0.001, 
 
 
 def _scales(limits: JerkLimits, w: Array) -> list[float]:
-    """Scales ``r`` of the ``(q̇, q̈)`` generators to try: the largest whose states all fit
-    the range (``D_+ + D_- ≤ 0.95 L``, by bisection), then smaller ones.
+    """Scales ``r`` of the ``(q̇, q̈)`` generators to try, largest first.
+
+    The largest is the one whose states all fit the range (``D_+ + D_- ≤ 0.95 L``, by
+    bisection); smaller ones follow.
 
     A scaled copy of a viable ``(q̇, q̈)`` polygon is viable (the system is linear and the
     bounds contain zero), so scaling only trades speed range for a shorter braking distance.
@@ -784,10 +787,10 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
                  hi: ArrayLike) -> Array:
     """The admissible jerk closest to a stop: ``clip(j_stop, lo, hi)`` per joint.
 
-    ``j_stop`` takes ``(q̇, q̈)`` to rest in a dead-beat-limited way: the jerk that would
-    bring the acceleration to the value ``a_ref = -sign(σ)·min(|q̈_min|..., \\sqrt{2 J |σ|})``
-    (σ the velocity reached at zero acceleration, the switching function of the
-    time-optimal stop) within one period. Where ``lo > hi`` (a state outside its set) the
+    ``j_stop`` takes ``(q̇, q̈)`` to rest: the jerk that brings the acceleration within one
+    period to ``a_ref = -sign(σ) sqrt(2 J |σ|)`` (clipped to the acceleration limits), where
+    ``σ`` is the velocity reached at zero acceleration (the switching function of the
+    time-optimal stop). Where ``lo > hi`` (a state outside its set) the
     jerk of least violation ``(lo + hi)/2`` clipped to the jerk limits is returned.
 
     Args:

@@ -71,8 +71,8 @@ from numpy.typing import ArrayLike, NDArray
 from viability.errors import SetError
 from viability.limits import JerkLimits
 
-__all__ = ["JerkMaximalSet", "JerkPolytope", "dip_gain", "peak_gain", "profile_segments", "rest_profile",
-           "va_boundary"]
+__all__ = ["JerkMaximalSet", "JerkPolytope", "dip_gain", "peak_gain", "profile_segments",
+           "rest_profile", "va_boundary"]
 
 Array = NDArray[np.float64]
 
@@ -160,10 +160,10 @@ def peak_gain(limits: JerkLimits, v: ArrayLike, a: ArrayLike) -> Array:
     Example:
         >>> lim = JerkLimits.symmetric(q=3.0, v=2.0, a=10.0, j=1000.0)
         >>> float(peak_gain(lim, 0.0, 0.0)), round(float(peak_gain(lim, 1.0, 0.0)), 6)
-        (0.0, 0.055)
+        (0.0, 0.054958)
     """
     vv, aa = _states(v, a)
-    jerks, durs = profile_segments(limits, vv, aa)
+    _, durs = profile_segments(limits, vv, aa)
     gain = np.zeros_like(vv)
     found = np.zeros(vv.shape, dtype=bool)
     vs, as_ = vv.copy(), aa.copy()

@@ -1,0 +1,437 @@
+r"""Jerk-input MPC (the paper's Eq. 34 with a triple integrator) on the QP backend protocol.
+
+Each joint is a triple integrator sampled at ``T`` with the jerk held over a period; joints
+are decoupled, so each has its own condensed QP in the scaled jerks ``z = j / j_s``
+(``j_s = max(|j_min|, j_max)``) over the horizon ``N``:
+
+.. math::
+
+    \ddot q_k = \ddot q_0 + G_a j,\quad \dot q_k = \dot q_0 + t_k \ddot q_0 + G_v j,\quad
+    q_k = q_0 + t_k \dot q_0 + \tfrac{t_k^2}{2} \ddot q_0 + G_q j,
+
+with ``G_a[k-1, i] = T``, ``G_v[k-1, i] = T² (k - i - ½)``,
+``G_q[k-1, i] = T³ (\tfrac16 + \tfrac n2 + \tfrac{n^2}{2})``, ``n = k - i - 1`` (``i < k``).
+The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` (scaled so its Hessian has a unit diagonal
+scale). Rows, each scaled to unit norm: acceleration and velocity limits at every predicted
+state; then by ``mode``:
+
+* ``"polytope"``: the joint's certified polytope (:func:`~viability.certify.jerk.sampled_polytope`)
+  on every predicted state, or on the last one only (``terminal_only``, with the position box
+  on every state). Bounds are the runtime column of the allowance (rows ``b + 1.5h``, limits
+  ``⊖ ε/2``) and the first jerk is bounded by its exact admissible interval, so the braking
+  law's rollout is a feasible point from every state of the certified set: the QP is never
+  infeasible there, and a first jerk within its interval keeps the joint in the set for ever;
+* ``"box"``: position, velocity and acceleration boxes only (the naive baseline), the first
+  jerk bounded by the jerk limits only. An infeasible QP latches a stop (the paper's
+  behaviour): from then on the jerk that brings ``(q̇, q̈)`` to rest, ignoring position.
+
+The QP object has the fields :class:`~viability.mpc.daqp_.DAQPBackend` reads (``H``, ``G``,
+``rows``, ``z_lo``, ``z_hi``, ``shift``, ``horizon``, ``n``) and its vectors are
+:class:`~viability.mpc.build.QPVectors`, so the shipped backends solve it unchanged.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from viability._validate import check_int
+from viability.certify.jerk import (
+    JerkStepBounds,
+    braking_jerk,
+    jerk_tolerance,
+    sampled_polytope,
+)
+from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, check_period
+from viability.errors import LimitsError, SetError
+from viability.limits import JerkLimits
+from viability.mpc.backend import BatchSolution, QPBackend, load_backend
+from viability.mpc.build import FREE, QPVectors
+from viability.sets.jerk import JerkPolytope
+
+__all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
+           "jerk_maps"]
+
+Array = NDArray[np.float64]
+
+#: Position modes of the jerk MPC.
+JERK_MODES: tuple[str, ...] = ("polytope", "box")
+#: A plan passes when no bound or row is violated by more than this (scaled jerk units).
+PLAN_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class JerkMPCConfig:
+    """Settings of :class:`JerkMPC`.
+
+    Attributes:
+        horizon: ``N`` [steps], ``>= 1``.
+        period: ``T`` [s].
+        lam: Weight ``λ`` of the scaled jerk in the cost.
+        mode: ``"polytope"`` (certified) or ``"box"`` (baseline).
+        terminal_only: Polytope on the last predicted state only (position box on all).
+        sides: ``sides`` of :func:`~viability.certify.jerk.sampled_polytope`.
+        rings: ``rings`` of it.
+        tol: Relative tolerance of the round-off allowance.
+        solver: Backend module name (``"daqp"``, ``"osqp"``).
+        solver_settings: Settings handed to the backend.
+        polytopes: Per-joint polytopes to use instead of building them.
+    """
+
+    horizon: int = 20
+    period: float = 0.001
+    lam: float = 1e-6
+    mode: str = "polytope"
+    terminal_only: bool = True
+    sides: int = 3
+    rings: int = 1
+    tol: float = REL_TOL
+    solver: str = "daqp"
+    solver_settings: Mapping[str, Any] | None = None
+    polytopes: Sequence[JerkPolytope] | None = None
+
+    def __post_init__(self) -> None:
+        check_int("horizon", self.horizon, 1, 1000)
+        check_period(self.period)
+        if not (isinstance(self.lam, (int, float)) and self.lam >= 0):
+            raise SetError(f"lam must be a number >= 0, got {self.lam!r}")
+        if self.mode not in JERK_MODES:
+            raise SetError(f"mode must be one of {', '.join(JERK_MODES)}, got {self.mode!r}")
+
+
+def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
+    """``(G_q, G_v, G_a, t)`` of the module docstring: shapes (N, N) ×3, (N,).
+
+    Example:
+        >>> Gq, Gv, Ga, t = jerk_maps(1.0, 2)
+        >>> Gq.tolist(), Gv.tolist(), Ga.tolist()
+        ([[0.16666666666666666, 0.0], [1.1666666666666665, 0.16666666666666666]], \
+[[0.5, 0.0], [1.5, 0.5]], [[1.0, 0.0], [1.0, 1.0]])
+    """
+    T, N = float(period), int(horizon)
+    k = np.arange(1, N + 1)[:, None]
+    i = np.arange(N)[None, :]
+    n = k - i - 1
+    on = i < k
+    Gq = np.where(on, T**3 * (1.0 / 6.0 + n / 2.0 + n * n / 2.0), 0.0)
+    Gv = np.where(on, T * T * (k - i - 0.5), 0.0)
+    Ga = np.where(on, T, 0.0)
+    return Gq, Gv, Ga, T * np.arange(1, N + 1, dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class JerkQP:
+    """The condensed QPs of ``n`` jerk-limited joints (module docstring).
+
+    Rows of joint ``i``: ``rl ≤ G[i] z ≤ ru``, ``ru = cu[i] - C[i] @ x0_i`` (likewise ``rl``)
+    with ``x0_i = (q_0, q̇_0, q̈_0)``.
+
+    Attributes:
+        H: Hessians, shape (n, N, N).
+        F: ``f = F[i] @ e`` with ``e = q_0 + t q̇_0 + t² q̈_0/2 - q_des``, shape (n, N, N).
+        G: Unit rows, shape (n, m, N) (padding rows zero).
+        cl: Lower offsets, shape (n, m).
+        cu: Upper offsets, shape (n, m).
+        C: Row coefficients of the state, shape (n, m, 3).
+        rows: Real rows per joint, shape (n,).
+        j_scale: ``j_s`` per joint [rad/s³], shape (n,).
+        z_lo: Jerk limits in ``z``, lower, shape (n,).
+        z_hi: Upper, shape (n,).
+        Gq: Position map (N, N). Gv: velocity map. Ga: acceleration map.
+        t: Prediction times (N,) [s].
+        shift: Receding-horizon map of the constraints for hot starts, shape (n, N + m).
+    """
+
+    H: Array
+    F: Array
+    G: Array
+    cl: Array
+    cu: Array
+    C: Array
+    rows: NDArray[np.intp]
+    j_scale: Array
+    z_lo: Array
+    z_hi: Array
+    Gq: Array
+    Gv: Array
+    Ga: Array
+    t: Array
+    shift: NDArray[np.intp]
+    setup: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return int(self.G.shape[0])
+
+    @property
+    def horizon(self) -> int:
+        """``N``."""
+        return int(self.G.shape[2])
+
+    @property
+    def m(self) -> int:
+        """Rows per joint (padded)."""
+        return int(self.G.shape[1])
+
+    def vectors(self, x0: Array, q_ref: Array, first: tuple[Array, Array]) -> QPVectors:
+        """The step's vectors for states ``x0`` (n, 3), reference ``q_ref`` (N, n) [rad] and
+        the first jerk's bounds ``first`` [rad/s³] (each (n,))."""
+        e = (x0[:, 0:1] + self.t[None, :] * x0[:, 1:2] + 0.5 * self.t[None, :] ** 2
+             * x0[:, 2:3] - q_ref.T)
+        f = np.matmul(self.F, e[:, :, None])[:, :, 0]
+        off = np.einsum("nmk,nk->nm", self.C, x0)
+        lb = np.repeat(self.z_lo[:, None], self.horizon, axis=1)
+        ub = np.repeat(self.z_hi[:, None], self.horizon, axis=1)
+        lb[:, 0] = first[0] / self.j_scale
+        ub[:, 0] = first[1] / self.j_scale
+        return QPVectors(f=f, lb=lb, ub=ub, rl=self.cl - off, ru=self.cu - off)
+
+    def violation(self, z: Array, vec: QPVectors) -> Array:
+        """Largest violation of each joint's bounds and rows (scaled units), shape (n,)."""
+        gz = np.matmul(self.G, np.nan_to_num(z)[:, :, None])[:, :, 0]
+        worst = np.maximum(np.maximum(gz - vec.ru, vec.rl - gz).max(axis=1),
+                           np.maximum(z - vec.ub, vec.lb - z).max(axis=1))
+        return np.asarray(np.where(np.isfinite(z).all(axis=1), worst, np.inf), dtype=float)
+
+    def predict(self, x0: Array, j: Array) -> Array:
+        """Predicted states at steps ``1..N`` from jerks ``j`` (n, N): shape (N, n, 3)."""
+        t = self.t[:, None]
+        q = x0[None, :, 0] + t * x0[None, :, 1] + 0.5 * t * t * x0[None, :, 2] + self.Gq @ j.T
+        v = x0[None, :, 1] + t * x0[None, :, 2] + self.Gv @ j.T
+        a = x0[None, :, 2] + self.Ga @ j.T
+        return np.stack([q, v, a], axis=2)
+
+
+_Row = tuple[Array, float, float, Array, tuple[int, int, int]]
+
+
+def _joint_rows(lim: JerkLimits, cfg: JerkMPCConfig, P: JerkPolytope | None,
+                maps: tuple[Array, Array, Array, Array]) -> list[_Row]:
+    """Rows ``(g, lo, up, c, key)``: ``lo - c·x0 ≤ g j ≤ up - c·x0``."""
+    Gq, Gv, Ga, t = maps
+    N = cfg.horizon
+    eps = jerk_tolerance(lim, cfg.period, cfg.tol) if P is not None else None
+    kq, kv, ka = ((RUN_LIMIT * eps.q, RUN_LIMIT * eps.v, RUN_LIMIT * eps.a)
+                  if eps is not None else (0.0, 0.0, 0.0))
+    rows: list[_Row] = []
+    for k in range(N):
+        tk = float(t[k])
+        cq, cv, ca = (np.array([1.0, tk, 0.5 * tk * tk]), np.array([0.0, 1.0, tk]),
+                      np.array([0.0, 0.0, 1.0]))
+        rows.append((Ga[k], lim.a_min + ka, lim.a_max - ka, ca, (0, k, 0)))
+        rows.append((Gv[k], lim.v_min + kv, lim.v_max - kv, cv, (1, k, 0)))
+        if P is None or cfg.terminal_only:
+            rows.append((Gq[k], lim.q_min + kq, lim.q_max - kq, cq, (2, k, 0)))
+    if P is not None and eps is not None:
+        beta = P.b + RUN_LAND * eps.rows(P.A)
+        stages = [N - 1] if cfg.terminal_only else range(N)
+        for k in stages:
+            tk = float(t[k])
+            for r in range(len(P.b)):
+                Aq, Av, Aa = (float(c) for c in P.A[r])
+                g = Aq * Gq[k] + Av * Gv[k] + Aa * Ga[k]
+                c = np.array([Aq, Aq * tk + Av, 0.5 * Aq * tk * tk + Av * tk + Aa])
+                rows.append((g, -FREE, float(beta[r]), c, (3, k, r)))
+    return rows
+
+
+def build_jerk_qp(limits: Sequence[JerkLimits], cfg: JerkMPCConfig,
+                  polytopes: Sequence[JerkPolytope | None]) -> JerkQP:
+    """The condensed QPs (module docstring), built once (no solver here)."""
+    n, N = len(limits), cfg.horizon
+    maps = jerk_maps(cfg.period, N)
+    Gq = maps[0]
+    per = [_joint_rows(li, cfg, P, maps) for li, P in zip(limits, polytopes, strict=True)]
+    m = max(len(r) for r in per)
+    js = np.array([max(-li.j_min, li.j_max) for li in limits])
+    G = np.zeros((n, m, N))
+    cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
+    C = np.zeros((n, m, 3))
+    shift = np.tile(np.arange(N + m), (n, 1))
+    for i, rows in enumerate(per):
+        where = {key: N + r for r, (*_, key) in enumerate(rows)}
+        for r, (*_, (kind, k, e)) in enumerate(rows):
+            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
+        shift[i, :N - 1] = np.arange(1, N)
+        for r, (g, lo, up, c, _) in enumerate(rows):
+            gs = g * js[i]
+            nrm = float(np.linalg.norm(gs))
+            G[i, r] = gs / nrm
+            cl[i, r] = lo / nrm if lo > -FREE else -FREE
+            cu[i, r] = up / nrm if up < FREE else FREE
+            C[i, r] = c / nrm
+    base = Gq.T @ Gq
+    scale = float(np.max(np.diag(base)))
+    H = np.stack([(s * s * base + cfg.lam * np.eye(N) * scale) / scale for s in js])
+    F = np.stack([s * Gq.T / scale for s in js])
+    return JerkQP(H=H, F=F, G=G, cl=cl, cu=cu, C=C,
+                  rows=np.array([len(r) for r in per], dtype=np.intp), j_scale=js,
+                  z_lo=np.array([li.j_min for li in limits]) / js,
+                  z_hi=np.array([li.j_max for li in limits]) / js,
+                  Gq=Gq, Gv=maps[1], Ga=maps[2], t=maps[3], shift=shift)
+
+
+@dataclass(frozen=True, eq=False)
+class JerkStep:
+    """Outcome of one control step.
+
+    Attributes:
+        j: Applied jerks [rad/s³], shape (n,), within the jerk limits.
+        status: ``"solved"``, ``"fallback"`` (some joint used the braking law), ``"outside"``
+            (some joint started outside its certified set) or ``"braking"`` (box mode after
+            an infeasible QP).
+        joint_status: Per joint (``"solved"``, a backend status, ``"plan_check"``,
+            ``"outside"``, ``"braking"``).
+        infeasible: Whether some QP was reported infeasible.
+        step_time_s: Wall time of the step [s].
+        solver_time_s: The solver's own time [s].
+        iterations: Largest solver iteration count.
+        predicted: Predicted states (N, n, 3).
+    """
+
+    j: Array
+    status: str
+    joint_status: tuple[str, ...]
+    infeasible: bool
+    step_time_s: float
+    solver_time_s: float
+    iterations: int
+    predicted: Array
+
+
+class JerkMPC:
+    """Jerk-input MPC for ``n`` decoupled joints (module docstring).
+
+    Args:
+        limits: One :class:`~viability.limits.JerkLimits` per joint.
+        config: The settings.
+
+    Raises:
+        SetError: A polytope cannot be certified for these limits and period.
+
+    Example:
+        >>> import numpy as np
+        >>> lim = [JerkLimits.symmetric(q=1.0, v=1.0, a=5.0, j=500.0)]
+        >>> mpc = JerkMPC(lim, JerkMPCConfig(period=0.01, horizon=10, sides=2))
+        >>> res = mpc.step(np.zeros((1, 3)), np.full((10, 1), 0.1))
+        >>> res.status, bool(res.j[0] > 0)
+        ('solved', True)
+    """
+
+    def __init__(self, limits: Sequence[JerkLimits], config: JerkMPCConfig | None = None
+                 ) -> None:
+        self.limits = tuple(limits)
+        if not self.limits or not all(isinstance(li, JerkLimits) for li in self.limits):
+            raise LimitsError("limits must be a non-empty sequence of JerkLimits")
+        self.config = cfg = config if config is not None else JerkMPCConfig()
+        t0 = time.perf_counter()
+        if cfg.mode == "polytope":
+            polys: list[JerkPolytope] = (list(cfg.polytopes) if cfg.polytopes is not None else
+                                         [sampled_polytope(li, cfg.sides, cfg.rings, cfg.period,
+                                                           tol=cfg.tol) for li in self.limits])
+            if len(polys) != len(self.limits):
+                raise SetError(f"polytopes must hold one polytope per joint ({len(self.limits)}),"
+                               f" got {len(polys)}")
+            self.polytopes: tuple[JerkPolytope | None, ...] = tuple(polys)
+            self.bounds: JerkStepBounds | None = JerkStepBounds(polys, cfg.period, cfg.tol)
+        else:
+            self.polytopes = (None,) * len(self.limits)
+            self.bounds = None
+        t1 = time.perf_counter()
+        self.qp = build_jerk_qp(self.limits, cfg, self.polytopes)
+        settings = dict(cfg.solver_settings or {})
+        self.backend: QPBackend = load_backend(cfg.solver)(self.qp, settings)  # type: ignore[arg-type]
+        t2 = time.perf_counter()
+        self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1}
+        self.braking = False
+        self._jlo = np.array([li.j_min for li in self.limits])
+        self._jhi = np.array([li.j_max for li in self.limits])
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.limits)
+
+    def reset(self) -> None:
+        """Forget hot starts and the braking latch."""
+        self.braking = False
+        self.backend.reset()
+
+    def _first(self, x: Array) -> tuple[Array, Array]:
+        if self.bounds is None:
+            return self._jlo.copy(), self._jhi.copy()
+        return self.bounds.interval(x)
+
+    def braking_law(self, x: ArrayLike) -> Array:
+        """The fallback jerk per joint [rad/s³] for states ``x`` (n, 3)."""
+        xs = np.asarray(x, dtype=float)
+        if self.bounds is None:
+            return braking_jerk(self.limits, xs, self.config.period, self._jlo, self._jhi)
+        return self.bounds.braking(xs)
+
+    def step(self, x0: ArrayLike, q_ref: ArrayLike) -> JerkStep:
+        """One control step from states ``x0`` (n, 3) towards ``q_ref`` (N, n) [rad].
+
+        Raises:
+            LimitsError: Wrong shapes or non-finite values.
+        """
+        t0 = time.perf_counter()
+        x, ref = self._check(x0, q_ref)
+        first = self._first(x)
+        vec = self.qp.vectors(x, ref, first)
+        ok = first[0] <= first[1]
+        joints = np.flatnonzero(ok)
+        z = np.full((self.n, self.config.horizon), np.nan)
+        status = ["outside"] * self.n
+        iters, t_solve = 0, 0.0
+        if joints.size:
+            sol: BatchSolution = self.backend.solve(joints, vec)
+            z[joints] = sol.z
+            for i, st in zip(joints.tolist(), sol.status, strict=True):
+                status[i] = st
+            iters, t_solve = int(sol.iterations.max(initial=0)), sol.solve_time_s
+        solved = np.array([s == "solved" for s in status])
+        z[~solved] = np.nan  # a failed solve's numbers are not a plan
+        viol = self.qp.violation(z, vec)
+        for i, st in enumerate(status):
+            if st == "solved" and viol[i] > PLAN_TOL:
+                status[i] = "plan_check"
+        infeasible = any(s == "infeasible" for s in status)
+        if infeasible and self.bounds is None:
+            self.braking = True
+        j = np.clip(np.nan_to_num(z[:, 0]) * self.qp.j_scale, first[0],
+                    np.maximum(first[0], first[1]))
+        fb = np.array([s != "solved" for s in status]) | self.braking
+        if fb.any():
+            j = np.where(fb, self.braking_law(x), j)
+        if self.braking:
+            status = ["braking"] * self.n
+        zz = np.where(np.isfinite(z), z, 0.0) * self.qp.j_scale[:, None]
+        zz[:, 0] = j
+        top = ("braking" if self.braking else "outside" if "outside" in status
+               else "fallback" if fb.any() else "solved")
+        return JerkStep(j=np.asarray(j, dtype=float), status=top, joint_status=tuple(status),
+                        infeasible=infeasible, step_time_s=time.perf_counter() - t0,
+                        solver_time_s=t_solve, iterations=iters,
+                        predicted=self.qp.predict(x, zz))
+
+    def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[Array, Array]:
+        n, N = self.n, self.config.horizon
+        try:
+            x = np.asarray(x0, dtype=float)
+            ref = np.asarray(q_ref, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise LimitsError(f"x0 and q_ref must be arrays of numbers: {e}") from e
+        if x.shape != (n, 3):
+            raise LimitsError(f"x0 must have shape ({n}, 3), got {x.shape}")
+        if ref.shape != (N, n):
+            raise LimitsError(f"q_ref must have shape ({N}, {n}), got {ref.shape}")
+        if not (np.isfinite(x).all() and np.isfinite(ref).all()):
+            raise LimitsError("x0 and q_ref must be finite")
+        return x, ref
