@@ -660,8 +660,9 @@ def sampled_polytope(limits: JerkLimits, sides: int = 3, rings: int = 2,
 #: The family's members in order of size: ``(sides, rings)``.
 FAMILY: tuple[tuple[int, int], ...] = ((2, 1), (3, 1), (3, 2), (4, 2), (4, 3), (5, 3), (5, 4),
                                        (6, 4), (6, 5), (7, 6))
-#: Fewest facets per bound of any member (``sides=2, rings=1``).
-MIN_FACETS = 8
+#: Smallest ``facets`` accepted; the smallest member needs 6 to 17 rows per bound
+#: depending on the limits (a budget below its count is a :class:`SetError` giving it).
+MIN_FACETS = 1
 
 
 def polytope_for_facets(limits: JerkLimits, facets: int, period: float = 0.001, *,
@@ -674,7 +675,7 @@ def polytope_for_facets(limits: JerkLimits, facets: int, period: float = 0.001, 
 
     Args:
         limits: The joint's limits.
-        facets: Budget of rows per position bound, ``>= 8`` (:data:`MIN_FACETS`).
+        facets: Budget of rows per position bound, ``>= 1``.
         period: ``T`` [s].
         tol: Relative tolerance of the allowance.
 

@@ -33,7 +33,7 @@ def _limits(q_max: float, q_min: float | None, v_max: float, v_min: float | None
 @click.option("--j-min", type=float, default=None,
               help="Lower jerk limit [rad/s^3] (default -j-max).")
 @click.option("--facets", "-F", type=click.IntRange(1, 10_000), required=True,
-              help="Budget of rows per position bound (at least 8).")
+              help="Budget of rows per position bound (the smallest member needs 6 to 17).")
 @click.option("--period", type=click.FloatRange(min=0, min_open=True), default=None,
               help=f"Sampling period T [s] (default {DEFAULT_PERIOD:g}, the Panda's 1 kHz).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")

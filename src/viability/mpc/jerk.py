@@ -11,8 +11,9 @@ are decoupled, so each has its own condensed QP in the scaled jerks ``z = j / j_
 
 with ``G_a[k-1, i] = T``, ``G_v[k-1, i] = T² (k - i - ½)``,
 ``G_q[k-1, i] = T³ (\tfrac16 + \tfrac n2 + \tfrac{n^2}{2})``, ``n = k - i - 1`` (``i < k``).
-The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` (scaled so its Hessian has a unit diagonal
-scale). Rows, each scaled to unit norm: acceleration and velocity limits at every predicted
+The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` [rad²] (divided by ``j_s² max diag(G_qᵀG_q)``
+so that the Hessian's entries are of order one; ``λ = 1e-10`` by default, a regularisation
+far below any position error that matters, since ``|j / j_s| ≤ 1``). Rows, each scaled to unit norm: acceleration and velocity limits at every predicted
 state; then by ``mode``:
 
 * ``"polytope"``: the joint's certified polytope (:func:`~viability.certify.jerk.sampled_polytope`)
@@ -72,7 +73,7 @@ class JerkMPCConfig:
     Attributes:
         horizon: ``N`` [steps], ``>= 1``.
         period: ``T`` [s].
-        lam: Weight ``λ`` of the scaled jerk in the cost.
+        lam: Weight ``λ`` [rad²] of the scaled jerk ``j / j_s`` in the cost.
         mode: ``"polytope"`` (certified) or ``"box"`` (baseline).
         terminal_only: Polytope on the last predicted state only (position box on all).
         sides: ``sides`` of :func:`~viability.certify.jerk.sampled_polytope`.
@@ -85,7 +86,7 @@ class JerkMPCConfig:
 
     horizon: int = 20
     period: float = 0.001
-    lam: float = 1e-6
+    lam: float = 1e-10
     mode: str = "polytope"
     terminal_only: bool = True
     sides: int = 3
@@ -267,9 +268,9 @@ def build_jerk_qp(limits: Sequence[JerkLimits], cfg: JerkMPCConfig,
             cu[i, r] = up / nrm if up < FREE else FREE
             C[i, r] = c / nrm
     base = Gq.T @ Gq
-    scale = float(np.max(np.diag(base)))
-    H = np.stack([(s * s * base + cfg.lam * np.eye(N) * scale) / scale for s in js])
-    F = np.stack([s * Gq.T / scale for s in js])
+    H = np.stack([(s * s * base + cfg.lam * np.eye(N)) / (s * s * float(np.max(np.diag(base))))
+                  for s in js])
+    F = np.stack([s * Gq.T / (s * s * float(np.max(np.diag(base)))) for s in js])
     return JerkQP(H=H, F=F, G=G, cl=cl, cu=cu, C=C,
                   rows=np.array([len(r) for r in per], dtype=np.intp), j_scale=js,
                   z_lo=np.array([li.j_min for li in limits]) / js,

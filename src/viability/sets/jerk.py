@@ -135,7 +135,7 @@ def _down_root(v0: Array, a0: Array, j: float, dur: Array) -> Array:
     """First ``τ ∈ [0, dur]`` where ``v0 + a0 τ + j τ²/2`` falls through 0, else NaN."""
     with np.errstate(invalid="ignore", divide="ignore"):
         if j < 0:  # concave: the larger root
-            disc = a0 * a0 + 2.0 * j * v0
+            disc = a0 * a0 - 2.0 * j * v0
             s = np.sqrt(np.maximum(disc, 0.0))
             tau = np.where(a0 <= 0, 2.0 * v0 / np.maximum(s - a0, 1e-300), (a0 + s) / (-j))
             ok = (disc >= 0) & (tau >= 0) & (tau <= dur) & ((v0 >= 0) | (a0 > 0))

@@ -32,12 +32,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from viability.errors import SetError
 from viability.limits import JerkLimits, RobotLimits
 from viability.mpc import JointSpaceMPC, MPCConfig
 from viability.mpc.jerk import JerkMPC, JerkMPCConfig
 from viability.sim.trajectory import LineReference
 
-__all__ = ["PANDA", "VARIANTS", "DemoResult", "panda_jerk_limits", "panda_reference",
+__all__ = ["PANDA", "SCENARIOS", "VARIANTS", "DemoResult", "panda_jerk_limits", "panda_reference",
            "run_demo", "run_variant", "violations"]
 
 Array = NDArray[np.float64]
@@ -164,15 +165,44 @@ class DemoResult:
         return dict(self.__dict__)
 
 
-def _ref_window(ref: LineReference, k: int, N: int, T: float) -> Array:
-    return np.asarray(ref(T * np.arange(k + 1, k + N + 1))[0], dtype=float)
+#: Reference scenarios: Eq. 33's ramp, or a step to its end point at ``t = 0``.
+SCENARIOS: tuple[str, ...] = ("ramp", "step")
+
+
+def _desired(ref: LineReference, t: Array, scenario: str) -> Array:
+    if scenario == "step":
+        return np.broadcast_to(ref.q_end, (len(t), ref.q_end.size)).copy()
+    return np.asarray(ref(t)[0], dtype=float)
 
 
 def run_variant(variant: str, t_end: float = 2.0, duration: float = 2.6, period: float = 0.001,
-                horizon: int = 20, sides: int = 3, rings: int = 1) -> DemoResult:
-    """Simulate one variant (module docstring) for ``duration`` [s]."""
+                horizon: int = 20, sides: int = 3, rings: int = 1,
+                scenario: str = "ramp") -> DemoResult:
+    """Simulate one variant (module docstring) for ``duration`` [s].
+
+    Args:
+        variant: One of :data:`VARIANTS`.
+        t_end: Duration of the reference's line [s].
+        duration: Simulated time [s].
+        period: ``T`` [s].
+        horizon: ``N``.
+        sides: Polytope (and second-order polygon) parameter.
+        rings: Polytope parameter.
+        scenario: ``"ramp"`` (Eq. 33) or ``"step"`` (the end point from ``t = 0``: a new
+            goal beyond the limits, as an online re-plan would give).
+    """
+    if variant not in VARIANTS:
+        raise SetError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    if scenario not in SCENARIOS:
+        raise SetError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}")
     lim = panda_jerk_limits()
     ref = panda_reference(t_end)
+    T_ = period
+    des = _desired(ref, T_ * np.arange(1, int(round(duration / T_)) + horizon + 1), scenario)
+
+    def _ref_window(_: LineReference, k: int, N: int, __: float) -> Array:
+        return des[k:k + N]
+
     T, N, n = period, horizon, len(lim)
     K = int(round(duration / T))
     x = np.zeros((n, 3))
@@ -216,7 +246,7 @@ def run_variant(variant: str, t_end: float = 2.0, duration: float = 2.6, period:
             xs[k + 1] = x
         order = 3
     viol = violations(lim, xs, inputs, T, order)
-    q_des = ref(T * np.arange(1, K + 1))[0]
+    q_des = des[:K]
     rms = float(np.sqrt(np.mean((xs[1:, :, 0] - q_des) ** 2)))
     jmax = np.array([li.j_max for li in lim])
     if order == 3:
