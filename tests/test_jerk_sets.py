@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
@@ -107,6 +107,7 @@ def test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force(data) ->
     lim = data.draw(jerk_limits())
     v, a = _state_in_w(data.draw, lim)
     v_hi = lim.v_max + (a * a / (2 * lim.j_min) if a > 0 else 0.0)
+    assume(v_hi > 0)
     v = data.draw(st.floats(0.0, 0.95)) * v_hi  # moving towards q_max, inside W
     t_stop = v / -lim.a_min + 2 * (lim.a_max - lim.a_min) / min(-lim.j_min, lim.j_max)
     K = 160
