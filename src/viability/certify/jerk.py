@@ -791,7 +791,8 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
     ``j_stop`` takes ``(q̇, q̈)`` to rest: the jerk that brings the acceleration within one
     period to ``a_ref = -sign(σ) sqrt(2 J |σ|)`` (clipped to the acceleration limits), where
     ``σ`` is the velocity reached at zero acceleration (the switching function of the
-    time-optimal stop). Where ``lo > hi`` (a state outside its set) the
+    time-optimal stop); near rest, the two-step dead-beat jerk
+    ``j₀ = -(q̇ + 1.5 T q̈)/T²`` (followed by ``j₁ = -q̈/T - j₀``) when both are within limits. Where ``lo > hi`` (a state outside its set) the
     jerk of least violation ``(lo + hi)/2`` clipped to the jerk limits is returned.
 
     Args:
@@ -812,6 +813,11 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
     a_ref = -np.sign(sigma) * np.sqrt(2.0 * J * np.abs(sigma))
     a_ref = np.clip(a_ref, amin, amax)
     j_stop = np.clip((a_ref - a) / period, jmin, jmax)
+    # near rest: the two-step dead-beat jerk, when both of its jerks are within limits
+    j0 = -(v + 1.5 * period * a) / period**2
+    j1 = -a / period - j0
+    near = (j0 >= jmin) & (j0 <= jmax) & (j1 >= jmin) & (j1 <= jmax)
+    j_stop = np.where(near, j0, j_stop)
     lo_a, hi_a = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     ok = lo_a <= hi_a
     fallback = np.clip(0.5 * (lo_a + hi_a), jmin, jmax)
