@@ -97,3 +97,27 @@ def test_polytope_cli_bad_input_exits_2_with_one_line(args: list[str], message: 
     assert res.exit_code == 2
     lines = res.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(message), res.output
+
+
+def test_moveit_yaml_max_jerk_is_read_into_the_limits() -> None:
+    pytest.importorskip("yaml")
+    from viability.io.moveit import parse_joint_limits_yaml
+
+    text = """
+joint_limits:
+  panda_joint1:
+    has_velocity_limits: true
+    max_velocity: 2.175
+    has_acceleration_limits: true
+    max_acceleration: 15.0
+    has_jerk_limits: true
+    max_jerk: 7500.0
+  panda_joint2:
+    has_jerk_limits: false
+    max_jerk: 3750.0
+"""
+    lim = parse_joint_limits_yaml(text)
+    assert (lim["panda_joint1"].j_min, lim["panda_joint1"].j_max) == (-7500.0, 7500.0)
+    assert lim["panda_joint2"].j_max is None
+    with pytest.raises(Exception, match="max_jerk must be > 0"):
+        parse_joint_limits_yaml("joint_limits:\n  j:\n    max_jerk: -1.0\n")

@@ -21,8 +21,10 @@ read are MoveIt's, with MoveIt's meaning (a value given here replaces the URDF's
 As in MoveIt, giving ``max_velocity`` / ``max_acceleration`` without the matching ``has_*``
 flag turns the limit on, and ``has_*: true`` without the value is an error. Two extra keys,
 not MoveIt's, carry asymmetric limits: ``min_velocity`` (< 0) and ``min_acceleration``
-(< 0); each needs its ``max_*``. Jerk keys (``has_jerk_limits``, ``max_jerk``) and
-``angle_wraparound`` are accepted and ignored, as are
+(< 0); each needs its ``max_*``. The jerk keys (``has_jerk_limits``, ``max_jerk``
+[rad/s³], by the same rules) are read into :attr:`LimitOverride.j_min` / ``j_max`` for the
+jerk-limited sets (:class:`~viability.limits.JerkLimits`); the second-order sets do not use
+them. ``angle_wraparound`` is accepted and ignored, as are
 top-level keys other than ``joint_limits`` (``default_velocity_scaling_factor`` scales
 planned motions, not the robot's limits, so it is not applied). Any other per-joint key is
 an error, so that a misspelt key is not silently dropped.
@@ -55,8 +57,8 @@ __all__ = ["KNOWN_KEYS", "LimitOverride", "parse_joint_limits_yaml", "read_joint
 
 _USED = ("has_position_limits", "min_position", "max_position", "has_velocity_limits",
          "max_velocity", "min_velocity", "has_acceleration_limits", "max_acceleration",
-         "min_acceleration", "has_effort_limits", "max_effort")
-_IGNORED = ("has_jerk_limits", "max_jerk", "angle_wraparound")
+         "min_acceleration", "has_effort_limits", "max_effort", "has_jerk_limits", "max_jerk")
+_IGNORED = ("angle_wraparound",)
 #: Per-joint keys accepted in ``joint_limits.yaml``.
 KNOWN_KEYS: tuple[str, ...] = _USED + _IGNORED
 
@@ -75,6 +77,8 @@ class LimitOverride:
         a_max: ``max_acceleration`` [rad/s²].
         position_limits_off: True when the file says ``has_position_limits: false``.
         effort: ``max_effort`` [N m] or [N].
+        j_min: ``-max_jerk`` [rad/s³].
+        j_max: ``max_jerk`` [rad/s³].
     """
 
     name: str
@@ -86,6 +90,8 @@ class LimitOverride:
     a_max: float | None = None
     position_limits_off: bool = False
     effort: float | None = None
+    j_min: float | None = None
+    j_max: float | None = None
 
 
 def _value(src: str, joint: str, entry: dict[str, Any], key: str, kind: type) -> Any:
@@ -135,6 +141,7 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
                                f"keys are {', '.join(KNOWN_KEYS)}")
     v_min, v_max = _pair(src, joint, entry, "velocity")
     a_min, a_max = _pair(src, joint, entry, "acceleration")
+    j_min, j_max = _pair(src, joint, entry, "jerk")
     effort_on = _value(src, joint, entry, "has_effort_limits", bool) is not False
     effort = _value(src, joint, entry, "max_effort", float) if effort_on else None
     if effort is not None and effort <= 0:
@@ -146,7 +153,8 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
         raise DescriptionError(f"{src}: joint {joint!r}: min_position must be < max_position, "
                                f"got {q_min!r} and {q_max!r}")
     return LimitOverride(name=joint, q_min=q_min, q_max=q_max, v_min=v_min, v_max=v_max,
-                         a_min=a_min, a_max=a_max, position_limits_off=off, effort=effort)
+                         a_min=a_min, a_max=a_max, position_limits_off=off, effort=effort,
+                         j_min=j_min, j_max=j_max)
 
 
 def _yaml(source: str) -> Any:
