@@ -37,8 +37,10 @@ def _dense_ok(lim: JerkLimits, x: np.ndarray, j: float, T: float, n: int = 20001
     q = x[0] + x[1] * t + x[2] * t * t / 2 + j * t**3 / 6
     v = x[1] + x[2] * t + j * t * t / 2
     a = x[2] + j * t
-    return bool(lim.q_min <= q.min() and q.max() <= lim.q_max and lim.v_min <= v.min()
-                and v.max() <= lim.v_max and lim.a_min <= a.min() and a.max() <= lim.a_max
+    e = 1e-12  # round-off of evaluating the polynomials
+    return bool(lim.q_min - e <= q.min() and q.max() <= lim.q_max + e
+                and lim.v_min - e <= v.min() and v.max() <= lim.v_max + e
+                and lim.a_min - e <= a.min() and a.max() <= lim.a_max + e
                 and lim.j_min <= j <= lim.j_max)
 
 
@@ -47,7 +49,8 @@ def _dense_ok(lim: JerkLimits, x: np.ndarray, j: float, T: float, n: int = 20001
        st.sampled_from([0.001, 0.01, 0.1]))
 def test_limit_interval_is_exact_against_a_dense_brute_force(fq, fv, fa, fj, T_) -> None:
     lim = TEST_JOINT
-    x = np.array([lim.q_min + fq * (lim.q_max - lim.q_min), lim.v_min + fv * (lim.v_max - lim.v_min),
+    x = np.array([lim.q_min + fq * (lim.q_max - lim.q_min),
+                  lim.v_min + fv * (lim.v_max - lim.v_min),
                   lim.a_min + fa * (lim.a_max - lim.a_min)])
     # states near the upper position bound make the cubic's interior extremum bind
     x[0] = lim.q_max - (lim.q_max - x[0]) * 0.01

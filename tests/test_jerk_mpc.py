@@ -20,8 +20,10 @@ JOINTS = (JerkLimits(q_min=-0.4, q_max=1.2, v_min=-0.8, v_max=1.5, a_min=-6.0, a
 T, N = 0.01, 15
 
 
-def _run(mode: str, steps: int = 250) -> tuple[dict[str, int], int]:
-    mpc = JerkMPC(JOINTS, JerkMPCConfig(period=T, horizon=N, mode=mode, sides=2, rings=1))
+def _run(mode: str, steps: int = 250, terminal_only: bool = True
+         ) -> tuple[dict[str, int], int]:
+    mpc = JerkMPC(JOINTS, JerkMPCConfig(period=T, horizon=N, mode=mode, sides=2, rings=1,
+                                        terminal_only=terminal_only))
     x = np.zeros((2, 3))
     goal = np.array([1.6, -1.2])  # beyond both joints' limits: a step into them
     xs, js, infeasible = [x], [], 0
@@ -37,8 +39,9 @@ def _run(mode: str, steps: int = 250) -> tuple[dict[str, int], int]:
     return violations(JOINTS, np.array(xs), np.array(js), T, 3), infeasible
 
 
-def test_jerk_viable_mpc_never_violates_and_never_goes_infeasible() -> None:
-    viol, infeasible = _run("polytope")
+@pytest.mark.parametrize("terminal_only", [True, False])
+def test_jerk_viable_mpc_never_violates_and_never_goes_infeasible(terminal_only: bool) -> None:
+    viol, infeasible = _run("polytope", terminal_only=terminal_only)
     assert viol == {"q": 0, "qd": 0, "qdd": 0, "jerk": 0}
     assert infeasible == 0
 
@@ -49,7 +52,7 @@ def test_box_limits_go_infeasible_and_violate_the_position_limit() -> None:
 
 
 def test_condensed_maps_match_stepping_the_triple_integrator() -> None:
-    Gq, Gv, Ga, t = jerk_maps(0.1, 5)
+    Gq, Gv, Ga, _ = jerk_maps(0.1, 5)
     j = np.array([3.0, -1.0, 2.0, 0.5, -4.0])
     x = np.zeros(3)
     for k in range(5):

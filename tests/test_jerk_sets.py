@@ -61,10 +61,13 @@ def greedy_brute_force(lim: JerkLimits, v: float, a: float, dt: float) -> float:
 def test_peak_gain_matches_a_brute_force_simulation_of_the_greedy_motion(data) -> None:
     lim = data.draw(jerk_limits())
     v, a = _state_in_w(data.draw, lim)
-    scale = max(abs(v), 1e-3) / max(-lim.a_min, 1.0)
-    dt = min(scale, (lim.a_max - lim.a_min) / -lim.j_min) / 4000
-    assert float(peak_gain(lim, v, a)) == pytest.approx(greedy_brute_force(lim, v, a, dt),
-                                                        abs=1e-6 + 1e-3 * abs(v) * dt * 10)
+    t_total = ((lim.v_max - lim.v_min) / -lim.a_min
+               + 2 * (lim.a_max - lim.a_min) / min(-lim.j_min, lim.j_max))
+    dt = t_total / 40_000  # a bounded number of brute-force steps
+    # the brute force switches up to one step late: O(speed * dt) in position
+    assert float(peak_gain(lim, v, a)) == pytest.approx(
+        greedy_brute_force(lim, v, a, dt), rel=1e-6,
+        abs=1e-9 + 4 * (lim.v_max - lim.v_min) * dt)
 
 
 def lp_min_peak(lim: JerkLimits, v0: float, a0: float, dt: float, K: int) -> float | None:

@@ -261,11 +261,15 @@ def limit_intervals(lims: dict[str, Array], x: ArrayLike, period: float
     jerk = (lims["j_lo"] + zero, lims["j_hi"] + zero)
     acc = ((lims["a_lo"] - a) / T, (lims["a_hi"] - a) / T)
     dv_hi, dv_lo = lims["v_hi"] - v, v - lims["v_lo"]
-    vel = (-_bounded(dv_lo, _min_poly(zero, 2.0 * dv_lo, 2.0 * a, s0)),
-           _bounded(dv_hi, _min_poly(zero, 2.0 * dv_hi, -2.0 * a, s0)))
     dq_hi, dq_lo = lims["q_hi"] - q, q - lims["q_lo"]
-    pos = (-_bounded(dq_lo, _min_poly(6.0 * dq_lo, 6.0 * v, 3.0 * a, s0)),
-           _bounded(dq_hi, _min_poly(6.0 * dq_hi, -6.0 * v, -3.0 * a, s0)))
+    # the four bounds (velocity low/high, position low/high) in one vectorised call
+    d = np.stack(np.broadcast_arrays(dv_lo, dv_hi, dq_lo, dq_hi))
+    c3 = np.stack(np.broadcast_arrays(zero, zero, 6.0 * dq_lo, 6.0 * dq_hi))
+    c2 = np.stack(np.broadcast_arrays(2.0 * dv_lo, 2.0 * dv_hi, 6.0 * v, -6.0 * v))
+    c1 = np.stack(np.broadcast_arrays(2.0 * a, -2.0 * a, 3.0 * a, -3.0 * a))
+    m = _bounded(d, _min_poly(c3, c2, c1, s0))
+    vel = (-m[0], m[1])
+    pos = (-m[2], m[3])
     return {"jerk": jerk, "acceleration": acc, "velocity": vel, "position": pos}
 
 
@@ -635,10 +639,9 @@ def sampled_polytope(limits: JerkLimits, sides: int = 3, rings: int = 2,
     rho = check_tol(tol)
     eps = jerk_tolerance(limits, T, rho)
     inner = eps.inset(limits, SHRINK)
-    w_full = _generators(inner, h, m, T, rho)
     last: JerkCertificate | None = None
-    for r in _scales(inner, w_full):
-        w = w_full * r
+    for sv, r in _footprints(inner, h, m, T, rho):
+        w = _generators(_slower(inner, sv), h, m, T, rho) * r
         for margin in (8.0, 64.0, 512.0):
             try:
                 pts, iters = _iterate(inner, w, T, margin, max_iter, eps)
@@ -648,7 +651,8 @@ def sampled_polytope(limits: JerkLimits, sides: int = 3, rings: int = 2,
             cert = certify_polytope(P, T, rho)
             if cert.viable:
                 info = {"sides": h, "rings": m, "iterations": iters, "landing_margin": margin,
-                        "va_scale": r, "certified": True, "worst_margin": cert.worst_margin}
+                        "velocity_scale": sv, "va_scale": r, "certified": True,
+                        "worst_margin": cert.worst_margin}
                 return JerkPolytope(A=P.A, b=P.b, vertices=P.vertices, limits=limits,
                                     period=T, info=info)
             last = cert
@@ -699,31 +703,48 @@ def polytope_for_facets(limits: JerkLimits, facets: int, period: float = 0.001, 
     return best
 
 
-def _scales(limits: JerkLimits, w: Array) -> list[float]:
-    """Scales ``r`` of the ``(q̇, q̈)`` generators to try, largest first.
+def _slower(limits: JerkLimits, s: float) -> JerkLimits:
+    """``limits`` with both velocity limits multiplied by ``s ∈ (0, 1]``."""
+    if s >= 1.0:
+        return limits
+    return JerkLimits(**{**limits.to_dict(), "v_min": s * limits.v_min,
+                         "v_max": s * limits.v_max})
 
-    The largest is the one whose states all fit the range (``D_+ + D_- ≤ 0.95 L``, by
-    bisection); smaller ones follow.
 
-    A scaled copy of a viable ``(q̇, q̈)`` polygon is viable (the system is linear and the
-    bounds contain zero), so scaling only trades speed range for a shorter braking distance.
+def _fits(limits: JerkLimits, w: Array) -> bool:
+    """Whether every generator's braking distances fit the range (``D_+ + D_- ≤ 0.95 L``)."""
+    d = peak_gain(limits, w[:, 0], w[:, 1]) + dip_gain(limits, w[:, 0], w[:, 1])
+    return bool(np.max(d) <= 0.95 * (limits.q_max - limits.q_min))
+
+
+def _largest(ok: Any) -> float:
+    """The largest ``s ∈ (0, 1]`` with ``ok(s)`` (bisection; ``ok`` monotone), or 0."""
+    if ok(1.0):
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def _footprints(limits: JerkLimits, h: int, m: int, T: float, rho: float
+                ) -> list[tuple[float, float]]:
+    """``(velocity scale, (q̇, q̈) scale)`` pairs to try, largest footprint first.
+
+    For a range too short for the braking distances, first the velocity limits of the
+    ``(q̇, q̈)`` polygon are lowered (by bisection, until every generator fits the range:
+    ``D_+ + D_- ≤ 0.95 L``), keeping the full acceleration range; then the polygon is also
+    scaled towards rest. A polygon built for lower velocity limits, or a scaled copy of a
+    viable one (the system is linear and the bounds contain zero), is viable, so both only
+    trade footprint for shorter braking distances.
     """
-    L = limits.q_max - limits.q_min
-
-    def fits(r: float) -> bool:
-        d = peak_gain(limits, r * w[:, 0], r * w[:, 1]) + dip_gain(limits, r * w[:, 0],
-                                                                   r * w[:, 1])
-        return bool(np.max(d) <= 0.95 * L)
-
-    if fits(1.0):
-        top = 1.0
-    else:
-        lo_r, hi_r = 0.0, 1.0
-        for _ in range(40):
-            mid = 0.5 * (lo_r + hi_r)
-            lo_r, hi_r = (mid, hi_r) if fits(mid) else (lo_r, mid)
-        top = lo_r
-    return [top * 0.8**k for k in range(8) if top * 0.8**k > 0]
+    sv = _largest(lambda s: _fits(limits, _generators(_slower(limits, s), h, m, T, rho)))
+    if sv <= 0.0:
+        sv = 1e-3
+    w = _generators(_slower(limits, sv), h, m, T, rho)
+    r = _largest(lambda r_: _fits(limits, w * r_))
+    return [(sv, r * 0.8**k) for k in range(8) if r > 0]
 
 
 # --- runtime: robot-level bounds and the braking law ---------------------------------------
@@ -754,6 +775,16 @@ class JerkStepBounds:
             r = p.A.shape[0]
             self.A[i, :r], self.b[i, :r], self.h[i, :r] = p.A, p.b, e.rows(p.A)
         self.run_lims = _lims(self.limits, self.eps, RUN_LIMIT)
+        # precomputed row maps: the next state's rows are  beta - (A Φ) x  over  (A Γ) j
+        Phi, Gam = step_maps(self.period)
+        self._APhi = self.A @ Phi  # (n, m, 3)
+        g = self.A @ Gam  # (n, m)
+        self._beta = self.b + RUN_LAND * self.h
+        with np.errstate(divide="ignore"):
+            self._ginv = np.where(g != 0, 1.0 / np.where(g != 0, g, 1.0), 0.0)
+        self._up_pad = np.where(g > 0, 0.0, np.inf)  # rows that bound j from above
+        self._lo_pad = np.where(g < 0, 0.0, -np.inf)
+        self._flat = g == 0
 
     @property
     def n(self) -> int:
@@ -770,7 +801,12 @@ class JerkStepBounds:
         """Every requirement's interval, per joint, for states ``x`` (n, 3)."""
         xs = np.asarray(x, dtype=float)
         g = limit_intervals(self.run_lims, xs, self.period)
-        g["polytope"] = rows_interval(self.A, self.b + RUN_LAND * self.h, xs, self.period)
+        c = self._beta - np.einsum("nmk,nk->nm", self._APhi, xs)
+        r = c * self._ginv
+        hi = np.min(r + self._up_pad, axis=1)
+        lo = np.max(r + self._lo_pad, axis=1)
+        blocked = np.any(self._flat & (c < 0), axis=1)  # a row no jerk can meet
+        g["polytope"] = (np.where(blocked, np.inf, lo), np.where(blocked, -np.inf, hi))
         return g
 
     def interval(self, x: ArrayLike) -> Interval:
@@ -792,8 +828,9 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
     period to ``a_ref = -sign(σ) sqrt(2 J |σ|)`` (clipped to the acceleration limits), where
     ``σ`` is the velocity reached at zero acceleration (the switching function of the
     time-optimal stop); near rest, the two-step dead-beat jerk
-    ``j₀ = -(q̇ + 1.5 T q̈)/T²`` (followed by ``j₁ = -q̈/T - j₀``) when both are within limits. Where ``lo > hi`` (a state outside its set) the
-    jerk of least violation ``(lo + hi)/2`` clipped to the jerk limits is returned.
+    ``j₀ = -(q̇ + 1.5 T q̈)/T²`` (followed by ``j₁ = -q̈/T - j₀``) when both are within
+    limits. Where ``lo > hi`` (a state outside its set) the jerk of least violation
+    ``(lo + hi)/2`` clipped to the jerk limits is returned.
 
     Args:
         limits: Per joint.

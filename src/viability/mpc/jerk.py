@@ -13,15 +13,16 @@ with ``G_a[k-1, i] = T``, ``G_v[k-1, i] = T² (k - i - ½)``,
 ``G_q[k-1, i] = T³ (\tfrac16 + \tfrac n2 + \tfrac{n^2}{2})``, ``n = k - i - 1`` (``i < k``).
 The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` [rad²] (divided by ``j_s² max diag(G_qᵀG_q)``
 so that the Hessian's entries are of order one; ``λ = 1e-10`` by default, a regularisation
-far below any position error that matters, since ``|j / j_s| ≤ 1``). Rows, each scaled to unit norm: acceleration and velocity limits at every predicted
-state; then by ``mode``:
+far below any position error that matters, since ``|j / j_s| ≤ 1``). Rows, each scaled to
+unit norm: acceleration and velocity limits at every predicted state; then by ``mode``:
 
-* ``"polytope"``: the joint's certified polytope (:func:`~viability.certify.jerk.sampled_polytope`)
-  on every predicted state, or on the last one only (``terminal_only``, with the position box
-  on every state). Bounds are the runtime column of the allowance (rows ``b + 1.5h``, limits
-  ``⊖ ε/2``) and the first jerk is bounded by its exact admissible interval, so the braking
-  law's rollout is a feasible point from every state of the certified set: the QP is never
-  infeasible there, and a first jerk within its interval keeps the joint in the set for ever;
+* ``"polytope"``: the joint's certified polytope
+  (:func:`~viability.certify.jerk.sampled_polytope`) on every predicted state, or on the last
+  one only (``terminal_only``, with the position box on every state). Bounds are the runtime
+  column of the allowance (rows ``b + 1.5h``, limits ``⊖ ε/2``) and the first jerk is bounded by
+  its exact admissible interval, so the braking law's rollout is a feasible point from every
+  state of the certified set: the QP is never infeasible there, and a first jerk within its
+  interval keeps the joint in the set for ever;
 * ``"box"``: position, velocity and acceleration boxes only (the naive baseline), the first
   jerk bounded by the jerk limits only. An infeasible QP latches a stop (the paper's
   behaviour): from then on the jerk that brings ``(q̇, q̈)`` to rest, ignoring position.
@@ -181,8 +182,13 @@ class JerkQP:
         return int(self.G.shape[1])
 
     def vectors(self, x0: Array, q_ref: Array, first: tuple[Array, Array]) -> QPVectors:
-        """The step's vectors for states ``x0`` (n, 3), reference ``q_ref`` (N, n) [rad] and
-        the first jerk's bounds ``first`` [rad/s³] (each (n,))."""
+        """The step's vectors.
+
+        Args:
+            x0: States, shape (n, 3).
+            q_ref: Desired positions at steps ``1..N`` [rad], shape (N, n).
+            first: Bounds of the first jerk [rad/s³], each (n,).
+        """
         e = (x0[:, 0:1] + self.t[None, :] * x0[:, 1:2] + 0.5 * self.t[None, :] ** 2
              * x0[:, 2:3] - q_ref.T)
         f = np.matmul(self.F, e[:, :, None])[:, :, 0]

@@ -114,8 +114,10 @@ def profile_segments(limits: JerkLimits, v: ArrayLike, a: ArrayLike
     J1, J2, amin, vmin = -limits.j_min, limits.j_max, limits.a_min, limits.v_min
     c = 1.0 + J1 / J2
     t_flat = np.maximum((aa - amin) / J1, 0.0)
-    # phi(t) = v - v_min - a^2/(2 J2) along j_min; larger root (after a = 0).
-    phi0 = np.maximum(vv - vmin - aa * aa / (2.0 * J2), 0.0)
+    # phi(t) = v - v_min - a^2/(2 J2) along j_min: its larger root (after a = 0; phi may be
+    # negative at the start when a > 0, where W's lower boundary does not apply yet).
+    phi0 = vv - vmin - aa * aa / (2.0 * J2)
+    phi0 = np.where(aa <= 0, np.maximum(phi0, 0.0), phi0)
     disc = np.maximum(aa * aa * c * c + 2.0 * J1 * c * phi0, 0.0)
     t_curve = (aa * c + np.sqrt(disc)) / (J1 * c)
     t_curve = np.where(aa * c + np.sqrt(disc) < 0, 0.0, t_curve)

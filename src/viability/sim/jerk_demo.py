@@ -198,13 +198,14 @@ def run_variant(variant: str, t_end: float = 2.0, duration: float = 2.6, period:
     lim = panda_jerk_limits()
     ref = panda_reference(t_end)
     T_ = period
-    des = _desired(ref, T_ * np.arange(1, int(round(duration / T_)) + horizon + 1), scenario)
+    des = _desired(ref, T_ * np.arange(1, round(duration / T_) + horizon + 1, dtype=float),
+                   scenario)
 
     def _ref_window(_: LineReference, k: int, N: int, __: float) -> Array:
         return des[k:k + N]
 
     T, N, n = period, horizon, len(lim)
-    K = int(round(duration / T))
+    K = round(duration / T)
     x = np.zeros((n, 3))
     x[:, 0] = ref.q_start
     xs = np.zeros((K + 1, n, 3))
