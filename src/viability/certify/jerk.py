@@ -76,6 +76,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -637,6 +638,17 @@ def sampled_polytope(limits: JerkLimits, sides: int = 3, rings: int = 2,
     m = check_int("rings", rings, 1, 20)
     T = check_period(period)
     rho = check_tol(tol)
+    if not isinstance(limits, JerkLimits):
+        raise SetError(f"limits must be a JerkLimits, got {type(limits).__name__}")
+    P = _sampled_polytope(limits, h, m, T, rho, check_int("max_iter", max_iter, 1, 100_000))
+    return JerkPolytope(A=P.A, b=P.b, vertices=P.vertices, limits=P.limits, period=P.period,
+                        info=dict(P.info))  # a copy: the memoised one stays untouched
+
+
+@lru_cache(maxsize=128)
+def _sampled_polytope(limits: JerkLimits, h: int, m: int, T: float, rho: float,
+                      max_iter: int) -> JerkPolytope:
+    """:func:`sampled_polytope`, memoised (its result is immutable)."""
     eps = jerk_tolerance(limits, T, rho)
     inner = eps.inset(limits, SHRINK)
     last: JerkCertificate | None = None
@@ -650,9 +662,10 @@ def sampled_polytope(limits: JerkLimits, sides: int = 3, rings: int = 2,
             P = JerkPolytope.hull(pts, limits, period=T)
             cert = certify_polytope(P, T, rho)
             if cert.viable:
-                info = {"sides": h, "rings": m, "iterations": iters, "landing_margin": margin,
-                        "velocity_scale": sv, "va_scale": r, "certified": True,
-                        "worst_margin": cert.worst_margin}
+                info: dict[str, Any] = {
+                    "sides": h, "rings": m, "iterations": iters, "landing_margin": margin,
+                    "velocity_scale": sv, "va_scale": r, "certified": True,
+                    "worst_margin": cert.worst_margin}
                 return JerkPolytope(A=P.A, b=P.b, vertices=P.vertices, limits=limits,
                                     period=T, info=info)
             last = cert
