@@ -106,74 +106,93 @@ def _step(x: np.ndarray, j: np.ndarray, T: float) -> np.ndarray:
                      a + T * j], axis=1)
 
 
-def klimits_table(episodes: int, steps: int) -> list[dict]:
+def _klimits(lim: JerkLimits, T: float, n: int):
+    """klimits for ``n`` copies of one joint (one call ranges ``n`` states at once)."""
     import klimits
 
+    return klimits.PosVelJerkLimitation(
+        time_step=T, pos_limits=[[lim.q_min, lim.q_max]] * n,
+        vel_limits=[[lim.v_min, lim.v_max]] * n, acc_limits=[[lim.a_min, lim.a_max]] * n,
+        jerk_limits=[[lim.j_min, lim.j_max]] * n,
+        acceleration_after_max_vel_limit_factor=0.0001, normalize_acc_range=False,
+        num_threads=1)
+
+
+def _k_range(kl, x: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    r, _ = kl.calculate_valid_acceleration_range(x[:, 0].copy(), x[:, 1].copy(),
+                                                 x[:, 2].copy())
+    return (r[:, 0] - x[:, 2]) / T, (r[:, 1] - x[:, 2]) / T
+
+
+def klimits_table(episodes: int, seconds: float) -> list[dict]:
+    """One-step ranges on the same states; then many steps of an adversarial policy.
+
+    The policy takes the end of the range that pushes along the motion for 40 steps in 50
+    and the other end for 10 (so that it also reverses near the limits). Starts are random
+    states of the maximal set; klimits accepts a start when its range is not empty, ours when
+    the start lies in the certified set.
+    """
     out = []
-    for name, (lim, T) in list(CASES.items())[:2]:
+    for name, (lim, T) in CASES.items():
         P = sampled_polytope(lim, 3, 1, T)
-        kl = klimits.PosVelJerkLimitation(
-            time_step=T, pos_limits=[[lim.q_min, lim.q_max]], vel_limits=[[lim.v_min, lim.v_max]],
-            acc_limits=[[lim.a_min, lim.a_max]], jerk_limits=[[lim.j_min, lim.j_max]],
-            acceleration_after_max_vel_limit_factor=0.0001, normalize_acc_range=False,
-            num_threads=1)
-
-        def k_range(x: np.ndarray, kl=kl, T=T) -> tuple[float, float]:
-            r, _ = kl.calculate_valid_acceleration_range(x[0:1].copy(), x[1:2].copy(),
-                                                         x[2:3].copy())
-            return (r[0, 0] - x[2]) / T, (r[0, 1] - x[2]) / T
-
         rng = np.random.default_rng(1)
         w = rng.dirichlet(np.ones(len(P.vertices)) * 0.2, size=episodes)
-        starts = w @ P.vertices
-        # one-step ranges on the same states (starts and states near the boundary)
-        bounds = JerkStepBounds([P] * len(starts), T)
-        lo, hi = bounds.interval(starts)
-        kr = np.array([k_range(x) for x in starts])
+        on_ours = w @ P.vertices
+        kl = _klimits(lim, T, episodes)
+        bounds = JerkStepBounds([P] * episodes, T)
+        lo, hi = bounds.interval(on_ours)
+        klo, khi = _k_range(kl, on_ours, T)
+        wider = float(np.mean((khi - klo) > (hi - lo) + 1e-9))
+        contains = float(np.mean((klo <= lo + 1e-6) & (khi >= hi - 1e-6)))
         t0 = time.perf_counter()
-        for x in starts[:200]:
-            k_range(x)
-        t_kl = (time.perf_counter() - t0) / 200
+        for _ in range(50):
+            _k_range(kl, on_ours, T)
+        t_kl = (time.perf_counter() - t0) / 50
         t0 = time.perf_counter()
-        for _ in range(20):
-            bounds.interval(starts[:1])
-        t_me = (time.perf_counter() - t0) / 20
-        wider = float(np.mean((kr[:, 1] - kr[:, 0]) > (hi - lo) + 1e-9))
-        contains = float(np.mean((kr[:, 0] <= lo + 1e-6) & (kr[:, 1] >= hi - 1e-6)))
-        # many steps, random actions from each range
+        for _ in range(50):
+            bounds.interval(on_ours)
+        t_me = (time.perf_counter() - t0) / 50
         lo_lim = np.array([lim.q_min, lim.v_min, lim.a_min])
         hi_lim = np.array([lim.q_max, lim.v_max, lim.a_max])
+        M = JerkMaximalSet(lim)
+        X = lo_lim + (hi_lim - lo_lim) * rng.random((200 * episodes, 3))
+        X = X[M.contains(X, tol=0.0)][:episodes]
         result = {}
         for who in ("klimits", "ours"):
-            x = starts.copy()
-            viol_steps = np.zeros(episodes, dtype=bool)
+            x = X.copy()
+            if who == "ours":
+                ok = bounds.inside(x)
+            else:
+                a_, b_ = _k_range(kl, x, T)
+                ok = a_ <= b_
+            worst = np.zeros(len(x))
             empty = 0
-            for _ in range(steps):
-                if who == "ours":
-                    lo_, hi_ = bounds.interval(x)
-                else:
-                    r = np.array([k_range(xi) for xi in x])
-                    lo_, hi_ = r[:, 0], r[:, 1]
-                empty += int(np.sum(lo_ > hi_))
-                u = rng.random(episodes)
-                u = np.where(u < 0.25, 0.0, np.where(u > 0.75, 1.0, u))
-                j = np.clip(lo_ + (np.maximum(hi_, lo_) - lo_) * u, lim.j_min, lim.j_max)
+            for k in range(round(seconds / T)):
+                lo_, hi_ = bounds.interval(x) if who == "ours" else _k_range(kl, x, T)
+                empty += int(np.sum((lo_ > hi_) & ok))
+                push = np.where(x[:, 1] >= 0, hi_, lo_)
+                back = np.where(x[:, 1] >= 0, lo_, hi_)
+                j = np.clip(push if k % 50 < 40 else back, lim.j_min, lim.j_max)
                 mx, mn = _extremes(x, j, T, 3)
-                viol_steps |= ((mx.T > hi_lim + 1e-9) | (mn.T < lo_lim - 1e-9)).any(axis=1)
+                over = np.maximum(mx.T - hi_lim, lo_lim - mn.T).max(axis=1)
+                worst = np.maximum(worst, np.where(ok, over, 0.0))
                 x = _step(x, j, T)
-            result[who] = {"episodes_violating": int(viol_steps.sum()), "empty_ranges": empty}
-        row = {"case": name, "states": episodes,
-               "klimits_wider_frac": wider, "klimits_contains_ours_frac": contains,
-               "klimits_width_mean": float(np.mean(kr[:, 1] - kr[:, 0])),
-               "ours_width_mean": float(np.mean(hi - lo)), "steps": steps,
-               "klimits_us": t_kl * 1e6, "ours_us": t_me * 1e6, **{
-                   f"{k}_{m}": v for k, d in result.items() for m, v in d.items()}}
+            bad = worst > 1e-9
+            result[who] = {"accepted": int(ok.sum()), "violating": int(bad.sum()),
+                           "worst_violation": float(worst.max()), "empty_ranges": empty}
+        row = {"case": name, "states": episodes, "klimits_wider_frac": wider,
+               "klimits_contains_ours_frac": contains,
+               "klimits_width_mean": float(np.mean(khi - klo)),
+               "ours_width_mean": float(np.mean(hi - lo)), "seconds": seconds,
+               "klimits_us_per_call": t_kl * 1e6, "ours_us_per_call": t_me * 1e6,
+               **{f"{k}_{m}": v for k, d in result.items() for m, v in d.items()}}
         out.append(row)
+        rk, ro = result["klimits"], result["ours"]
         print(f"| {name} | {episodes} | {row['klimits_width_mean']:.0f} | "
               f"{row['ours_width_mean']:.0f} | {wider:.3f} | {contains:.3f} | "
-              f"{result['klimits']['episodes_violating']} / {result['klimits']['empty_ranges']} | "
-              f"{result['ours']['episodes_violating']} / {result['ours']['empty_ranges']} | "
-              f"{t_kl * 1e6:.1f} | {t_me * 1e6:.1f} |", flush=True)
+              f"{rk['accepted']} / {rk['violating']} / {rk['worst_violation']:.1e} | "
+              f"{ro['accepted']} / {ro['violating']} / {ro['worst_violation']:.1e} | "
+              f"{t_kl * 1e6:.0f} | {t_me * 1e6:.0f} |", flush=True)
     return out
 
 
@@ -207,9 +226,9 @@ def main() -> None:
           "| Ruckig [µs/state] | D+ [µs/state] |\n|---|---|---|---|---|---|---|")
     out["ruckig"] = ruckig_table(500 if args.quick else 5000)
     print("\n| case | states | klimits width [rad/s³] | ours | klimits wider | klimits ⊇ ours "
-          "| klimits: episodes violating / empty ranges | ours | klimits [µs] | ours [µs] |"
-          "\n|---|---|---|---|---|---|---|---|---|---|")
-    out["klimits"] = klimits_table(50 if args.quick else 200, 300 if args.quick else 1500)
+          "| klimits: accepted / violating / worst [rad] | ours | klimits [µs/call] "
+          "| ours [µs/call] |\n|---|---|---|---|---|---|---|---|---|---|")
+    out["klimits"] = klimits_table(50 if args.quick else 200, 0.5 if args.quick else 2.0)
     print("\n| scenario | variant | q | q̇ | q̈ | jerk | max jerk/limit | infeasible steps "
           "| fallback steps | RMS error [rad] | setup [s] | step mean [ms] | step max [ms] |"
           "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|")

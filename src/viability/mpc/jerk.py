@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -164,7 +164,6 @@ class JerkQP:
     Ga: Array
     t: Array
     shift: NDArray[np.intp]
-    setup: dict[str, float] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -175,11 +174,6 @@ class JerkQP:
     def horizon(self) -> int:
         """``N``."""
         return int(self.G.shape[2])
-
-    @property
-    def m(self) -> int:
-        """Rows per joint (padded)."""
-        return int(self.G.shape[1])
 
     def vectors(self, x0: Array, q_ref: Array, first: tuple[Array, Array]) -> QPVectors:
         """The step's vectors.
