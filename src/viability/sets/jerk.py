@@ -279,6 +279,25 @@ class JerkMaximalSet:
         """Whether each state (shape (..., 3)) is in the set, shape (...,)."""
         return self.margin(x) <= tol
 
+    def boundary(self, v: ArrayLike, a: ArrayLike) -> tuple[Array, Array]:
+        """The set's position bounds over ``(q̇, q̈) ∈ W``: ``(q_min + D_-, q_max - D_+)``.
+
+        Args:
+            v: Velocities [rad/s], broadcast with ``a``.
+            a: Accelerations [rad/s²].
+
+        Returns:
+            ``(lower, upper)`` [rad]; ``lower > upper`` where no position is viable.
+
+        Example:
+            >>> m = JerkMaximalSet(JerkLimits.symmetric(q=3.0, v=2.0, a=10.0, j=1000.0))
+            >>> lo, up = m.boundary(1.0, 0.0)
+            >>> float(lo), round(float(up), 6)
+            (-3.0, 2.945042)
+        """
+        lim = self.limits
+        return lim.q_min + dip_gain(lim, v, a), lim.q_max - peak_gain(lim, v, a)
+
     def _slice_width(self, v: Array, a: Array) -> Array:
         lim = self.limits
         return np.maximum((lim.q_max - lim.q_min) - peak_gain(lim, v, a) - dip_gain(lim, v, a), 0.0)
