@@ -47,15 +47,24 @@ above. The construction makes such a hull from generator states ``(q_k, w_k)``:
 1. ``w_k = (q̇_k, q̈_k)`` are the vertices of a certified viable polygon of the ``(q̇, q̈)``
    subsystem (:func:`~viability.certify.sampled_polygon` of
    :attr:`~viability.limits.JerkLimits.lifted`: it *is* the paper's construction one order
-   up), their scaled copies on ``rings - 1`` inner rings, and rest ``(0, 0)``;
+   up), a grid inside it (``2 rings + 1`` acceleration levels, the speeds where ``D_±``
+   become zero on each), scaled copies on ``rings - 1`` inner rings, and rest ``(0, 0)``;
+   for a range too short for the braking distances, the polygon's velocity limits are
+   lowered (then the polygon scaled towards rest) until step 3 has a fixed point;
 2. each ``w_k`` gets an upper state at ``q_max - D_+(w_k)`` and a lower one at
    ``q_min + D_-(w_k)`` (the maximal set's boundary, :mod:`viability.sets.jerk`);
 3. a monotone fixed-point iteration moves each upper state down (lower state up) to the
    largest position from which *some* jerk lands in the current hull, inter-sample bounds
    included — a 2-variable problem ``max q s.t. α_i q + γ_i j ≤ c_i`` solved by a grid over
    ``j`` refined by golden section (the objective is concave in ``j``). Positions only
-   decrease, so it converges; at the fixed point every generator lands in the hull with a
-   margin, the premise of the proposition;
+   decrease and stay above the opposite bound (else no polytope of this footprint exists, a
+   :class:`SetError` that step 1 answers with a smaller footprint), so they converge; at
+   the fixed point every generator lands in the hull with a margin, the premise of the
+   proposition. A vertex's own facets move with it, so its drops shrink geometrically with
+   a ratio close to 1; each drop is extrapolated by ``1/(1 - ratio)`` (capped at 50), which
+   may overshoot the largest fixed point — safe (lower is never less viable) but it costs
+   volume (measured on Panda joints 1–2: 0.1–0.15 % of the volume against a cap of 20,
+   which needs 2–3× more iterations);
 4. the hull is certified by :func:`certify_polytope`; a failing one is rebuilt with a
    larger landing margin (never returned uncertified).
 
@@ -255,10 +264,10 @@ def limit_intervals(lims: dict[str, Array], x: ArrayLike, period: float
         ``{"jerk", "acceleration", "velocity", "position"}`` → ``(lo, hi)`` arrays.
     """
     xs = np.asarray(x, dtype=float)
-    q, v, a = xs[..., 0], xs[..., 1], xs[..., 2]
+    zero = np.zeros(np.broadcast_shapes(xs.shape[:-1], *(np.shape(v) for v in lims.values())))
+    q, v, a = xs[..., 0] + zero, xs[..., 1] + zero, xs[..., 2] + zero
     T = float(period)
     s0 = 1.0 / T
-    zero = np.zeros_like(q)
     jerk = (lims["j_lo"] + zero, lims["j_hi"] + zero)
     acc = ((lims["a_lo"] - a) / T, (lims["a_hi"] - a) / T)
     dv_hi, dv_lo = lims["v_hi"] - v, v - lims["v_lo"]
@@ -320,6 +329,8 @@ def jerk_interval(polytope: JerkPolytope, x: ArrayLike, period: float | None = N
                   tol: float = REL_TOL) -> Interval:
     """The runtime admissible jerk interval [rad/s³] of states ``x`` (shape (..., 3)).
 
+    Returns ``(lo, hi)``, each of shape (...,).
+
     Next state in ``A x⁺ ≤ b + 1.5h``, limits ``⊖ ε/2`` at and between samples (module
     docstring); ``lo > hi`` where no jerk is admissible.
 
@@ -339,7 +350,8 @@ def jerk_interval(polytope: JerkPolytope, x: ArrayLike, period: float | None = N
     groups["polytope"] = rows_interval(np.broadcast_to(polytope.A, (*xs.shape[:-1],
                                                                     *polytope.A.shape)),
                                        np.broadcast_to(beta, (*xs.shape[:-1], beta.size)), xs, T)
-    return _combine(groups)
+    lo, hi = _combine(groups)
+    return lo.reshape(xs.shape[:-1]), hi.reshape(xs.shape[:-1])
 
 
 @dataclass(frozen=True)
@@ -651,27 +663,50 @@ def _sampled_polytope(limits: JerkLimits, h: int, m: int, T: float, rho: float,
     """:func:`sampled_polytope`, memoised (its result is immutable)."""
     eps = jerk_tolerance(limits, T, rho)
     inner = eps.inset(limits, SHRINK)
-    last: JerkCertificate | None = None
+    failed: list[JerkCertificate | None] = []
+    best: JerkPolytope | None = None
+    prev_sv = None
     for sv, r in _footprints(inner, h, m, T, rho):
-        w = _generators(_slower(inner, sv), h, m, T, rho) * r
-        for margin in (8.0, 64.0, 512.0):
-            try:
-                pts, iters = _iterate(inner, w, T, margin, max_iter, eps)
-            except SetError:
-                break
-            P = JerkPolytope.hull(pts, limits, period=T)
-            cert = certify_polytope(P, T, rho)
-            if cert.viable:
-                info: dict[str, Any] = {
-                    "sides": h, "rings": m, "iterations": iters, "landing_margin": margin,
-                    "velocity_scale": sv, "va_scale": r, "certified": True,
-                    "worst_margin": cert.worst_margin}
-                return JerkPolytope(A=P.A, b=P.b, vertices=P.vertices, limits=limits,
-                                    period=T, info=info)
-            last = cert
+        P = _attempt(limits, inner, eps, h, m, T, rho, max_iter, sv, r, failed)
+        if P is not None:
+            best = P
+            if prev_sv is not None and r == 1.0:  # one refinement between fail and success
+                Q = _attempt(limits, inner, eps, h, m, T, rho, max_iter, 0.5 * (sv + prev_sv),
+                             1.0, failed)
+                if Q is not None and Q.volume > P.volume:
+                    best = Q
+            break
+        prev_sv = sv if r == 1.0 else None
+    if best is not None:
+        return best
+    last = next((c for c in reversed(failed) if c is not None), None)
     reason = last.witness.reason if last is not None and last.witness is not None else ""
     raise SetError(f"no polytope with sides={h}, rings={m} could be certified for "
-                   f"T = {T:g} s ({reason})")
+                   f"T = {T:g} s ({reason or 'no generator state can land in the polytope'})")
+
+
+def _attempt(limits: JerkLimits, inner: JerkLimits, eps: JerkTolerance, h: int, m: int,
+             T: float, rho: float, max_iter: int, sv: float, r: float,
+             failed: list[JerkCertificate | None]) -> JerkPolytope | None:
+    """Steps 1–4 for one footprint ``(sv, r)``: the certified polytope, or None."""
+    w = _generators(_slower(inner, sv), h, m, T, rho) * r
+    for margin in (8.0, 64.0, 512.0):
+        try:
+            pts, iters = _iterate(inner, w, T, margin, max_iter, eps)
+        except SetError:
+            failed.append(None)
+            return None
+        P = JerkPolytope.hull(pts, limits, period=T)
+        cert = certify_polytope(P, T, rho)
+        if cert.viable:
+            info: dict[str, Any] = {
+                "sides": h, "rings": m, "iterations": iters, "landing_margin": margin,
+                "velocity_scale": sv, "va_scale": r, "certified": True,
+                "worst_margin": cert.worst_margin}
+            return JerkPolytope(A=P.A, b=P.b, vertices=P.vertices, limits=limits, period=T,
+                                info=info)
+        failed.append(cert)
+    return None
 
 
 #: The family's members in order of size: ``(sides, rings)``.
@@ -745,19 +780,20 @@ def _footprints(limits: JerkLimits, h: int, m: int, T: float, rho: float
                 ) -> list[tuple[float, float]]:
     """``(velocity scale, (q̇, q̈) scale)`` pairs to try, largest footprint first.
 
-    For a range too short for the braking distances, first the velocity limits of the
-    ``(q̇, q̈)`` polygon are lowered (by bisection, until every generator fits the range:
-    ``D_+ + D_- ≤ 0.95 L``), keeping the full acceleration range; then the polygon is also
-    scaled towards rest. A polygon built for lower velocity limits, or a scaled copy of a
-    viable one (the system is linear and the bounds contain zero), is viable, so both only
-    trade footprint for shorter braking distances.
+    For a range too short for the braking distances the polytope's fixed point does not
+    exist with the full ``(q̇, q̈)`` polygon (upper and lower states meet). First the velocity
+    limits of that polygon are lowered, keeping the full acceleration range — from the
+    largest scale whose generators fit the range (``D_+ + D_- ≤ 0.95 L``, by bisection) in
+    steps of 0.1 — then the polygon is also scaled towards rest. A polygon built for lower
+    velocity limits, or a scaled copy of a viable one (the system is linear and the bounds
+    contain zero), is viable, so both only trade footprint for shorter braking distances.
     """
     sv = _largest(lambda s: _fits(limits, _generators(_slower(limits, s), h, m, T, rho)))
-    if sv <= 0.0:
-        sv = 1e-3
-    w = _generators(_slower(limits, sv), h, m, T, rho)
+    sv = max(sv, 1e-3)
+    out = [(sv * (1.0 - 0.1 * k), 1.0) for k in range(9)]
+    w = _generators(_slower(limits, out[-1][0]), h, m, T, rho)
     r = _largest(lambda r_: _fits(limits, w * r_))
-    return [(sv, r * 0.8**k) for k in range(8) if r > 0]
+    return out + [(out[-1][0], r * 0.8**k) for k in range(1, 8) if r > 0]
 
 
 # --- runtime: robot-level bounds and the braking law ---------------------------------------
