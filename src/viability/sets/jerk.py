@@ -61,6 +61,7 @@ Pure numpy/scipy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -72,7 +73,7 @@ from viability.errors import SetError
 from viability.limits import JerkLimits
 
 __all__ = ["JerkMaximalSet", "JerkPolytope", "dip_gain", "peak_gain", "profile_segments",
-           "rest_profile", "va_boundary"]
+           "rest_profile", "stack_polytopes", "va_boundary"]
 
 Array = NDArray[np.float64]
 
@@ -430,6 +431,44 @@ class JerkPolytope:
                 "volume": self.volume, "volume_ratio": self.volume_ratio(),
                 "facets": self.facet_counts, "rows": int(self.A.shape[0]),
                 "limits": self.limits.to_dict(), "period": self.period, **self.info}
+
+
+def stack_polytopes(polytopes: Sequence[JerkPolytope]) -> tuple[Array, Array, tuple[slice, ...]]:
+    """Stack one polytope per joint into ``A x ≤ b`` on ``x = (q_1…q_n, q̇_1…q̇_n, q̈_1…q̈_n)``.
+
+    Joint ``i``'s rows become rows on columns ``i``, ``n + i`` and ``2n + i``, in order (the
+    layout of :func:`viability.sets.stack`, one derivative more).
+
+    Args:
+        polytopes: One :class:`JerkPolytope` per joint.
+
+    Returns:
+        ``(A, b, rows)``: shapes (Σ m_i, 3 n) and (Σ m_i,); ``rows[i]`` slices joint ``i``'s.
+
+    Raises:
+        SetError: No polytope given.
+
+    Example:
+        >>> P = JerkPolytope.hull([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+        ...                       JerkLimits.symmetric(1, 1, 1, 10))
+        >>> A, b, rows = stack_polytopes([P, P])
+        >>> A.shape, rows[1]
+        ((8, 6), slice(4, 8, None))
+    """
+    n = len(polytopes)
+    if n == 0:
+        raise SetError("polytopes must hold at least one polytope, got 0")
+    m = [int(p.A.shape[0]) for p in polytopes]
+    A = np.zeros((sum(m), 3 * n))
+    rows, start = [], 0
+    for i, (p, mi) in enumerate(zip(polytopes, m, strict=True)):
+        A[start:start + mi, [i, n + i, 2 * n + i]] = p.A
+        rows.append(slice(start, start + mi))
+        start += mi
+    b = np.concatenate([p.b for p in polytopes])
+    A.setflags(write=False)
+    b.setflags(write=False)
+    return A, b, tuple(rows)
 
 
 def _scale(limits: JerkLimits) -> Array:
