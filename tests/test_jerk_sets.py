@@ -234,6 +234,7 @@ def test_stacked_polytopes_accept_exactly_the_states_every_joint_accepts() -> No
     lims = [JerkLimits.symmetric(1, 1, 1, 10), JerkLimits.symmetric(2, 1, 3, 10)]
     polys = [JerkPolytope.hull(rng.normal(size=(12, 3)) * [1, 0.5, 0.5], li) for li in lims]
     A, b, rows = stack_polytopes(polys)
+    assert rows == (slice(0, len(polys[0].b)), slice(len(polys[0].b), len(b)))
     x = rng.normal(size=(500, 2, 3)) * 0.4
     stacked = np.concatenate([x[:, :, 0], x[:, :, 1], x[:, :, 2]], axis=1)
     each = np.all([p.contains(x[:, i]) for i, p in enumerate(polys)], axis=0)
