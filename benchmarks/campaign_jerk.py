@@ -38,14 +38,18 @@ def main() -> None:
     out = []
     for module, name in PROPERTIES:
         test = getattr(module, name)
-        run = settings(max_examples=n, deadline=None, derandomize=True,
-                       suppress_health_check=list(HealthCheck))(test.hypothesis.inner_test)
+        # replace the test's own (small) settings for this run
+        test._hypothesis_internal_use_settings = settings(
+            max_examples=n, deadline=None, derandomize=True, database=None,
+            suppress_health_check=list(HealthCheck))
+        run = test
         t0 = time.perf_counter()
         try:
             run()
             verdict = "passed"
         except Exception as e:  # report, keep going
-            verdict = f"FAILED: {type(e).__name__}: {str(e).splitlines()[0][:200]}"
+            first = (str(e).splitlines() or [""])[0][:300]
+            verdict = f"FAILED: {type(e).__name__}: {first}"
         out.append({"property": name, "examples": n, "seconds": time.perf_counter() - t0,
                     "verdict": verdict})
         print(f"{name}: {n} examples, {out[-1]['seconds']:.1f} s, {verdict}", flush=True)

@@ -37,6 +37,7 @@ def _state_in_w(draw: st.DrawFn, lim: JerkLimits) -> tuple[float, float]:
     a = draw(st.floats(lim.a_min, lim.a_max))
     v_hi = lim.v_max + (a * a / (2 * lim.j_min) if a > 0 else 0.0)
     v_lo = lim.v_min + (a * a / (2 * lim.j_max) if a < 0 else 0.0)
+    assume(v_lo <= v_hi)  # W has states at this acceleration
     v = v_lo + (v_hi - v_lo) * draw(st.floats(0.0, 1.0))
     return v, a
 
@@ -110,8 +111,9 @@ def test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force(data) ->
     lim = data.draw(jerk_limits())
     v, a = _state_in_w(data.draw, lim)
     v_hi = lim.v_max + (a * a / (2 * lim.j_min) if a > 0 else 0.0)
-    assume(v_hi > 0)
-    v = data.draw(st.floats(0.0, 0.95)) * v_hi  # moving towards q_max, inside W
+    v_lo = max(lim.v_min + (a * a / (2 * lim.j_max) if a < 0 else 0.0), 0.0)
+    assume(v_lo < 0.95 * v_hi)
+    v = v_lo + data.draw(st.floats(0.0, 1.0)) * (0.95 * v_hi - v_lo)  # towards q_max, in W
     t_stop = v / -lim.a_min + 2 * (lim.a_max - lim.a_min) / min(-lim.j_min, lim.j_max)
     K = 160
     dt = 3 * t_stop / K
