@@ -122,5 +122,22 @@ joint_limits:
     lim = parse_joint_limits_yaml(text)
     assert (lim["panda_joint1"].j_min, lim["panda_joint1"].j_max) == (-7500.0, 7500.0)
     assert lim["panda_joint2"].j_max is None
+    jl = lim["panda_joint1"].jerk_limits(JerkLimits.symmetric(2.9, 2.175, 15.0, 1.0).joint)
+    assert jl is not None and (jl.j_min, jl.j_max, jl.a_max) == (-7500.0, 7500.0, 15.0)
+    assert lim["panda_joint2"].jerk_limits(jl.joint) is None
     with pytest.raises(Exception, match="max_jerk must be > 0"):
         parse_joint_limits_yaml("joint_limits:\n  j:\n    max_jerk: -1.0\n")
+
+
+def test_bench_part_measures_a_member_and_formats_markdown(monkeypatch) -> None:
+    from viability.bench import jerk as bench
+
+    short = {k: v for k, v in bench.CASES.items() if k.startswith("short")}
+    monkeypatch.setattr(bench, "CASES", short)
+    rows = bench.bench_volume(((2, 1),))
+    assert [r["case"] for r in rows] == list(short) and all(r["certified"] for r in rows)
+    demo = [{"scenario": "ramp", **bench.run_variant("box", duration=0.05).to_dict()}]
+    lines = bench.format_jerk({"volume": rows, "ruckig": {"error": "x"}, "klimits": {"error": "x"},
+                               "demo": demo})
+    assert lines[0].startswith("| case | sides | rings | facets/bound") and "| ramp | box |" in \
+        lines[-1]

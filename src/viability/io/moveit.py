@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from viability.errors import DescriptionError
+from viability.limits import JerkLimits, JointLimits
 
 __all__ = ["KNOWN_KEYS", "LimitOverride", "parse_joint_limits_yaml", "read_joint_limits_yaml"]
 
@@ -92,6 +93,18 @@ class LimitOverride:
     effort: float | None = None
     j_min: float | None = None
     j_max: float | None = None
+
+    def jerk_limits(self, joint: JointLimits) -> JerkLimits | None:
+        """``joint``'s limits with this entry's jerk limits, or None when it gives none.
+
+        Example:
+            >>> o = LimitOverride(name="j1", j_min=-7500.0, j_max=7500.0)
+            >>> o.jerk_limits(JointLimits.symmetric(2.9, 2.175, 15.0)).j_max
+            7500.0
+        """
+        if self.j_max is None or self.j_min is None:
+            return None
+        return JerkLimits.from_joint(joint, j_max=self.j_max, j_min=self.j_min)
 
 
 def _value(src: str, joint: str, entry: dict[str, Any], key: str, kind: type) -> Any:
