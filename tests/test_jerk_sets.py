@@ -127,17 +127,10 @@ def test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force(data) ->
 
 
 def _ruckig_stop(lim: JerkLimits, v: float, a: float) -> tuple[float, float, float]:
-    ruckig = pytest.importorskip("ruckig")
-    inp = ruckig.InputParameter(1)
-    inp.control_interface = ruckig.ControlInterface.Velocity
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [v], [a]
-    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
-    inp.max_velocity = [1e3]
-    inp.max_acceleration, inp.min_acceleration = [lim.a_max], [lim.a_min]
-    inp.max_jerk = [lim.j_max]
-    traj = ruckig.Trajectory(1)
-    assert ruckig.Ruckig(1).calculate(inp, traj) == ruckig.Result.Working
-    return traj.duration, traj.at_time(traj.duration)[0][0], traj.position_extrema[0].max
+    pytest.importorskip("ruckig")
+    from viability.bench.jerk import ruckig_stop
+
+    return ruckig_stop(lim, v, a)
 
 
 @settings(max_examples=60, deadline=None)

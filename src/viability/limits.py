@@ -450,11 +450,8 @@ class JerkLimits:
         return np.array([getattr(self, f) for f in JERK_FIELDS])
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of the limits (and the name when set)."""
-        out: dict[str, Any] = {f: getattr(self, f) for f in JERK_FIELDS}
-        if self.name:
-            out["name"] = self.name
-        return out
+        """JSON-ready dict: :meth:`JointLimits.to_dict` plus ``j_min``, ``j_max``."""
+        return {**self.joint.to_dict(), "j_min": self.j_min, "j_max": self.j_max}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> JerkLimits:
@@ -462,4 +459,5 @@ class JerkLimits:
         missing = [f for f in JERK_FIELDS if f not in data]
         if missing:
             raise LimitsError(f"jerk limits dict is missing {', '.join(missing)}")
-        return cls(**{f: data[f] for f in JERK_FIELDS}, name=str(data.get("name", "")))
+        return cls.from_joint(JointLimits.from_dict(dict(data)), j_max=data["j_max"],
+                              j_min=data["j_min"])

@@ -26,11 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from viability.certify.jerk import FAMILY, JerkStepBounds, certify_polytope, sampled_polytope
+from viability.errors import SolverError
 from viability.limits import JerkLimits
 from viability.sets.jerk import JerkMaximalSet, peak_gain, rest_profile
 from viability.sim.jerk_demo import VARIANTS, _extremes, panda_jerk_limits, run_variant
 
-__all__ = ["CASES", "bench_jerk", "format_jerk"]
+__all__ = ["CASES", "bench_jerk", "format_jerk", "ruckig_stop"]
 
 Array = NDArray[np.float64]
 
@@ -64,7 +65,15 @@ def bench_volume(members: tuple[tuple[int, int], ...]) -> list[dict[str, Any]]:
     return rows
 
 
-def _ruckig(lim: JerkLimits, v: float, a: float) -> tuple[float, float, float]:
+def ruckig_stop(lim: JerkLimits, v: float, a: float) -> tuple[float, float, float]:
+    """Ruckig's time-optimal stop to rest from ``(q̇, q̈)``: duration [s], distance, peak [rad].
+
+    Ruckig's velocity interface (no velocity limits), ``lim``'s acceleration limits and
+    ``j_max`` (Ruckig's jerk limit is symmetric).
+
+    Raises:
+        SolverError: Ruckig does not answer ``Working``.
+    """
     import ruckig
 
     inp = ruckig.InputParameter(1)
@@ -75,7 +84,8 @@ def _ruckig(lim: JerkLimits, v: float, a: float) -> tuple[float, float, float]:
     inp.max_acceleration, inp.min_acceleration = [lim.a_max], [lim.a_min]
     inp.max_jerk = [lim.j_max]
     traj = ruckig.Trajectory(1)
-    ruckig.Ruckig(1).calculate(inp, traj)
+    if ruckig.Ruckig(1).calculate(inp, traj) != ruckig.Result.Working:
+        raise SolverError(f"Ruckig found no stop from qd={v!r}, qdd={a!r} for {lim}")
     return (float(traj.duration), float(traj.at_time(traj.duration)[0][0]),
             float(traj.position_extrema[0].max))
 
@@ -95,7 +105,7 @@ def bench_ruckig(n: int) -> list[dict[str, Any]]:
         dp = peak_gain(lim, v, a)
         t_dp = (time.perf_counter() - t0) / n
         t0 = time.perf_counter()
-        rk = np.array([_ruckig(lim, float(vi), float(ai)) for vi, ai in zip(v, a, strict=True)])
+        rk = np.array([ruckig_stop(lim, float(vi), float(ai)) for vi, ai in zip(v, a, strict=True)])
         t_rk = (time.perf_counter() - t0) / n
         gap = np.maximum(rk[:, 2], 0.0) - dp
         out.append({"case": name, "states": n,
