@@ -59,19 +59,13 @@ def test_run_benchmarks_calls_done_after_each_part(monkeypatch: pytest.MonkeyPat
     assert out["polygon"] == {"ran": True}
 
 
-def test_onestep_part_has_a_place_in_the_runner_and_is_left_out_until_its_module_exists(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib.util
-
-    assert runner.PARTS[-1] == "onestep"
-    present = importlib.util.find_spec("viability.bench.onestep") is not None
-    assert ("onestep" in runner.available_parts()) == present
-    if not present:
-        out = runner.run_benchmarks(parts=("onestep",), sizes=runner.SMOKE)
-        assert out["onestep"]["error"].startswith("onestep is not available here: ")
+def test_every_part_runs_by_default_and_jerk_only_in_a_full_run() -> None:
+    assert runner.available_parts() == runner.PARTS
+    assert runner.available_parts(quick=True) == tuple(p for p in runner.PARTS if p != "jerk")
+    assert {"onestep", "jerk"} <= set(runner.PARTS)
 
 
 def test_run_benchmarks_rejects_an_unknown_part() -> None:
     with pytest.raises(ValueError, match=r"^parts must be among polygon, mpc, scaling, "
-                                         r"quality, onestep, got nmpc$"):
+                                         r"quality, onestep, jerk, got nmpc$"):
         runner.run_benchmarks(parts=("nmpc",))

@@ -154,15 +154,14 @@ def _fmt_quality(q: dict[str, Any]) -> list[str]:
 
 
 def _fmt_other(name: str, d: dict[str, Any]) -> list[str]:
-    try:
-        from viability.bench import onestep  # type: ignore[attr-defined]
+    if name == "onestep":
+        from viability.bench.onestep import format_onestep
 
-        fmt: Callable[[dict[str, Any]], str] | None = getattr(
-            onestep, "format_onestep", None) if name == "onestep" else None
-    except ImportError:
-        fmt = None
-    if fmt is not None:
-        return ["5. " + fmt(d)]
+        return ["5. " + format_onestep(d)]
+    if name == "jerk":
+        from viability.bench.jerk import format_jerk
+
+        return ["6. jerk-limited joints (issue 14):", *format_jerk(d)]
     return [f"{name}:", *("   " + line for line in json.dumps(d, indent=1).splitlines()[:40])]
 
 

@@ -16,7 +16,6 @@ under a minute), :data:`SMOKE` (the tests: seconds). Every ratio is measured wit
 
 from __future__ import annotations
 
-import importlib.util
 import time
 import warnings
 from collections.abc import Callable
@@ -29,7 +28,7 @@ __all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "forma
            "run_benchmarks", "script_main", "targets"]
 
 #: The benchmark parts, in run order.
-PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep")
+PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "jerk")
 
 
 @dataclass(frozen=True)
@@ -157,15 +156,20 @@ def _quality(s: Sizes) -> dict[str, Any]:
 
 
 def _onestep(s: Sizes) -> dict[str, Any]:
-    from viability.bench import onestep  # type: ignore[attr-defined]  # the one-step work
+    from viability.bench.onestep import run_onestep
 
-    result: dict[str, Any] = onestep.run_onestep(quick=s.quick)
-    return result
+    return run_onestep(quick=s.quick)
+
+
+def _jerk(s: Sizes) -> dict[str, Any]:
+    from viability.bench.jerk import bench_jerk
+
+    return bench_jerk(quick=s.quick)
 
 
 _RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
     "polygon": _polygon, "mpc": _mpc, "scaling": _scaling, "quality": _quality,
-    "onestep": _onestep}
+    "onestep": _onestep, "jerk": _jerk}
 
 
 def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
@@ -208,10 +212,9 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def available_parts() -> tuple[str, ...]:
-    """The parts of :data:`PARTS` that can run here (``onestep`` once its module exists)."""
-    has_onestep = importlib.util.find_spec("viability.bench.onestep") is not None
-    return tuple(p for p in PARTS if p != "onestep" or has_onestep)
+def available_parts(quick: bool = False) -> tuple[str, ...]:
+    """The parts run by default: all of :data:`PARTS`, ``jerk`` (30 s) only in a full run."""
+    return tuple(p for p in PARTS if not (quick and p == "jerk"))
 
 
 def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
@@ -244,7 +247,8 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
     """
     from viability.bench.blas import blas_threads, limit_blas_threads, set_blas_threads
 
-    parts = available_parts() if parts is None else parts
+    parts = available_parts(quick or (sizes is not None and sizes.quick)) if parts is None \
+        else parts
     bad = [p for p in parts if p not in _RUNNERS]
     if bad:
         raise ValueError(f"parts must be among {', '.join(PARTS)}, got {', '.join(bad)}")
