@@ -178,7 +178,7 @@ class StepBounds:
         T = self.period
         out = (d - T * v) * (2.0 / self._T2)
         peak = T * v > 2.0 * d
-        if peak.any():
+        if np.count_nonzero(peak):
             safe = d > 0
             ratio = np.divide(v * v, 2.0 * d, out=np.full_like(d, np.inf), where=safe)
             out = np.where(peak, -ratio, out)

@@ -141,18 +141,19 @@ class Screened:
         viol = np.full(k, np.nan)
         ok = np.zeros(k, dtype=bool)
         try_ = ~self._tight[joints]
-        if try_.any():
+        if np.count_nonzero(try_):
             sel = joints[try_]
             zs = -np.matmul(self._Hinv[sel], vec.f[sel][:, :, None])[:, :, 0]
-            vs = _violation(qp.G[sel], zs, vec.rl[sel], vec.ru[sel], vec.lb[sel], vec.ub[sel])
+            vs = _violation(qp._Gb[sel], zs, vec.lower[sel], vec.upper[sel])
             idx = np.flatnonzero(try_)
             z[idx], viol[idx], ok[idx] = zs, vs, vs <= 0.0
         status = ["solved"] * k
         iters = np.zeros(k, dtype=int)
         t = 0.0
-        if ok.any():
+        n_ok = np.count_nonzero(ok)
+        if n_ok:
             self.inner.reset(joints[ok])
-        if not ok.all():
+        if n_ok < k:
             rest = np.flatnonzero(~ok)
             sol = self.inner.solve(joints[rest], vec)
             z[rest] = sol.z

@@ -81,25 +81,53 @@ def horizon_maps(period: float, horizon: int) -> tuple[NDArray[np.float64], NDAr
     return Gq, Gv, T * np.arange(1, N + 1, dtype=float)
 
 
-@dataclass(frozen=True, eq=False)
 class QPVectors:
     """The vectors of one step, for all joints.
 
-    Each joint's QP is ``min ½zᵀHz + f_iᵀz`` s.t. ``lb ≤ z ≤ ub`` and ``rl ≤ G_i z ≤ ru``.
+    Each joint's QP is ``min ½zᵀHz + f_iᵀz`` s.t. ``lb ≤ z ≤ ub`` and ``rl ≤ G_i z ≤ ru``;
+    the bounds are stored side by side, ``lower = [lb, rl]`` and ``upper = [ub, ru]``, as
+    solvers with simple bounds first (DAQP) take them.
 
-    Attributes:
+    Args:
         f: Linear costs, shape (n, N).
-        lb: Lower simple bounds on ``z``, shape (n, N).
-        ub: Upper simple bounds, shape (n, N).
+        lb: Lower simple bounds on ``z``, shape (n, N) (or give ``lower``).
+        ub: Upper simple bounds, shape (n, N) (or give ``upper``).
         rl: Lower row bounds, shape (n, m) (``-FREE`` where a row has none).
         ru: Upper row bounds, shape (n, m).
+        lower: ``[lb, rl]``, shape (n, N + m).
+        upper: ``[ub, ru]``, shape (n, N + m).
     """
 
-    f: NDArray[np.float64]
-    lb: NDArray[np.float64]
-    ub: NDArray[np.float64]
-    rl: NDArray[np.float64]
-    ru: NDArray[np.float64]
+    __slots__ = ("f", "lower", "upper")
+
+    def __init__(self, f: NDArray[np.float64], lb: NDArray[np.float64] | None = None,
+                 ub: NDArray[np.float64] | None = None, rl: NDArray[np.float64] | None = None,
+                 ru: NDArray[np.float64] | None = None, *,
+                 lower: NDArray[np.float64] | None = None,
+                 upper: NDArray[np.float64] | None = None) -> None:
+        self.f = f
+        self.lower = lower if lower is not None else np.concatenate([lb, rl], axis=1)
+        self.upper = upper if upper is not None else np.concatenate([ub, ru], axis=1)
+
+    @property
+    def lb(self) -> NDArray[np.float64]:
+        """Lower simple bounds, shape (n, N) (a view)."""
+        return self.lower[:, :self.f.shape[1]]
+
+    @property
+    def ub(self) -> NDArray[np.float64]:
+        """Upper simple bounds, shape (n, N) (a view)."""
+        return self.upper[:, :self.f.shape[1]]
+
+    @property
+    def rl(self) -> NDArray[np.float64]:
+        """Lower row bounds, shape (n, m) (a view)."""
+        return self.lower[:, self.f.shape[1]:]
+
+    @property
+    def ru(self) -> NDArray[np.float64]:
+        """Upper row bounds, shape (n, m) (a view)."""
+        return self.upper[:, self.f.shape[1]:]
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,16 +175,21 @@ class CondensedQP:
     t: NDArray[np.float64]
     K: NDArray[np.float64]
     shift: NDArray[np.intp]
-    _lb: NDArray[np.float64] = field(init=False, repr=False)
-    _ub: NDArray[np.float64] = field(init=False, repr=False)
+    _lower: NDArray[np.float64] = field(init=False, repr=False)
+    _upper: NDArray[np.float64] = field(init=False, repr=False)
+    _Gb: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("H", "F", "G", "cl", "cu", "cq", "cv", "rows", "a_scale", "z_lo", "z_hi",
                      "Gq", "Gv", "t", "K", "shift"):
             getattr(self, name).setflags(write=False)
-        N = self.horizon
-        object.__setattr__(self, "_lb", np.repeat(self.z_lo[:, None], N, axis=1))
-        object.__setattr__(self, "_ub", np.repeat(self.z_hi[:, None], N, axis=1))
+        N, n = self.horizon, self.n
+        object.__setattr__(self, "_lower", np.concatenate(
+            [np.repeat(self.z_lo[:, None], N, axis=1), self.cl], axis=1))
+        object.__setattr__(self, "_upper", np.concatenate(
+            [np.repeat(self.z_hi[:, None], N, axis=1), self.cu], axis=1))
+        object.__setattr__(self, "_Gb", np.concatenate(
+            [np.broadcast_to(np.eye(N), (n, N, N)), self.G], axis=1))
 
     @property
     def n(self) -> int:
@@ -192,17 +225,18 @@ class CondensedQP:
         Returns:
             The :class:`QPVectors`.
         """
-        n = self.n
+        n, N = self.n, self.horizon
         e = self.error(x0, q_ref)
         f = np.matmul(self.F, e[:, :, None])[:, :, 0]
         off = self.cq * x0[:n, None]
         off += self.cv * x0[n:, None]
-        ru, rl = self.cu - off, self.cl - off
-        lb, ub = self._lb.copy(), self._ub.copy()
+        lower, upper = self._lower.copy(), self._upper.copy()
+        np.subtract(self.cl, off, out=lower[:, N:])
+        np.subtract(self.cu, off, out=upper[:, N:])
         if first is not None:
-            lb[:, 0] = first[0] / self.a_scale
-            ub[:, 0] = first[1] / self.a_scale
-        return QPVectors(f=f, lb=lb, ub=ub, rl=rl, ru=ru)
+            lower[:, 0] = first[0] / self.a_scale
+            upper[:, 0] = first[1] / self.a_scale
+        return QPVectors(f=f, lower=lower, upper=upper)
 
     def unconstrained(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]
                       ) -> NDArray[np.float64]:
@@ -216,7 +250,7 @@ class CondensedQP:
         In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
         plan.
         """
-        return _violation(self.G, z, vec.rl, vec.ru, vec.lb, vec.ub)
+        return _violation(self._Gb, z, vec.lower, vec.upper)
 
     def predict(self, x0: NDArray[np.float64], u: NDArray[np.float64]
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -226,14 +260,12 @@ class CondensedQP:
         return np.asarray(q, dtype=float), np.asarray(x0[None, n:] + self.Gv @ u.T, dtype=float)
 
 
-def _violation(G: NDArray[np.float64], z: NDArray[np.float64], rl: NDArray[np.float64],
-               ru: NDArray[np.float64], lb: NDArray[np.float64],
-               ub: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Largest violation of ``rl ≤ G z ≤ ru``, ``lb ≤ z ≤ ub`` per joint (``inf`` for NaN)."""
-    gz = np.matmul(G, z[:, :, None])[:, :, 0]
+def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
+               upper: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint (``inf`` for NaN)."""
+    gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
     with np.errstate(invalid="ignore"):
-        worst = np.maximum(np.maximum(gz - ru, rl - gz).max(axis=1),
-                           np.maximum(z - ub, lb - z).max(axis=1))
+        worst = np.maximum(gz - upper, lower - gz).max(axis=1)
     return np.asarray(np.where(np.isnan(worst), np.inf, worst), dtype=float)
 
 

@@ -256,28 +256,30 @@ class JointSpaceMPC:
         """Fall back where needed, predict, and report."""
         n = self.n
         infeasible = np.array([s == "infeasible" for s in joint_status])
-        if infeasible.any() and not self.viable:
+        any_infeasible = "infeasible" in joint_status
+        if any_infeasible and not self.viable:
             self.braking = True
         if self.braking:
             fb = np.ones(n, bool)
             joint_status = ["braking"] * n
         else:
-            fb = np.array([s not in ("solved", "screened") for s in joint_status])
-        z = np.where(np.isfinite(sol.z), sol.z, 0.0)
-        if fb.any():
+            fb = np.array([s != "solved" and s != "screened" for s in joint_status])
+        any_fb = bool(np.count_nonzero(fb))
+        z = sol.z if np.isfinite(sol.z).all() else np.where(np.isfinite(sol.z), sol.z, 0.0)
+        if any_fb:
             u = np.where(fb, self.braking_law(x), u)
         q_pred, qd_pred = self.qp.predict(x, z * self.qp.a_scale[:, None])
-        if fb.any():
+        if any_fb:
             self._rollout(x, u, fb, q_pred, qd_pred)
-        outside = bool(any(s == "outside" for s in joint_status))
+        outside = "outside" in joint_status
         status = ("braking" if self.braking else "outside" if outside
-                  else "fallback" if fb.any() else "solved")
+                  else "fallback" if any_fb else "solved")
         return StepResult(
             u=np.asarray(u, dtype=float), status=status, joint_status=tuple(joint_status),
             iterations=int(sol.iterations.max(initial=0)), joint_iterations=sol.iterations,
             step_time_s=time.perf_counter() - t0, solver_time_s=sol.solve_time_s,
             n_solved=self._n_solved(sol),
-            fallback=bool(fb.any()), joint_fallback=fb, infeasible=bool(infeasible.any()),
+            fallback=any_fb, joint_fallback=fb, infeasible=any_infeasible,
             joint_infeasible=infeasible, outside=outside, predicted_q=q_pred,
             predicted_qd=qd_pred, plan_violation=viol, error=error)
 

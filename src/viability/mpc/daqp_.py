@@ -102,8 +102,7 @@ class DAQPBackend:
         iters = np.zeros(len(joints), dtype=int)
         active = np.zeros(len(joints), dtype=bool)
         t_solve = 0.0
-        bu_all = np.concatenate([vec.ub, vec.ru], axis=1)  # one copy for every joint
-        bl_all = np.concatenate([vec.lb, vec.rl], axis=1)
+        bu_all, bl_all = vec.upper, vec.lower  # [simple bounds, rows] of every joint
         shift = self.shift
         for k, i in enumerate(joints.tolist()):
             r = N + self._rows[i]
@@ -122,7 +121,7 @@ class DAQPBackend:
             iters[k] = info["iterations"]
             if st == "solved":
                 z[k] = x
-                active[k] = bool(info["lam"].any())
+                active[k] = np.count_nonzero(info["lam"]) > 0
                 if shift:
                     lam = info["lam"][self.qp.shift[i, :r]]
                     self._sense[i][:] = np.where(lam > 0, _ACTIVE,
