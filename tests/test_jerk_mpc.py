@@ -21,33 +21,35 @@ T, N = 0.01, 15
 
 
 def _run(mode: str, steps: int = 250, terminal_only: bool = True
-         ) -> tuple[dict[str, int], int]:
+         ) -> tuple[dict[str, int], int, int]:
     mpc = JerkMPC(JOINTS, JerkMPCConfig(period=T, horizon=N, mode=mode, sides=2, rings=1,
                                         terminal_only=terminal_only))
     x = np.zeros((2, 3))
     goal = np.array([1.6, -1.2])  # beyond both joints' limits: a step into them
-    xs, js, infeasible = [x], [], 0
+    xs, js, infeasible, fallback = [x], [], 0, 0
     for _ in range(steps):
         res = mpc.step(x, np.tile(goal, (N, 1)))
         infeasible += int(res.infeasible)
+        fallback += int(res.status != "solved")
         j = res.j
         q, v, a = x.T
         x = np.stack([q + T * v + T * T / 2 * a + T**3 / 6 * j, v + T * a + T * T / 2 * j,
                       a + T * j], axis=1)
         xs.append(x)
         js.append(j)
-    return violations(JOINTS, np.array(xs), np.array(js), T, 3), infeasible
+    return violations(JOINTS, np.array(xs), np.array(js), T, 3), infeasible, fallback
 
 
 @pytest.mark.parametrize("terminal_only", [True, False])
 def test_jerk_viable_mpc_never_violates_and_never_goes_infeasible(terminal_only: bool) -> None:
-    viol, infeasible = _run("polytope", terminal_only=terminal_only)
+    viol, infeasible, fallback = _run("polytope", terminal_only=terminal_only)
     assert viol == {"q": 0, "qd": 0, "qdd": 0, "jerk": 0}
     assert infeasible == 0
+    assert fallback == 0  # every step's plan solved and checked (not the braking law's)
 
 
 def test_box_limits_go_infeasible_and_violate_the_position_limit() -> None:
-    viol, infeasible = _run("box")
+    viol, infeasible, _ = _run("box")
     assert infeasible > 0 and viol["q"] > 0
 
 
@@ -141,3 +143,23 @@ def test_bench_part_measures_a_member_and_formats_markdown(monkeypatch) -> None:
                                "demo": demo})
     assert lines[0].startswith("| case | sides | rings | facets/bound") and "| ramp | box |" in \
         lines[-1]
+
+
+def test_an_exception_in_the_backend_is_a_status_and_the_braking_jerk() -> None:
+    mpc = JerkMPC(JOINTS, JerkMPCConfig(period=T, horizon=N, mode="polytope", sides=2, rings=1,
+                                        terminal_only=True))
+
+    class Broken:
+        name = "broken"
+
+        def solve(self, joints: np.ndarray, vec: object) -> None:
+            raise RuntimeError("solver crashed")
+
+        def reset(self, joints: object = None) -> None:
+            pass
+
+    mpc.backend = Broken()  # type: ignore[assignment]
+    x = np.zeros((2, 3))
+    res = mpc.step(x, np.zeros((N, 2)))
+    assert res.joint_status == ("error", "error") and res.status == "fallback"
+    np.testing.assert_allclose(res.j, mpc.braking_law(x))

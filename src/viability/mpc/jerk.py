@@ -59,12 +59,21 @@ from viability.sets.jerk import JerkPolytope
 __all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
            "jerk_maps"]
 
+#: Iteration cap of each joint's solve: twice the worst case measured on the Panda demo
+#: (210 iterations, step into the limits at 1 kHz; median 1, p99 16). The acceleration MPC's
+#: cap of 100 is too low here: the jerk QPs of a joint braking along its polytope need more.
+ITER_LIMIT = 420
+
 Array = NDArray[np.float64]
 
 #: Position modes of the jerk MPC.
 JERK_MODES: tuple[str, ...] = ("polytope", "box")
-#: A plan passes when no bound or row is violated by more than this (scaled jerk units).
-PLAN_TOL = 1e-9
+#: A plan passes when no bound or row is violated by more than this (scaled jerk units). The
+#: jerk QPs are worse conditioned than the acceleration ones (cond H ≈ 1e7 at T = 10 ms,
+#: N = 15), and DAQP's answers meet their rows only to ~2e-9 there, whatever its primal_tol:
+#: 1e-9 rejected every plan of a terminal-only run. The first jerk is clipped to its exact
+#: interval anyway; this check is for garbage, and 1e-7 of the jerk limit still catches it.
+PLAN_TOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -347,6 +356,7 @@ class JerkMPC:
         t1 = time.perf_counter()
         self.qp = build_jerk_qp(self.limits, cfg, self.polytopes)
         settings = dict(cfg.solver_settings or {})
+        settings.setdefault("max_iter", ITER_LIMIT)
         self.backend: QPBackend = load_backend(cfg.solver)(self.qp, settings)  # type: ignore[arg-type]
         t2 = time.perf_counter()
         self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1}
@@ -392,11 +402,17 @@ class JerkMPC:
         status = ["outside"] * self.n
         iters, t_solve = 0, 0.0
         if joints.size:
-            sol: BatchSolution = self.backend.solve(joints, vec)
-            z[joints] = sol.z
-            for i, st in zip(joints.tolist(), sol.status, strict=True):
-                status[i] = st
-            iters, t_solve = int(sol.iterations.max(initial=0)), sol.solve_time_s
+            try:
+                sol: BatchSolution = self.backend.solve(joints, vec)
+            except Exception:  # a backend failure is a status and the braking law
+                self.backend.reset(joints)
+                for i in joints.tolist():
+                    status[i] = "error"
+            else:
+                z[joints] = sol.z
+                for i, st in zip(joints.tolist(), sol.status, strict=True):
+                    status[i] = st
+                iters, t_solve = int(sol.iterations.max(initial=0)), sol.solve_time_s
         solved = np.array([s == "solved" for s in status])
         z[~solved] = np.nan  # a failed solve's numbers are not a plan
         viol = self.qp.violation(z, vec)

@@ -119,6 +119,8 @@ class Outcome:
         refused: Runs whose limits no polygon could be certified for (a clear error at
             construction; counted, not a failure).
         messages: The first few exception or refusal messages.
+        ran: Runs that ran (were not refused), per label (MPC runs: position mode, polygon
+            kind, terminal-only, backend, fault).
     """
 
     runs: int = 0
@@ -130,6 +132,7 @@ class Outcome:
     exceptions: int = 0
     refused: int = 0
     messages: list[str] = field(default_factory=list)
+    ran: dict[str, int] = field(default_factory=dict)
 
     def add(self, other: Outcome) -> None:
         """Accumulate ``other`` into this outcome."""
@@ -138,6 +141,8 @@ class Outcome:
             setattr(self, name, getattr(self, name) + getattr(other, name))
         self.max_violation = max(self.max_violation, other.max_violation)
         self.messages = (self.messages + other.messages)[:10]
+        for key, count in other.ran.items():
+            self.ran[key] = self.ran.get(key, 0) + count
 
     @property
     def clean(self) -> bool:
@@ -385,6 +390,9 @@ def mpc_run(case: Case, steps: int, variant: tuple[str, str, bool], solver: str 
     except SetError as e:
         out.refused, out.messages = 1, [str(e)[:200]]
         return out
+    label = (f"{mode}{'-terminal' if terminal else ''}"
+             f"{'-' + kind if mode == 'polygon' else ''}/{solver}/{fault}")
+    out.ran = {label: 1}
     try:
         viable = mpc.bounds is not None
         sets = [s for s in mpc.sets if s is not None]
@@ -512,6 +520,12 @@ def main(argv: list[str] | None = None) -> int:
               f"{out.left_set} steps outside the certified set, {out.exceptions} exceptions, "
               f"{out.refused} refused at construction "
               f"({report[name]['wall_time_s']:.0f} s)", flush=True)
+        if out.ran:
+            modes: dict[str, int] = {}
+            for key, count in out.ran.items():
+                modes[key.split("/")[0]] = modes.get(key.split("/")[0], 0) + count
+            print("  runs that ran, per mode: " + ", ".join(
+                f"{k} {v}" for k, v in sorted(modes.items())), flush=True)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(report, fh, indent=1)

@@ -145,7 +145,7 @@ class RunResult:
         q_meas: Measured positions [rad], shape (K + 1, n); ``qd_meas`` velocities.
         u: Applied accelerations [rad/s²], shape (K, n).
         status: Step statuses, length K.
-        iterations: OSQP iterations per step, shape (K,).
+        iterations: QP solver iterations per step (the largest over the joints), shape (K,).
         solve_time_s: Wall time of each MPC step [s], shape (K,).
         n_solved: Joints sent to the QP solver per step, shape (K,).
         joint_infeasible: Per-step, per-joint infeasibility flags, shape (K, n).
