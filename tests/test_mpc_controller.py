@@ -76,8 +76,8 @@ def test_step_returns_the_documented_fields() -> None:
 def test_screened_and_solved_steps_agree_on_both_backends(solver: str) -> None:
     x = np.concatenate([Q_START, np.zeros(6)])
     ref = LineReference(Q_START, Q_END, 2.65, 0.3)(T * np.arange(1, N + 1))[0]
-    fast = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver)).step(x, ref)
-    slow = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver, screen=False)).step(x, ref)
+    fast = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver, screen=True)).step(x, ref)
+    slow = JointSpaceMPC(LIM, MPCConfig(sides=4, solver=solver)).step(x, ref)
     assert fast.n_solved == 0 and set(fast.joint_status) == {"screened"}
     assert slow.n_solved == 6 and set(slow.joint_status) == {"solved"}
     np.testing.assert_allclose(fast.u, slow.u, atol=1e-6)

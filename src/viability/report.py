@@ -446,8 +446,9 @@ def _markdown(data: dict[str, Any], results: dict[str, dict[str, RunResult]]) ->
           "first input bounded by its exact admissible interval (position between samples "
           "included), every plan checked at 1e-9, the set rows and limits given the round-off "
           f"allowance of the certificate (ε_q = {s['allowance_q'] * 1e9:.2g} nrad for joint 1). "
-          "When a joint's unconstrained minimiser meets every row it is the exact optimum and "
-          "the solver is skipped for that joint.",
+          "Every joint's QP goes to the solver at every step (screening, which skips the "
+          "solver for a joint whose unconstrained minimiser meets every row, is off by "
+          "default: it only pays where every joint is unconstrained).",
           "- UR10 limits of Eqs. 31–32: Q ±3 rad, Q̇ ±(2, 2, 3, 3, 3, 3) rad/s, Q̈ ±3 rad/s².",
           f"- Reference of Eq. 33, trapezoidal timing law with acceleration phase f = {s['f']} "
           "· t_end (see 'Choice of f').",

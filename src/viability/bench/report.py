@@ -93,7 +93,7 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
 
 def _fmt_daqp(d: dict[str, Any]) -> list[str]:
     lines = ["   DAQP per joint solve: iterations median/p99/max, step median/p99 [µs] per "
-             "variant (screen+shift is the default)"]
+             "variant (the default: neither screening nor shift)"]
     for scen, by in d["timing"].items():
         its = d["iterations"][scen]
         cells = "; ".join(

@@ -1,8 +1,8 @@
 """What the DAQP backend costs: iterations, time per iteration, shift, screening, worst case.
 
 Measured on the stress scenario and on the paper's experiments 1–2 (each in its modes), for
-four variants of the default MPC side by side in one run: screening on/off × shifted hot start
-on/off (``solver_settings={"shift": False}``).
+four variants of the MPC side by side in one run: screening on/off × shifted hot start
+on/off (``solver_settings={"shift": True}``); the default has neither.
 
 * **Timing pass**: the real backends, interleaved (:func:`~viability.bench.closed_loop.run_loops`):
   step time per variant and scenario.
@@ -44,10 +44,10 @@ __all__ = ["CHECK_CAP", "MIN_ITERS", "VARIANTS", "bench_solver", "fallback_step_
 
 #: Variants: name -> MPCConfig fields.
 VARIANTS: dict[str, dict[str, Any]] = {
-    "screen+shift": {},
-    "shift": {"screen": False},
-    "screen": {"solver_settings": {"shift": False}},
-    "cold": {"screen": False, "solver_settings": {"shift": False}},
+    "default": {"screen": False, "solver_settings": {"shift": False}},
+    "screen": {"screen": True, "solver_settings": {"shift": False}},
+    "shift": {"screen": False, "solver_settings": {"shift": True}},
+    "screen+shift": {"screen": True, "solver_settings": {"shift": True}},
 }
 #: Solves of at least this many iterations give the conservative cost per iteration.
 MIN_ITERS = 5
@@ -180,7 +180,7 @@ def _timing_table(records: dict[str, dict[str, LoopRecord]]) -> dict[str, Any]:
             out[scen][name] = {k: s[k] for k in (
                 "median_s", "p99_s", "max_s", "solver_joint_fraction", "fallback_steps",
                 "infeasible_steps", "max_violation")}
-        base = out[scen]["screen+shift"]
+        base = out[scen]["default"]
         for name in recs:
             out[scen][name]["median_ratio"] = out[scen][name]["median_s"] / base["median_s"]
             out[scen][name]["p99_ratio"] = out[scen][name]["p99_s"] / base["p99_s"]
@@ -231,7 +231,7 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     fit["adapter_median_s"] = float(np.median(adapter))
     fit["adapter_p99_s"] = float(np.percentile(adapter, 99))
     a_p99 = fit["adapter_p99_s"]
-    stress = timed["stress"]["screen+shift"]
+    stress = timed["stress"]["default"]
     ref = stress_reference(ur10_limits(), stress_steps)
     fb = fallback_step_times(stress.states[:-1], ref)
     n = ur10_limits().n
@@ -243,7 +243,7 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     chk["p99_s"], chk["max_s"] = chk["cpu_p99_s"], chk["cpu_max_s"]
     worst = int(its.max()) if its.size else 0
     timing = _timing_table(timed)
-    screen_gain = {s: timing[s]["shift"]["median_s"] / timing[s]["screen+shift"]["median_s"]
+    screen_gain = {s: timing[s]["default"]["median_s"] / timing[s]["screen"]["median_s"]
                    for s in timing}
     return {
         "variants": {k: dict(v) for k, v in VARIANTS.items()},

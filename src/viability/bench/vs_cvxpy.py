@@ -2,7 +2,7 @@
 
 Our MPC first runs the scenario in closed loop (screening off: DAQP on every joint at every
 step); then, step by step in the same order, every controller is handed that run's state and
-reference window: ours with screening off, ours with screening on (the default), and
+reference window: ours with screening off (the default), ours with screening on, and
 :class:`~viability.bench.cvxpy_mpc.CvxpyMPC` (compiled once) with each solver of
 :data:`CVXPY_SOLVERS`. The calls are interleaved, so all see the same load; our hot starts
 follow their own trajectory. Each cvxpy answer's first input is compared with ours.
@@ -10,8 +10,8 @@ follow their own trajectory. Each cvxpy answer's first input is compared with ou
 ``speedup_vs_cvxpy_param`` is the median cvxpy step over our median step with screening off,
 against the **fastest** cvxpy configuration whose first inputs agree with ours to
 :data:`AGREE_TOL` on every compared step (``fastest_any`` names the fastest one whatever its
-answers); ``speedup_vs_cvxpy_param_screened`` the same with our default
-(screening on). Our step includes everything (the exact first-input interval, building,
+answers); ``speedup_vs_cvxpy_param_screened`` the same with screening on.
+Our step includes everything (the exact first-input interval, building,
 checking, predicting); cvxpy's includes assigning the Parameters and ``solve``, not the
 first-input interval it is given.
 """
@@ -74,7 +74,8 @@ def compare(ref: NDArray[np.float64], every: int = 1, mode: dict[str, Any] | Non
     solvers = CVXPY_SOLVERS if solvers is None else solvers
     rec = run_loop(mpc_step_fn(our_mpc(lim, screen=False, **mode)), ref, lim, MPC_PERIOD,
                    MPC_HORIZON)
-    ours = {"ours": our_mpc(lim, screen=False, **mode), "ours_screened": our_mpc(lim, **mode)}
+    ours = {"ours": our_mpc(lim, screen=False, **mode),
+            "ours_screened": our_mpc(lim, screen=True, **mode)}
     base = {}
     compile_s = {}
     for name, (solver, opts, _) in solvers.items():

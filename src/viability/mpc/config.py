@@ -54,7 +54,9 @@ class MPCConfig:
             (:mod:`viability.certify.tolerance`).
         screen: Before calling the solver, try each joint's unconstrained minimiser; when it
             meets every bound and row it is that joint's exact optimum and the solver is not
-            called for it.
+            called for it (:class:`~viability.mpc.backend.Screened`). Off by default: measured
+            (``viability bench``), it saves time only where every joint is unconstrained
+            (experiment 2, h = 4) and costs 5–10 % at the limits, where this library matters.
     """
 
     period: float = 0.008
@@ -69,7 +71,7 @@ class MPCConfig:
     solver_settings: Mapping[str, Any] | None = None
     max_iter: int | None = None
     tol: float = REL_TOL
-    screen: bool = True
+    screen: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "period", check_period(self.period))

@@ -5,8 +5,8 @@ One :meth:`JointSpaceMPC.step` reads as four lines, and so does its code:
 1. **build** every joint's QP vectors from the state and the reference, at once
    (:meth:`~viability.mpc.build.CondensedQP.vectors`), the first input bounded by its exact
    admissible interval (:class:`~viability.certify.StepBounds`) in the viable modes;
-2. **solve** them on the QP backend (:mod:`viability.mpc.backend`: DAQP by default; the
-   joints whose unconstrained minimiser is feasible need no solver);
+2. **solve** them on the QP backend (:mod:`viability.mpc.backend`: DAQP by default; with
+   ``screen=True``, the joints whose unconstrained minimiser is feasible need no solver);
 3. **check** every plan, every stage and every row, at ``1e-9`` (in units of the scaled
    input), and clip the first input to its exact interval — the same test the certificate
    makes, so a first input that passes keeps the joint in its certified set for ever;
