@@ -45,6 +45,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,7 +59,9 @@ from viability.sets.geometry import ConvexPolygon
 from viability.sets.linear import linear_set
 from viability.sets.polygon import optimal_polygon
 
-__all__ = ["FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "joint_sets"]
+__all__ = [
+    "FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "joint_sets", "shift_map",
+]
 
 #: Magnitude of a bound that does not bind (padding rows, one-sided rows).
 FREE = 1e30
@@ -348,6 +351,29 @@ def _joint_rows(limits: RobotLimits, config: MPCConfig, i: int, s: ConvexPolygon
     return rows
 
 
+
+def shift_map(per: Sequence[Sequence[tuple[Any, ...]]], N: int, m: int) -> NDArray[np.intp]:
+    """Where each variable and row of a step's QP stands one step later (warm starts).
+
+    Args:
+        per: Per joint, its rows, each ending with a key ``(kind, k, e)``: row ``e`` of kind
+            ``kind`` at horizon step ``k``.
+        N: Horizon [steps].
+        m: Rows per joint (the longest joint's count).
+
+    Returns:
+        ``(n, N + m)`` indices: input ``k`` maps to ``k + 1``, a row keyed ``(kind, k, e)`` to
+        the row keyed ``(kind, k + 1, e)`` (itself where there is none).
+    """
+    shift = np.tile(np.arange(N + m), (len(per), 1))
+    for i, rows in enumerate(per):
+        where = {key: N + r for r, (*_, key) in enumerate(rows)}
+        for r, (*_, (kind, k, e)) in enumerate(rows):
+            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
+        shift[i, :N - 1] = np.arange(1, N)
+    return shift
+
+
 def build_qp(limits: RobotLimits, config: MPCConfig,
              sets: Sequence[ConvexPolygon | None] | None = None) -> CondensedQP:
     """The robot's condensed QPs (module docstring), built once.
@@ -375,12 +401,8 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
     G = np.zeros((n, m, N))
     cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
     cq, cv = np.zeros((n, m)), np.zeros((n, m))
-    shift = np.tile(np.arange(N + m), (n, 1))
+    shift = shift_map(per, N, m)
     for i, rows in enumerate(per):
-        where = {key: N + r for r, (*_, key) in enumerate(rows)}
-        for r, (*_, (kind, k, e)) in enumerate(rows):
-            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
-        shift[i, :N - 1] = np.arange(1, N)
         for r, (g, lo, up, c_q, c_v, _) in enumerate(rows):
             gs = g * a_s[i]
             nrm = float(np.linalg.norm(gs))

@@ -53,7 +53,7 @@ from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, check_peri
 from viability.errors import LimitsError, SetError
 from viability.limits import JerkLimits
 from viability.mpc.backend import BatchSolution, QPBackend, load_backend
-from viability.mpc.build import FREE, QPVectors
+from viability.mpc.build import FREE, QPVectors, shift_map
 from viability.sets.jerk import JerkPolytope
 
 __all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
@@ -263,12 +263,8 @@ def build_jerk_qp(limits: Sequence[JerkLimits], cfg: JerkMPCConfig,
     G = np.zeros((n, m, N))
     cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
     C = np.zeros((n, m, 3))
-    shift = np.tile(np.arange(N + m), (n, 1))
+    shift = shift_map(per, N, m)
     for i, rows in enumerate(per):
-        where = {key: N + r for r, (*_, key) in enumerate(rows)}
-        for r, (*_, (kind, k, e)) in enumerate(rows):
-            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
-        shift[i, :N - 1] = np.arange(1, N)
         for r, (g, lo, up, c, _) in enumerate(rows):
             gs = g * js[i]
             nrm = float(np.linalg.norm(gs))
