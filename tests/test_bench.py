@@ -261,6 +261,9 @@ def test_bench_json_has_the_keys_of_issue_10(smoke):
                     "infeasible_steps", "max_violation"):
             assert key in s, (b, key)
         assert s["median_s"] > 0 and s["p99_s"] >= s["median_s"] and s["max_s"] >= s["p99_s"]
+    jit = out["mpc"]["stress"]["machine_jitter"]
+    assert jit["p99_over_median"] >= 1.0 and jit["ops"] >= 1 and jit["count"] >= 100
+    assert out["mpc"]["stress"]["p99_over_median"]["fixed_work"] == jit["p99_over_median"]
     assert out["mpc"]["speedup_vs_cvxpy_param"] > 0
     assert out["mpc"]["speedup_vs_cvxpy_param_screened"] > 0
     assert out["polygon"]["speedup"] > out["polygon"]["speedup_fair"] > 0
@@ -285,7 +288,8 @@ def test_bench_stress_keeps_every_limit_and_our_mpc_never_beats_the_ceiling(smok
 def test_bench_report_names_the_machine_and_every_part(smoke):
     text = format_report(smoke)
     assert text.startswith("machine: ")
-    for title in ("1. Polygon", "2. MPC stress", "3. Scaling", "4. Quality", "profile (screen)"):
+    for title in ("1. Polygon", "2. MPC stress", "3. Scaling", "4. Quality", "profile (screen)",
+                  "machine jitter: identical numpy work"):
         assert title in text
 
 

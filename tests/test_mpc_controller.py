@@ -166,6 +166,40 @@ def test_an_exception_in_the_backend_is_a_status_with_the_certified_fallback() -
     np.testing.assert_allclose(res.u, mpc.braking_law(x))
 
 
+def test_the_prediction_is_the_plan_rolled_out_from_the_state_the_step_saw() -> None:
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4))
+    x = np.concatenate([np.full(6, 2.0), np.full(6, 0.9)])
+    res = mpc.step(x, np.full((N, 6), 3.5))
+    seen = x.copy()
+    x[:] = 0.0  # a caller that reuses its state buffer must not change the result
+    assert res.plan.shape == (N, 6)
+    np.testing.assert_allclose(res.plan[0], res.u, atol=1e-12)
+    q, qd = seen[:6].copy(), seen[6:].copy()
+    for k in range(N):
+        q, qd = q + T * qd + 0.5 * T * T * res.plan[k], qd + T * res.plan[k]
+        np.testing.assert_allclose(res.predicted_q[k], q, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(res.predicted_qd[k], qd, rtol=1e-12, atol=1e-12)
+    assert res.predicted_q is res.predicted_q  # computed once
+
+
+def test_a_fallback_joints_plan_is_its_input_then_the_braking_law() -> None:
+    def answer(joints: np.ndarray, vec: QPVectors) -> BatchSolution:
+        k = len(joints)
+        return BatchSolution(z=np.full((k, N), np.nan), status=("failed",) * k,
+                             iterations=np.zeros(k, dtype=int), solve_time_s=0.0)
+
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4), backend=scripted(answer))
+    x = np.concatenate([np.full(6, 2.0), np.full(6, 0.9)])
+    res = mpc.step(x, np.full((N, 6), 3.5))
+    assert res.status == "fallback" and res.joint_fallback.all()
+    np.testing.assert_array_equal(res.plan[0], res.u)
+    state = x.copy()
+    for k in range(N):
+        np.testing.assert_allclose(res.plan[k], mpc.braking_law(state) if k else res.u)
+        state = advance(state, res.plan[k])
+        np.testing.assert_allclose(res.predicted_q[k], state[:6], rtol=1e-12, atol=1e-12)
+
+
 def test_start_outside_the_set_is_reported_and_recovered() -> None:
     mpc = JointSpaceMPC(LIM, MPCConfig(position_mode="eq8"))
     assert mpc.bounds is not None

@@ -67,6 +67,12 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
             lines.append(_stress_row(b, st[b]))
     lines.append("   side by side (" + str(st["side_by_side_steps"]) + " steps): p99 ratio "
                  + ", ".join(f"{b}/daqp {v:,.0f}x" for b, v in st["p99_ratio"].items()))
+    if "machine_jitter" in st:
+        j = st["machine_jitter"]
+        lines.append(f"   machine jitter: identical numpy work of {_us(j['median_s'])} µs median "
+                     f"has p99 {_us(j['p99_s'])} µs (p99/median "
+                     f"{st['p99_over_median']['fixed_work']:.2f}; the step's: "
+                     f"{st['p99_over_median']['ours']:.2f})")
     cv = m["cvxpy"]
     for scen in ("stress", "exp2"):
         c = cv[scen]

@@ -8,7 +8,9 @@ fixed seed. The backends run **interleaved** in one process
 (:func:`~viability.bench.closed_loop.run_loops`), each on its own plant, so their ratios are
 measured under the same load. Reported per backend: median, p99 and max wall time of the whole
 ``step`` call, CPU time, fallback and infeasible steps, and the worst violation at and between
-samples (:mod:`viability.sim.campaign`'s oracle, any excess > 0).
+samples (:mod:`viability.sim.campaign`'s oracle, any excess > 0). Beside them, the machine's
+own jitter at the default backend's median step (:func:`~viability.bench.timing.fixed_work_jitter`):
+the p99 over the median of identical work, the floor under the step's own p99/median.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import Any
 
 from viability.bench.closed_loop import LoopRecord, mpc_step_fn, run_loops
 from viability.bench.scenario import STRESS_SEED, STRESS_STEPS, stress_reference
+from viability.bench.timing import fixed_work_jitter
 from viability.limits import RobotLimits
 from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits
 
@@ -110,4 +113,10 @@ def side_by_side(limits: RobotLimits | None = None, steps: int = STRESS_STEPS,
 def bench_stress(steps: int = STRESS_STEPS, slow_steps: int | None = None,
                  backends: Sequence[str] = BACKENDS) -> dict[str, Any]:
     """The stress table (module docstring): :func:`side_by_side` on the UR10, described."""
-    return {"scenario": scenario_info(steps), **side_by_side(None, steps, slow_steps, backends)}
+    out = {"scenario": scenario_info(steps), **side_by_side(None, steps, slow_steps, backends)}
+    first = out[backends[0]]
+    jitter = fixed_work_jitter(first["median_s"], max(100, steps))
+    out["machine_jitter"] = jitter
+    out["p99_over_median"] = {"ours": first["p99_s"] / first["median_s"],
+                              "fixed_work": jitter["p99_over_median"]}
+    return out

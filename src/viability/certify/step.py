@@ -175,14 +175,17 @@ class StepBounds:
 
     def _between(self, d: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         """``U(d, v)`` of :func:`~viability.certify.upper_position_bound`, without warnings."""
-        T = self.period
-        out = (d - T * v) * (2.0 / self._T2)
-        peak = T * v > 2.0 * d
-        if np.count_nonzero(peak):
+        tv = self.period * v
+        out = (d - tv) * (2.0 / self._T2)
+        peak = tv > 2.0 * d
+        if peak.any():  # the position peaks inside the period (rare: near a bound)
             safe = d > 0
             ratio = np.divide(v * v, 2.0 * d, out=np.full_like(d, np.inf), where=safe)
             out = np.where(peak, -ratio, out)
-        return np.asarray(np.where(d < 0, -np.inf, out), dtype=float)
+        behind = d < 0
+        if behind.any():
+            out[behind] = -np.inf
+        return out
 
     def velocity_box(self, x: ArrayLike) -> Interval:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s]: the next velocities of :meth:`acceleration_box`.

@@ -120,6 +120,8 @@ class Screened:
 
     def __init__(self, inner: QPBackend, qp: CondensedQP) -> None:
         self.inner = inner
+        if hasattr(inner, "report_active"):
+            setattr(inner, "report_active", True)  # noqa: B010 - optional, not in the protocol
         self.name = f"{inner.name}+screen"
         self.qp = qp
         self._Hinv = np.linalg.inv(qp.H)

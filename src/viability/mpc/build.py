@@ -229,16 +229,18 @@ class CondensedQP:
             The :class:`QPVectors`.
         """
         n, N = self.n, self.horizon
-        e = self.error(x0, q_ref)
+        q0, v0 = x0[:n, None], x0[n:, None]
+        e = q0 + self.t * v0
+        e -= q_ref.T
         f = np.matmul(self.F, e[:, :, None])[:, :, 0]
-        off = self.cq * x0[:n, None]
-        off += self.cv * x0[n:, None]
+        off = self.cq * q0
+        off += self.cv * v0
         lower, upper = self._lower.copy(), self._upper.copy()
         np.subtract(self.cl, off, out=lower[:, N:])
         np.subtract(self.cu, off, out=upper[:, N:])
         if first is not None:
-            lower[:, 0] = first[0] / self.a_scale
-            upper[:, 0] = first[1] / self.a_scale
+            np.divide(first[0], self.a_scale, out=lower[:, 0])
+            np.divide(first[1], self.a_scale, out=upper[:, 0])
         return QPVectors(f=f, lower=lower, upper=upper)
 
     def unconstrained(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]
@@ -266,10 +268,15 @@ class CondensedQP:
 def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
                upper: NDArray[np.float64]) -> NDArray[np.float64]:
     """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint (``inf`` for NaN)."""
-    gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
-    with np.errstate(invalid="ignore"):
+    if np.isfinite(z).all():  # the usual case
+        gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
+        worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
+        return worst
+    with np.errstate(invalid="ignore", over="ignore"):  # a NaN or inf plan fails the check
+        gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
         worst = np.maximum(gz - upper, lower - gz).max(axis=1)
-    return np.asarray(np.where(np.isnan(worst), np.inf, worst), dtype=float)
+    worst[np.isnan(worst)] = np.inf
+    return worst
 
 
 def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | None, ...]:

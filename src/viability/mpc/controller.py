@@ -28,7 +28,9 @@ as the paper did; the QP is still solved at every step, so the infeasible steps 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property, partial
 from typing import Any
 
 import numpy as np
@@ -71,11 +73,13 @@ class StepResult:
         infeasible: Whether a QP was reported infeasible.
         joint_infeasible: Per-joint infeasibility flags, shape (n,).
         outside: Whether some joint started outside its certified set.
-        predicted_q: Predicted positions at steps ``1..N`` [rad], shape (N, n).
-        predicted_qd: Predicted velocities [rad/s], shape (N, n).
         plan_violation: Largest violation of each joint's plan (scaled input units; ``<= 0``
             when feasible, ``inf`` for none), shape (n,).
         error: The message of an exception the backend raised, else None.
+
+    The predicted trajectory (:attr:`plan`, :attr:`predicted_q`, :attr:`predicted_qd`) is
+    computed when first read, not in the step: a controller that only applies ``u`` does
+    not pay for it.
     """
 
     u: NDArray[np.float64]
@@ -91,10 +95,32 @@ class StepResult:
     infeasible: bool
     joint_infeasible: NDArray[np.bool_]
     outside: bool
-    predicted_q: NDArray[np.float64]
-    predicted_qd: NDArray[np.float64]
     plan_violation: NDArray[np.float64]
     error: str | None = None
+    _predict: Callable[[], tuple[NDArray[np.float64], ...]] = field(
+        default=lambda: (np.empty((0, 0)),) * 3, repr=False)
+
+    @cached_property
+    def _prediction(self) -> tuple[NDArray[np.float64], ...]:
+        return self._predict()
+
+    @property
+    def plan(self) -> NDArray[np.float64]:
+        """Planned accelerations at steps ``0..N-1`` [rad/s²], shape (N, n).
+
+        The solver's plan; for a joint that fell back, ``u`` and then the braking law.
+        """
+        return self._prediction[0]
+
+    @property
+    def predicted_q(self) -> NDArray[np.float64]:
+        """Predicted positions at steps ``1..N`` [rad], shape (N, n)."""
+        return self._prediction[1]
+
+    @property
+    def predicted_qd(self) -> NDArray[np.float64]:
+        """Predicted velocities at steps ``1..N`` [rad/s], shape (N, n)."""
+        return self._prediction[2]
 
 
 def stop_braking(limits: RobotLimits, qd: ArrayLike, period: float) -> NDArray[np.float64]:
@@ -149,6 +175,7 @@ class JointSpaceMPC:
             settings["max_iter"] = cfg.max_iter
         inner: QPBackend = (backend or load_backend(cfg.solver))(self.qp, settings)
         self.backend: QPBackend = Screened(inner, self.qp) if cfg.screen else inner
+        self._all = np.arange(limits.n)
         self.setup_time_s = time.perf_counter() - t0
         self.braking = False
 
@@ -208,7 +235,16 @@ class JointSpaceMPC:
         """Every joint whose first input has an admissible interval goes to the backend."""
         n, N = self.n, self.config.horizon
         inside = first[0] <= first[1]
-        joints = np.flatnonzero(inside)
+        if inside.all():  # the usual case: one call, nothing to scatter
+            try:
+                sol = self.backend.solve(self._all, vec)
+            except Exception as e:
+                self.backend.reset(self._all)
+                return BatchSolution(z=np.full((n, N), np.nan), status=("error",) * n,
+                                     iterations=np.zeros(n, dtype=int), solve_time_s=0.0,
+                                     ), f"{type(e).__name__}: {e}"
+            return sol, None
+        joints = inside.nonzero()[0]
         z = np.full((n, N), np.nan)
         status = ["outside"] * n
         iters = np.zeros(n, dtype=int)
@@ -242,18 +278,22 @@ class JointSpaceMPC:
             if known is not None:
                 viol = np.where(np.isnan(known), viol, known)
         status = list(sol.status)
-        screened = sol.screened if sol.screened is not None else np.zeros(self.n, bool)
+        passed = (viol <= PLAN_TOL).tolist()
+        screened = sol.screened.tolist() if sol.screened is not None else None
         for i, st in enumerate(status):
             if st == "solved":
-                status[i] = ("screened" if screened[i] else "solved") if viol[i] <= PLAN_TOL \
-                    else "plan_check"
-        u0 = np.where(np.isfinite(sol.z[:, 0]), sol.z[:, 0], 0.0) * self.qp.a_scale
-        return np.clip(u0, first[0], np.maximum(first[0], first[1])), status, viol
+                status[i] = "plan_check" if not passed[i] else \
+                    "screened" if screened is not None and screened[i] else "solved"
+        u0 = sol.z[:, 0] * self.qp.a_scale
+        if not np.isfinite(u0).all():
+            u0[~np.isfinite(u0)] = 0.0
+        lo, hi = first
+        return np.minimum(np.maximum(u0, lo), np.maximum(lo, hi)), status, viol
 
     def _finish(self, t0: float, x: NDArray[np.float64], u: NDArray[np.float64],
                 joint_status: list[str], viol: NDArray[np.float64], sol: BatchSolution,
                 error: str | None) -> StepResult:
-        """Fall back where needed, predict, and report."""
+        """Fall back where needed and report (the prediction is made when first read)."""
         n = self.n
         infeasible = np.array([s == "infeasible" for s in joint_status])
         any_infeasible = "infeasible" in joint_status
@@ -264,30 +304,31 @@ class JointSpaceMPC:
             joint_status = ["braking"] * n
         else:
             fb = np.array([s != "solved" and s != "screened" for s in joint_status])
-        any_fb = bool(np.count_nonzero(fb))
-        z = sol.z if np.isfinite(sol.z).all() else np.where(np.isfinite(sol.z), sol.z, 0.0)
+        any_fb = bool(fb.any())
         if any_fb:
             u = np.where(fb, self.braking_law(x), u)
-        q_pred, qd_pred = self.qp.predict(x, z * self.qp.a_scale[:, None])
-        if any_fb:
-            self._rollout(x, u, fb, q_pred, qd_pred)
         outside = "outside" in joint_status
         status = ("braking" if self.braking else "outside" if outside
                   else "fallback" if any_fb else "solved")
+        screened = sol.screened.sum() if sol.screened is not None else 0
         return StepResult(
-            u=np.asarray(u, dtype=float), status=status, joint_status=tuple(joint_status),
+            u=u, status=status, joint_status=tuple(joint_status),
             iterations=int(sol.iterations.max(initial=0)), joint_iterations=sol.iterations,
             step_time_s=time.perf_counter() - t0, solver_time_s=sol.solve_time_s,
-            n_solved=self._n_solved(sol),
+            n_solved=n - joint_status.count("outside") - int(screened),
             fallback=any_fb, joint_fallback=fb, infeasible=any_infeasible,
-            joint_infeasible=infeasible, outside=outside, predicted_q=q_pred,
-            predicted_qd=qd_pred, plan_violation=viol, error=error)
+            joint_infeasible=infeasible, outside=outside, plan_violation=viol, error=error,
+            _predict=partial(self._prediction, x.copy(), sol.z, u, fb if any_fb else None))
 
-    @staticmethod
-    def _n_solved(sol: BatchSolution) -> int:
-        screened = sol.screened if sol.screened is not None else np.zeros(len(sol.status), bool)
-        return int(sum(1 for s, sc in zip(sol.status, screened, strict=True)
-                       if s != "outside" and not sc))
+    def _prediction(self, x: NDArray[np.float64], z: NDArray[np.float64],
+                    u0: NDArray[np.float64], fb: NDArray[np.bool_] | None
+                    ) -> tuple[NDArray[np.float64], ...]:
+        """``(plan, q, q̇)`` of a step (:class:`StepResult`), each (N, n)."""
+        plan = np.where(np.isfinite(z), z, 0.0).T * self.qp.a_scale
+        q_pred, qd_pred = self.qp.predict(x, plan.T)
+        if fb is not None:
+            self._rollout(x, u0, fb, plan, q_pred, qd_pred)
+        return plan, q_pred, qd_pred
 
     def braking_law(self, x: ArrayLike) -> NDArray[np.float64]:
         """The fallback input [rad/s²], shape (n,), for the stacked state ``x`` (2 n,).
@@ -302,13 +343,14 @@ class JointSpaceMPC:
         return self.bounds.braking(xs)
 
     def _rollout(self, x: NDArray[np.float64], u0: NDArray[np.float64],
-                 mask: NDArray[np.bool_], q_pred: NDArray[np.float64],
-                 qd_pred: NDArray[np.float64]) -> None:
-        """Overwrite the prediction of the joints in ``mask``: ``u0``, then the braking law."""
+                 mask: NDArray[np.bool_], plan: NDArray[np.float64],
+                 q_pred: NDArray[np.float64], qd_pred: NDArray[np.float64]) -> None:
+        """Overwrite the plan and prediction of the joints in ``mask`` (``u0``, then brake)."""
         n, T = self.n, self.config.period
         q, qd = x[:n].copy(), x[n:].copy()
         u = u0
         for j in range(self.config.horizon):
+            plan[j, mask] = u[mask]
             q, qd = q + T * qd + 0.5 * T * T * u, qd + T * u
             q_pred[j, mask], qd_pred[j, mask] = q[mask], qd[mask]
             u = self.braking_law(np.concatenate([q, qd]))

@@ -53,6 +53,9 @@ class DAQPBackend:
     """
 
     name = "daqp"
+    #: Whether :meth:`solve` reports which solutions have an active constraint
+    #: (``BatchSolution.active``; :class:`~viability.mpc.backend.Screened` turns it on).
+    report_active = False
 
     def __init__(self, qp: CondensedQP, settings: Mapping[str, Any]) -> None:
         try:
@@ -97,10 +100,10 @@ class DAQPBackend:
     def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
         """Solve the QPs of ``joints`` (module docstring)."""
         N = self.qp.horizon
-        z = np.full((len(joints), N), np.nan)
+        z = np.empty((len(joints), N))
         status: list[str] = []
         iters = np.zeros(len(joints), dtype=int)
-        active = np.zeros(len(joints), dtype=bool)
+        active = np.zeros(len(joints), dtype=bool) if self.report_active else None
         t_solve = 0.0
         bu_all, bl_all = vec.upper, vec.lower  # [simple bounds, rows] of every joint
         shift = self.shift
@@ -121,15 +124,15 @@ class DAQPBackend:
             iters[k] = info["iterations"]
             if st == "solved":
                 z[k] = x
-                active[k] = np.count_nonzero(info["lam"]) > 0
+                if active is not None:
+                    active[k] = info["lam"].any()
                 if shift:
                     lam = info["lam"][self.qp.shift[i, :r]]
                     self._sense[i][:] = np.where(lam > 0, _ACTIVE,
                                                  np.where(lam < 0, _ACTIVE | _LOWER, 0))
                     self._hot[i] = True
             else:
-                if np.isfinite(x).all():
-                    z[k] = x
+                z[k] = x if np.isfinite(x).all() else np.nan
                 self._hot[i] = False
                 self._sense[i][:] = 0
                 self._clear[i] = True
