@@ -189,7 +189,7 @@ def test_iteration_fit_recovers_a_line_and_the_cap_is_a_rounded_multiple():
     fit = iteration_fit(it, 4e-6 + 2e-6 * it)
     assert fit["per_iteration_s"] == pytest.approx(2e-6) and fit["fixed_s"] == pytest.approx(4e-6)
     assert fit["per_iteration_p99_s"] >= 2e-6
-    assert recommend_cap(65) == 200 and recommend_cap(10, factor=2, step=10) == 20
+    assert recommend_cap(65) == 100 and recommend_cap(10, factor=2, step=10) == 20
 
 
 def test_full_preview_is_a_ceiling_for_our_mpc_and_its_bounds_bracket_the_exact_optimum():

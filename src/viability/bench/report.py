@@ -119,7 +119,8 @@ def _fmt_daqp(d: dict[str, Any]) -> list[str]:
                  f"{_ms(w['check']['p99_s'])} ms (max {_ms(w['check']['max_s'])}) <= "
                  f"{_ms(w['check']['bound_s'])} ms: {w['check']['holds_p99']}")
     r = d["recommendation"]
-    lines.append(f"   recommended iteration cap {r['iter_limit']} (bound "
+    lines.append(f"   recommended iteration cap {r['iter_limit']} (1.5 x the worst; shipped "
+                 f"{r.get('shipped', '-')}; bound "
                  f"{_ms(r['iter_limit_bound_s'])} ms); screening beats the solver on every "
                  f"scenario: {r['screen_beats_solver_everywhere']}")
     return lines

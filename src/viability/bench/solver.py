@@ -161,12 +161,16 @@ def fallback_step_times(states: NDArray[np.float64], refs: NDArray[np.float64],
     return summarize(times)
 
 
-def recommend_cap(max_iterations: int, factor: float = 3.0, step: int = 25) -> int:
+def recommend_cap(max_iterations: int, factor: float = 1.5, step: int = 25) -> int:
     """``factor`` times the measured worst case, rounded up to a multiple of ``step``.
 
+    The rule the shipped cap (:data:`viability.mpc.daqp_.ITER_LIMIT`) was chosen by: room
+    for half as many iterations again as the worst solve seen, so that the cap only ends
+    solves that would not end.
+
     Example:
-        >>> recommend_cap(52)
-        175
+        >>> recommend_cap(65)
+        100
     """
     return int(step * math.ceil(factor * max_iterations / step))
 
@@ -262,7 +266,7 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
         "screen_speedup": screen_gain,
         "bounds_by_cap": {str(c): fb["p99_s"] + n * (a_p99 + c * c_iter)
                           for c in (50, 100, 150, 200, 300, 500)},
-        "recommendation": {"iter_limit": recommend_cap(worst),
+        "recommendation": {"iter_limit": recommend_cap(worst), "shipped": daqp_.ITER_LIMIT,
                            "iter_limit_bound_s": fb["p99_s"] + n * (
                                a_p99 + recommend_cap(worst) * c_iter),
                            "screen_beats_solver_everywhere":

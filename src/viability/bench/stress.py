@@ -9,8 +9,9 @@ fixed seed. The backends run **interleaved** in one process
 measured under the same load. Reported per backend: median, p99 and max wall time of the whole
 ``step`` call, CPU time, fallback and infeasible steps, and the worst violation at and between
 samples (:mod:`viability.sim.campaign`'s oracle, any excess > 0). Beside them, the machine's
-own jitter at the default backend's median step (:func:`~viability.bench.timing.fixed_work_jitter`):
-the p99 over the median of identical work, the floor under the step's own p99/median.
+own jitter at the median of the default backend's run alone
+(:func:`~viability.bench.timing.fixed_work_jitter`): the p99 over the median of identical
+work, the floor under the step's own p99/median.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def bench_stress(steps: int = STRESS_STEPS, slow_steps: int | None = None,
                  backends: Sequence[str] = BACKENDS) -> dict[str, Any]:
     """The stress table (module docstring): :func:`side_by_side` on the UR10, described."""
     out = {"scenario": scenario_info(steps), **side_by_side(None, steps, slow_steps, backends)}
-    first = out[backends[0]]
+    first = out.get(f"{backends[0]}_alone", out[backends[0]])  # what a user sees
     jitter = fixed_work_jitter(first["median_s"], max(100, steps))
     out["machine_jitter"] = jitter
     out["p99_over_median"] = {"ours": first["p99_s"] / first["median_s"],
