@@ -173,7 +173,7 @@ def test_the_prediction_is_the_plan_rolled_out_from_the_state_the_step_saw() -> 
     seen = x.copy()
     x[:] = 0.0  # a caller that reuses its state buffer must not change the result
     assert res.plan.shape == (N, 6)
-    np.testing.assert_allclose(res.plan[0], res.u, atol=1e-12)
+    np.testing.assert_array_equal(res.plan[0], res.u)
     q, qd = seen[:6].copy(), seen[6:].copy()
     for k in range(N):
         q, qd = q + T * qd + 0.5 * T * T * res.plan[k], qd + T * res.plan[k]

@@ -108,7 +108,8 @@ class StepResult:
     def plan(self) -> NDArray[np.float64]:
         """Planned accelerations at steps ``0..N-1`` [rad/s²], shape (N, n).
 
-        The solver's plan; for a joint that fell back, ``u`` and then the braking law.
+        The applied ``u``, then the rest of the solver's plan; for a joint that fell back,
+        ``u`` and then the braking law.
         """
         return self._prediction[0]
 
@@ -315,16 +316,18 @@ class JointSpaceMPC:
             u=u, status=status, joint_status=tuple(joint_status),
             iterations=int(sol.iterations.max(initial=0)), joint_iterations=sol.iterations,
             step_time_s=time.perf_counter() - t0, solver_time_s=sol.solve_time_s,
-            n_solved=n - joint_status.count("outside") - int(screened),
+            n_solved=n - sol.status.count("outside") - int(screened),
             fallback=any_fb, joint_fallback=fb, infeasible=any_infeasible,
             joint_infeasible=infeasible, outside=outside, plan_violation=viol, error=error,
-            _predict=partial(self._prediction, x.copy(), sol.z, u, fb if any_fb else None))
+            _predict=partial(self._prediction, x.copy(), sol.z.copy(), u.copy(),
+                             fb.copy() if any_fb else None))
 
     def _prediction(self, x: NDArray[np.float64], z: NDArray[np.float64],
                     u0: NDArray[np.float64], fb: NDArray[np.bool_] | None
                     ) -> tuple[NDArray[np.float64], ...]:
         """``(plan, q, q̇)`` of a step (:class:`StepResult`), each (N, n)."""
         plan = np.where(np.isfinite(z), z, 0.0).T * self.qp.a_scale
+        plan[0] = u0  # what was applied (the plan's first input, clipped to its interval)
         q_pred, qd_pred = self.qp.predict(x, plan.T)
         if fb is not None:
             self._rollout(x, u0, fb, plan, q_pred, qd_pred)
