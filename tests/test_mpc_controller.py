@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Mapping
 from typing import Any
 
@@ -180,6 +181,11 @@ def test_the_prediction_is_the_plan_rolled_out_from_the_state_the_step_saw() -> 
         np.testing.assert_allclose(res.predicted_q[k], q, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(res.predicted_qd[k], qd, rtol=1e-12, atol=1e-12)
     assert res.predicted_q is res.predicted_q  # computed once
+    fresh = mpc.step(seen, np.full((N, 6), 3.5))
+    again = pickle.loads(pickle.dumps(fresh))  # pickled before its prediction was read
+    assert again.status == fresh.status and again.u.tolist() == fresh.u.tolist()
+    np.testing.assert_array_equal(again.predicted_q, fresh.predicted_q)
+    np.testing.assert_array_equal(again.plan, fresh.plan)
 
 
 def test_a_fallback_joints_plan_is_its_input_then_the_braking_law() -> None:

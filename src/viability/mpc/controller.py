@@ -50,6 +50,13 @@ __all__ = ["PLAN_TOL", "JointSpaceMPC", "StepResult", "stop_braking"]
 PLAN_TOL = 1e-9
 
 
+_NO_PREDICTION: tuple[NDArray[np.float64], ...] = (np.empty((0, 0)),) * 3
+
+
+def _made() -> tuple[NDArray[np.float64], ...]:  # a pickled result carries its prediction
+    return _NO_PREDICTION
+
+
 @dataclass(frozen=True, eq=False)
 class StepResult:
     """Outcome of one control step.
@@ -98,11 +105,21 @@ class StepResult:
     plan_violation: NDArray[np.float64]
     error: str | None = None
     _predict: Callable[[], tuple[NDArray[np.float64], ...]] = field(
-        default=lambda: (np.empty((0, 0)),) * 3, repr=False)
+        default=lambda: _NO_PREDICTION, repr=False)
 
     @cached_property
     def _prediction(self) -> tuple[NDArray[np.float64], ...]:
         return self._predict()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle with the prediction made (it needs the controller, which stays behind)."""
+        state = dict(self.__dict__)
+        state["_prediction"] = self._prediction
+        state["_predict"] = _made
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
     @property
     def plan(self) -> NDArray[np.float64]:
