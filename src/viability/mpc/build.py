@@ -44,6 +44,7 @@ step is built for all joints at once: :meth:`CondensedQP.vectors`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -212,7 +213,9 @@ class CondensedQP:
     def error(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]) -> NDArray[np.float64]:
         """``q_0 + t q̇_0 - q_des`` per joint, shape (n, N); ``x0`` (2 n,), ``q_ref`` (N, n)."""
         n = self.n
-        return np.asarray(x0[:n, None] + self.t[None, :] * x0[n:, None] - q_ref.T, dtype=float)
+        e: NDArray[np.float64] = x0[:n, None] + self.t * x0[n:, None]
+        e -= q_ref.T
+        return e
 
     def vectors(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64],
                 first: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
@@ -230,9 +233,7 @@ class CondensedQP:
         """
         n, N = self.n, self.horizon
         q0, v0 = x0[:n, None], x0[n:, None]
-        e = q0 + self.t * v0
-        e -= q_ref.T
-        f = np.matmul(self.F, e[:, :, None])[:, :, 0]
+        f = np.matmul(self.F, self.error(x0, q_ref)[:, :, None])[:, :, 0]
         off = self.cq * q0
         off += self.cv * v0
         lower, upper = self._lower.copy(), self._upper.copy()
@@ -268,14 +269,12 @@ class CondensedQP:
 def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
                upper: NDArray[np.float64]) -> NDArray[np.float64]:
     """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint (``inf`` for NaN)."""
-    if np.isfinite(z).all():  # the usual case
+    finite = bool(np.isfinite(z).all())  # the usual case: no warnings to silence
+    with nullcontext() if finite else np.errstate(invalid="ignore", over="ignore"):
         gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
         worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
-        return worst
-    with np.errstate(invalid="ignore", over="ignore"):  # a NaN or inf plan fails the check
-        gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
-        worst = np.maximum(gz - upper, lower - gz).max(axis=1)
-    worst[np.isnan(worst)] = np.inf
+    if not finite:  # a NaN or inf plan fails the check
+        worst[np.isnan(worst)] = np.inf
     return worst
 
 

@@ -6,9 +6,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from viability._validate import check_int, check_real
 from viability.certify.tolerance import REL_TOL, check_period, check_tol
-from viability.errors import SetError
+from viability.errors import LimitsError, SetError
 from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["POLYGON_KINDS", "POSITION_MODES", "MPCConfig"]
@@ -116,3 +119,25 @@ class MPCConfig:
         if self.position_mode != "polygon":
             return self.position_mode
         return "user" if self.polygons is not None else f"h{self.sides}"
+
+
+def check_step_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
+                      ref_shape: tuple[int, ...]
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An MPC step's state and reference as float arrays of the given shapes, finite.
+
+    Raises:
+        LimitsError: Not numbers, the wrong shape, or not finite (naming which).
+    """
+    try:
+        x = np.asarray(x0, dtype=float)
+        ref = np.asarray(q_ref, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise LimitsError(f"x0 and q_ref must be arrays of numbers: {e}") from e
+    if x.shape != x_shape:
+        raise LimitsError(f"x0 must have shape {x_shape}, got {x.shape}")
+    if ref.shape != ref_shape:
+        raise LimitsError(f"q_ref must have shape {ref_shape}, got {ref.shape}")
+    if not (np.isfinite(x).all() and np.isfinite(ref).all()):
+        raise LimitsError("x0 and q_ref must be finite")
+    return x, ref

@@ -41,7 +41,7 @@ from viability.errors import LimitsError
 from viability.limits import RobotLimits
 from viability.mpc.backend import BackendFactory, BatchSolution, QPBackend, Screened, load_backend
 from viability.mpc.build import CondensedQP, QPVectors, build_qp, first_bounds, joint_sets
-from viability.mpc.config import MPCConfig
+from viability.mpc.config import MPCConfig, check_step_inputs
 from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["PLAN_TOL", "JointSpaceMPC", "StepResult", "stop_braking"]
@@ -234,53 +234,40 @@ class JointSpaceMPC:
         return self._finish(t0, x, u, joint_status, viol, sol, error)  # 4. fall back
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[NDArray[np.float64], ...]:
-        n, N = self.n, self.config.horizon
-        try:
-            x = np.asarray(x0, dtype=float)
-            ref = np.asarray(q_ref, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise LimitsError(f"x0 and q_ref must be arrays of numbers: {e}") from e
-        if x.shape != (2 * n,):
-            raise LimitsError(f"x0 must have shape ({2 * n},), got {x.shape}")
-        if ref.shape != (N, n):
-            raise LimitsError(f"q_ref must have shape ({N}, {n}), got {ref.shape}")
-        if not (np.isfinite(x).all() and np.isfinite(ref).all()):
-            raise LimitsError("x0 and q_ref must be finite")
-        return x, ref
+        n = self.n
+        return check_step_inputs(x0, q_ref, (2 * n,), (self.config.horizon, n))
 
     def _solve(self, first: tuple[NDArray[np.float64], NDArray[np.float64]],
                vec: QPVectors) -> tuple[BatchSolution, str | None]:
         """Every joint whose first input has an admissible interval goes to the backend."""
         n, N = self.n, self.config.horizon
         inside = first[0] <= first[1]
-        if inside.all():  # the usual case: one call, nothing to scatter
+        every = bool(inside.all())
+        joints = self._all if every else inside.nonzero()[0]
+        sol: BatchSolution | None = None
+        error = None
+        if joints.size:
             try:
-                sol = self.backend.solve(self._all, vec)
+                sol = self.backend.solve(joints, vec)
             except Exception as e:
-                self.backend.reset(self._all)
-                return BatchSolution(z=np.full((n, N), np.nan), status=("error",) * n,
-                                     iterations=np.zeros(n, dtype=int), solve_time_s=0.0,
-                                     ), f"{type(e).__name__}: {e}"
+                error = f"{type(e).__name__}: {e}"
+                self.backend.reset(joints)
+        if every and sol is not None:  # the usual case: nothing to scatter
             return sol, None
-        joints = inside.nonzero()[0]
         z = np.full((n, N), np.nan)
         status = ["outside"] * n
         iters = np.zeros(n, dtype=int)
         screened = np.zeros(n, dtype=bool)
-        error, t_solve = None, 0.0
-        if joints.size:
-            try:
-                sol = self.backend.solve(joints, vec)
-                z[joints], iters[joints], t_solve = sol.z, sol.iterations, sol.solve_time_s
-                for i, st in zip(joints.tolist(), sol.status, strict=True):
-                    status[i] = st
-                if sol.screened is not None:
-                    screened[joints] = sol.screened
-            except Exception as e:
-                error = f"{type(e).__name__}: {e}"
-                for i in joints.tolist():
-                    status[i] = "error"
-                self.backend.reset(joints)
+        t_solve = 0.0
+        if sol is not None:
+            z[joints], iters[joints], t_solve = sol.z, sol.iterations, sol.solve_time_s
+            for i, st in zip(joints.tolist(), sol.status, strict=True):
+                status[i] = st
+            if sol.screened is not None:
+                screened[joints] = sol.screened
+        elif error is not None:
+            for i in joints.tolist():
+                status[i] = "error"
         return BatchSolution(z=z, status=tuple(status), iterations=iters,
                              solve_time_s=t_solve, screened=screened), error
 

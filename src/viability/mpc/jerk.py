@@ -54,6 +54,7 @@ from viability.errors import LimitsError, SetError
 from viability.limits import JerkLimits
 from viability.mpc.backend import BatchSolution, QPBackend, load_backend
 from viability.mpc.build import FREE, QPVectors, shift_map
+from viability.mpc.config import check_step_inputs
 from viability.sets.jerk import JerkPolytope
 
 __all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
@@ -435,16 +436,5 @@ class JerkMPC:
                         predicted=self.qp.predict(x, zz))
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[Array, Array]:
-        n, N = self.n, self.config.horizon
-        try:
-            x = np.asarray(x0, dtype=float)
-            ref = np.asarray(q_ref, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise LimitsError(f"x0 and q_ref must be arrays of numbers: {e}") from e
-        if x.shape != (n, 3):
-            raise LimitsError(f"x0 must have shape ({n}, 3), got {x.shape}")
-        if ref.shape != (N, n):
-            raise LimitsError(f"q_ref must have shape ({N}, {n}), got {ref.shape}")
-        if not (np.isfinite(x).all() and np.isfinite(ref).all()):
-            raise LimitsError("x0 and q_ref must be finite")
-        return x, ref
+        n = self.n
+        return check_step_inputs(x0, q_ref, (n, 3), (self.config.horizon, n))
