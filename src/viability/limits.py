@@ -192,7 +192,9 @@ class JointLimits:
         Positive velocities brake with ``a_min``, negative ones with ``a_max``; shape of ``v``.
         """
         v = np.asarray(v, dtype=float)
-        return np.where(v > 0, v**2 / (2 * -self.a_min), v**2 / (2 * self.a_max))
+        out: NDArray[np.float64] = np.where(
+            v > 0, v**2 / (2 * -self.a_min), v**2 / (2 * self.a_max))
+        return out
 
     def as_array(self) -> NDArray[np.float64]:
         """The six limits in :data:`FIELDS` order, shape (6,)."""

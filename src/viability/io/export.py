@@ -239,7 +239,7 @@ class ExportedConstraints:
         ends = np.cumsum([len(r) for r in rows])
         meta = {**self.meta, "n": len(idx)}
         return ExportedConstraints(
-            A=self.A[np.ix_(order, cols)], b=self.b[order],
+            A=self.A[np.ix_(order, np.asarray(cols, dtype=int))], b=self.b[order],
             names=tuple(self.names[i] for i in idx),
             rows=tuple(slice(int(e - len(r)), int(e)) for e, r in zip(ends, rows, strict=True)),
             joints=tuple(self.joints[i] for i in idx) if self.joints else (), meta=meta)

@@ -152,7 +152,9 @@ def stop_braking(limits: RobotLimits, qd: ArrayLike, period: float) -> NDArray[n
     Returns:
         Accelerations [rad/s²], shape (n,).
     """
-    return np.clip(-np.asarray(qd, dtype=float) / period, limits.a_min, limits.a_max)
+    out: NDArray[np.float64] = np.clip(
+        -np.asarray(qd, dtype=float) / period, limits.a_min, limits.a_max)
+    return out
 
 
 class JointSpaceMPC:
