@@ -9,7 +9,7 @@ Layers, ground floor first (each imports only from the floors below it):
 5. :mod:`viability.sim` — trajectories, the low-level joint loop, the paper's experiments.
 6. :mod:`viability.plots`, :mod:`viability.report`, :mod:`viability.cli` — optional extras.
 
-Example:
+Examples:
     >>> import viability as vb
     >>> joint = vb.JointLimits.symmetric(q=3.0, v=2.0, a=3.0)
     >>> poly = vb.optimal_polygon(joint, sides=4)

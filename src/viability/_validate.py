@@ -47,7 +47,7 @@ def check_int(name: str, value: Any, low: int, high: int | None = None,
 def check_states(x: Any, name: str = "x", width: int = 2) -> NDArray[np.float64]:
     """``x`` as a float array of shape (..., width), or a :class:`SetError` naming ``name``.
 
-    Example:
+    Examples:
         >>> check_states([0.0, 0.0, 99.0])
         Traceback (most recent call last):
         ...

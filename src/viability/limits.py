@@ -19,7 +19,7 @@ squares and ratios of the limits over- or underflow double precision; such limit
 rejected with one :class:`~viability.errors.LimitsError` naming the field
 (:data:`SUPPORTED`).
 
-Example:
+Examples:
     >>> from viability.limits import JointLimits
     >>> j = JointLimits.symmetric(q=3.14, v=2.16, a=6.0)
     >>> j.q_min, j.v_max, j.a_min
@@ -168,7 +168,7 @@ class JointLimits:
         Raises:
             LimitsError: When the inset empties a range.
 
-        Example:
+        Examples:
             >>> JointLimits.symmetric(1.0, 2.0, 3.0).inset(0.25, 0.5).as_array().tolist()
             [-0.75, 0.75, -1.5, 1.5, -3.0, 3.0]
         """
@@ -222,7 +222,7 @@ def as_joint_limits(value: Any, name: str = "limits") -> JointLimits:
     Raises:
         LimitsError: Anything else, naming ``name`` and the type received.
 
-    Example:
+    Examples:
         >>> as_joint_limits({"q_min": -1, "q_max": 1, "v_min": -1, "v_max": 1, "a_min": -1,
         ...                  "a_max": 1}).q_max
         1.0
@@ -263,7 +263,7 @@ class RobotLimits:
     Attributes are those of :class:`JointLimits`, vectorised: ``q_min`` [rad], ``q_max``
     [rad], ``v_min``, ``v_max`` [rad/s], ``a_min``, ``a_max`` [rad/s²], plus ``names``.
 
-    Example:
+    Examples:
         >>> r = RobotLimits.symmetric(q=[3, 3], v=[2, 3], a=3)
         >>> r.n, r.joint(1).v_max
         (2, 3.0)
@@ -367,7 +367,7 @@ class JerkLimits:
         j_max: Upper jerk limit [rad/s³], ``> 0``.
         name: Optional joint name.
 
-    Example:
+    Examples:
         >>> JerkLimits.symmetric(q=2.9, v=2.175, a=15.0, j=7500.0).j_min
         -7500.0
         >>> JerkLimits.symmetric(q=1, v=1, a=1, j=-1)

@@ -134,7 +134,7 @@ def sampled_band(v_min: float, v_max: float, a_min: float, a_max: float, period:
         period: Sampling period ``T`` [s].
         tol: Relative tolerance of the allowance.
 
-    Example:
+    Examples:
         >>> band = sampled_band(-2.0, 2.0, -3.0, 3.0, 0.008)
         >>> band.v_max < 2.0
         True
@@ -166,7 +166,7 @@ def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float |
     Raises:
         SetError: ``band`` not a band, or ``period`` not a supported number (nor None).
 
-    Example:
+    Examples:
         >>> from viability.sets import VelocityBand
         >>> c = certify_band(VelocityBand(-3.0, 3.0), -3.0, 3.0, 0.008)
         >>> c.viable, c.worst_margin

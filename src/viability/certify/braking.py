@@ -159,7 +159,7 @@ def braking_acceleration(set_: SetLike | Sequence[SetLike],
     Returns:
         Inputs of shape ``x.shape[:-1]``, always within ``[q̈_min, q̈_max]``.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
         >>> lim = JointLimits.symmetric(1.0, 1.0, 10.0)
@@ -198,7 +198,7 @@ def safe_input(set_: SetLike | Sequence[SetLike],
     Returns:
         Inputs of shape ``x.shape[:-1]``, within the acceleration limits.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
         >>> lim = JointLimits.symmetric(1.0, 1.0, 10.0)

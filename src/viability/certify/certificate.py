@@ -480,7 +480,7 @@ def certify_polygon(polygon: ConvexPolygon, limits: JointLimits, period: float |
     Returns:
         The :class:`Certificate`.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.sets import optimal_polygon
         >>> from viability.certify import sampled_polygon

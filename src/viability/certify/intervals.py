@@ -115,7 +115,7 @@ def upper_position_bound(d: ArrayLike, v: ArrayLike, period: float) -> NDArray[n
     Returns:
         ``U`` [rad/s²], broadcast shape; ``-inf`` where ``d < 0`` or (``d = 0`` and ``v > 0``).
 
-    Example:
+    Examples:
         >>> round(float(upper_position_bound(1.0, 0.0, 0.1)), 9)  # the sample binds: 2 d / T²
         200.0
         >>> float(upper_position_bound(0.01, 1.0, 0.1))  # the peak binds: -v² / (2 d)
@@ -290,7 +290,7 @@ def position_interval(limits: JointLimits, x: ArrayLike, period: float, *,
         ``(lo, hi)`` [rad/s²], each of shape (...,); infinite where a side does not bind
         from below/above, and empty (``lo > hi``) for a state outside the position limits.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> lim = JointLimits.symmetric(1.0, 1.0, 10.0)
         >>> lo, hi = position_interval(lim, [0.99, 1.0], 0.1)
@@ -344,7 +344,7 @@ def sampled_peak(q: ArrayLike, v: ArrayLike, decel: float, v_back: float,
     Returns:
         Peak positions, broadcast shape (``q`` itself where ``v ≤ 0``).
 
-    Example:
+    Examples:
         >>> float(sampled_peak(0.0, 2.0, 1.0, 5.0, 0.1))  # a T <= v_back: continuous peak
         2.0
     """
@@ -547,7 +547,7 @@ def admissible_interval(set_: SetLike | Sequence[SetLike],
         ``(lo, hi)`` [rad/s²], each of shape ``x.shape[:-1]``. ``lo > hi`` means that no
         admissible input exists (reported, not raised).
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
         >>> lim = JointLimits.symmetric(1.0, 1.0, 10.0)
@@ -587,7 +587,7 @@ def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
     Returns:
         Shape (...,); False for a non-finite state.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
         >>> lim = JointLimits.symmetric(1.0, 1.0, 10.0)

@@ -202,7 +202,7 @@ def jerk_tolerance(limits: JerkLimits, period: float, tol: float = REL_TOL) -> J
 def step_maps(period: float) -> tuple[Array, Array]:
     """``(Φ, Γ)`` of ``x⁺ = Φ x + Γ j``: shapes (3, 3), (3,).
 
-    Example:
+    Examples:
         >>> Phi, Gam = step_maps(1.0)
         >>> Phi.tolist(), Gam.tolist()
         ([[1.0, 1.0, 0.5], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]], [0.16666666666666666, 0.5, 1.0])
@@ -334,7 +334,7 @@ def jerk_interval(polytope: JerkPolytope, x: ArrayLike, period: float | None = N
     Next state in ``A x⁺ ≤ b + 1.5h``, limits ``⊖ ε/2`` at and between samples (module
     docstring); ``lo > hi`` where no jerk is admissible.
 
-    Example:
+    Examples:
         >>> lim = JerkLimits.symmetric(q=1.0, v=1.0, a=5.0, j=500.0)
         >>> P = sampled_polytope(lim, sides=2, rings=1, period=0.01)
         >>> lo, hi = jerk_interval(P, [0.0, 0.0, 0.0])

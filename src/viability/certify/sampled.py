@@ -149,7 +149,7 @@ def sampled_polygon(limits: JointLimits, sides: int, period: float, *,
     Raises:
         SetError: Bad arguments, or no certifiable polygon (module docstring).
 
-    Example:
+    Examples:
         >>> from viability.certify import certify_polygon
         >>> from viability.limits import JointLimits
         >>> slow = JointLimits.symmetric(1.0, 0.05, 20.0)
@@ -255,7 +255,7 @@ def sampling_cost(limits: JointLimits, sides: int, period: float, *,
                   integration: str = "acceleration") -> float:
     """Area of :func:`sampled_polygon` over that of :func:`~viability.sets.optimal_polygon`.
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_joint1
         >>> round(sampling_cost(ur10_joint1(), 4, 0.008), 6)
         1.0

@@ -47,7 +47,7 @@ def check_integration(value: Any) -> str:
 def position_gain(period: float, integration: str) -> float:
     """``g_q``: how much one period of input ``u`` moves the next position, [s²].
 
-    Example:
+    Examples:
         >>> position_gain(0.1, "acceleration"), position_gain(0.1, "velocity")
         (0.005000000000000001, 0.010000000000000002)
     """

@@ -60,7 +60,7 @@ class StepBounds:
         integration: ``"acceleration"`` or ``"velocity"`` (:mod:`viability.certify.scheme`).
         tol: Relative tolerance of the round-off allowance.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from viability.certify import sampled_polygon
         >>> from viability.paper import ur10_limits

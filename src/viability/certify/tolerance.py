@@ -118,7 +118,7 @@ class Tolerance:
         q: Position allowance ``ε_q`` [rad].
         v: Velocity allowance ``ε_v`` [rad/s].
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> eps = tolerance(JointLimits.symmetric(3.0, 2.0, 3.0), 0.008)
         >>> f"{eps.q:.3g} rad, {eps.v:.3g} rad/s"

@@ -120,7 +120,7 @@ class VelocityStep:
         outside: Names of the joints outside their set at the last step (braked).
         excess: How far the last integrated velocity was outside the last box [rad/s].
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from viability.io import example_path, robot_constraints
         >>> from viability.integrations.layout import JointLayout

@@ -18,7 +18,7 @@ This layer sits beside :mod:`viability.certify`: it uses limits, sets and certif
 :func:`~viability.certify.certify_band` and :class:`~viability.errors.DescriptionError` live
 on those floors and are re-exported here for convenience.
 
-Example:
+Examples:
     >>> from viability.io import example_path, robot_constraints, to_qpsolvers
     >>> rc = robot_constraints(example_path("ur10"), example_path("ur10", "limits"), sides=3)
     >>> G, h = to_qpsolvers(rc)
@@ -112,7 +112,7 @@ def example_path(name: str = "ur10", kind: str = "urdf") -> Path:
     Returns:
         The file's path inside the installed package.
 
-    Example:
+    Examples:
         >>> example_path("ur10").name, example_path("ur10", "limits").name
         ('ur10.urdf', 'ur10_joint_limits.yaml')
     """

@@ -192,7 +192,7 @@ def parse_defaults(what: str, value: Defaults) -> tuple[tuple[str, float], ...]:
     Returns:
         ``(pattern, value)`` pairs; the first that matches a joint applies.
 
-    Example:
+    Examples:
         >>> parse_defaults("default_acceleration", ["panda_finger*=1", "10"])
         (('panda_finger*', 1.0), ('*', 10.0))
     """

@@ -35,7 +35,7 @@ the joint has none), ``certified`` bool (n,), ``period`` float64 () (NaN: contin
 str (): the JSON document without ``A`` and ``b``, from which :func:`load_npz` restores
 everything else exactly.
 
-Example:
+Examples:
     >>> from viability.limits import RobotLimits
     >>> from viability.sets import robot_polygons, stack
     >>> c = stack(robot_polygons(RobotLimits.symmetric(3.0, [2.0, 3.0], 3.0), sides=2))
@@ -128,7 +128,7 @@ def check_names(names: Sequence[str], available: Sequence[str], what: str,
 def as_arrays(constraints: Constraints) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``A`` dense (m, k) and ``b`` (m,) as fresh float64 arrays.
 
-    Example:
+    Examples:
         >>> from viability.sets import ConvexPolygon
         >>> A, b = as_arrays(ConvexPolygon.from_vertices([[0, 0], [1, 0], [0, 1]]))
         >>> A.shape, b.shape
@@ -383,7 +383,7 @@ def to_qpsolvers(constraints: Constraints, M: ArrayLike | None = None,
     Returns:
         ``(G, h)``: G (m, p) ndarray or csc_matrix, h (m,).
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from viability.sets import ConvexPolygon
         >>> sq = ConvexPolygon.from_vertices([[0, 0], [1, 0], [1, 1], [0, 1]])

@@ -33,7 +33,7 @@ Values may carry the ``!degrees`` / ``!radians`` tags of ROS 2 description packa
 (``max_position: !degrees 360.0`` is 2π), as xacro's ``load_yaml`` reads them. Reading YAML
 needs PyYAML (the ``io`` extra); without it the error names the extra.
 
-Example:
+Examples:
     >>> lim = parse_joint_limits_yaml('''
     ... joint_limits:
     ...   elbow:
@@ -97,7 +97,7 @@ class LimitOverride:
     def jerk_limits(self, joint: JointLimits) -> JerkLimits | None:
         """``joint``'s limits with this entry's jerk limits, or None when it gives none.
 
-        Example:
+        Examples:
             >>> o = LimitOverride(name="j1", j_min=-7500.0, j_max=7500.0)
             >>> o.jerk_limits(JointLimits.symmetric(2.9, 2.175, 15.0)).j_max
             7500.0

@@ -24,7 +24,7 @@ values replace them (see :mod:`viability.io.moveit`); accelerations come from th
 from ``default_acceleration`` (``±default`` for every joint the YAML leaves without one). A
 joint with no acceleration limit from either is an error naming it.
 
-Example:
+Examples:
     >>> from viability.io import example_path, robot_constraints
     >>> rc = robot_constraints(example_path("ur10"), example_path("ur10", "limits"), sides=4)
     >>> rc.n, rc.A.shape, rc.certified

@@ -165,7 +165,8 @@ def _choose(M_bar: NDArray[np.float64], b_bar: NDArray[np.float64], tau: NDArray
                                f"joint box at full speed for {', '.join(bad)}: no acceleration "
                                f"is realisable everywhere; lower the velocity or position "
                                f"limits, or give these accelerations in a joint_limits.yaml")
-    solo = np.where(free, r / np.diag(M_bar), 0.0)
+    # Only the free joints are divided: a fixed joint's diagonal may be 0 (no warning for it).
+    solo = np.divide(r, np.diag(M_bar), out=np.zeros_like(r), where=free)
     t = float(np.min(r / (M_bar @ solo))) if np.any(free) else 1.0
     uniform = np.where(free, t * solo, 0.0)
     a = _fair(M_bar[:, free], r, uniform[free]) if np.any(free) else uniform[free]

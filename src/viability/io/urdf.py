@@ -23,7 +23,7 @@ or a name ending in ``.xacro``) is expanded by :func:`~viability.io.xacro.expand
 the ``xacro`` extra is installed. ``<safety_controller>`` soft limits are not used. URDF has
 no acceleration limits: see :mod:`viability.io.moveit` and :mod:`viability.io.torque`.
 
-Example:
+Examples:
     >>> model = parse_urdf('''<robot name="r">
     ...   <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
     ...     <limit lower="-1.5" upper="2.0" velocity="3.0" effort="10"/></joint>

@@ -6,7 +6,7 @@
 * :mod:`viability.mpc.controller` — :class:`JointSpaceMPC`: build vectors → solve → check →
   fall back.
 
-Example:
+Examples:
     >>> import numpy as np
     >>> from viability.mpc import JointSpaceMPC, MPCConfig
     >>> from viability.paper import ur10_limits

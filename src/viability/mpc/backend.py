@@ -86,7 +86,7 @@ def load_backend(name: str) -> BackendFactory:
         SolverError: No such module, or its solver package is not installed (naming the
             extra to install).
 
-    Example:
+    Examples:
         >>> load_backend("daqp").name
         'daqp'
     """

@@ -72,7 +72,7 @@ def horizon_maps(period: float, horizon: int) -> tuple[NDArray[np.float64], NDAr
                                                       NDArray[np.float64]]:
     """``(G_q, G_v, t)`` of the module docstring: shapes (N, N), (N, N), (N,).
 
-    Example:
+    Examples:
         >>> Gq, Gv, t = horizon_maps(1.0, 3)
         >>> Gq.tolist(), t.tolist()
         ([[0.5, 0.0, 0.0], [1.5, 0.5, 0.0], [2.5, 1.5, 0.5]], [1.0, 2.0, 3.0])
@@ -392,7 +392,7 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
     Returns:
         The :class:`CondensedQP`.
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_limits
         >>> qp = build_qp(ur10_limits(), MPCConfig(sides=4))
         >>> qp.n, qp.horizon, qp.m  # 20 velocity + 20 x 10 polygon + 19 mid-period rows

@@ -170,7 +170,7 @@ class JointSpaceMPC:
         SetError: A set is not viable at ``config.period`` (see
             :func:`~viability.mpc.build.joint_sets`).
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> from viability.paper import ur10_limits
         >>> mpc = JointSpaceMPC(ur10_limits(), MPCConfig(position_mode="eq8"))

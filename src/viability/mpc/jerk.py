@@ -119,7 +119,7 @@ class JerkMPCConfig:
 def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
     """``(G_q, G_v, G_a, t)`` of the module docstring: shapes (N, N) ×3, (N,).
 
-    Example:
+    Examples:
         >>> Gq, Gv, Ga, t = jerk_maps(1.0, 2)
         >>> Gq.tolist(), Gv.tolist(), Ga.tolist()
         ([[0.16666666666666666, 0.0], [1.1666666666666665, 0.16666666666666666]], \
@@ -322,7 +322,7 @@ class JerkMPC:
     Raises:
         SetError: A polytope cannot be certified for these limits and period.
 
-    Example:
+    Examples:
         >>> import numpy as np
         >>> lim = [JerkLimits.symmetric(q=1.0, v=1.0, a=5.0, j=500.0)]
         >>> mpc = JerkMPC(lim, JerkMPCConfig(period=0.01, horizon=10, sides=2))

@@ -9,8 +9,8 @@ previous solution shifted one stage. Written against the ``osqp`` 1.x Python API
 (``polishing``, ``warm_starting``, ``solve(raise_error=False)``, ``info.status``).
 
 OSQP 1.x prints "Polishing not needed - no active set detected at optimal point" from C on
-every solve whose optimum has no active constraint, whatever ``verbose`` says (osqp/osqp
-issue #785); the adapter silences the process's standard output around its solve calls for
+every solve whose optimum has no active constraint, whatever ``verbose`` says (reported upstream as
+osqp/osqp#785); the adapter silences the process's standard output around its solve calls for
 that reason (a file-descriptor swap, a few µs).
 
 Defaults: ``eps_abs = eps_rel = 1e-9`` and polishing on, because the controller checks every

@@ -31,7 +31,7 @@ class VelocityBand:
         v_min: Lower velocity limit [rad/s], < 0.
         v_max: Upper velocity limit [rad/s], > 0.
 
-    Example:
+    Examples:
         >>> band = VelocityBand(-2.0, 3.0)
         >>> band.A.tolist(), band.b.tolist(), bool(band.contains([1e6, 2.5]))
         ([[0.0, 1.0], [0.0, -1.0]], [3.0, 2.0], True)

@@ -85,7 +85,7 @@ def unit_shape(m: int) -> tuple[NDArray[np.float64], float, float]:
         ``c`` such that the chain's width is ``D(v_top) = c v_top² / a``; and the
         normalised excluded area ``E`` (``E → 1/6``, the maximal set's, as ``m → ∞``).
 
-    Example:
+    Examples:
         >>> s, c, e = unit_shape(1)
         >>> s.tolist(), c, e
         ([0.0, 1.0], 1.0, 0.5)

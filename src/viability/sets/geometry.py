@@ -65,7 +65,7 @@ class ConvexPolygon:
         vertices: Vertices counter-clockwise, shape (m, 2); edge ``i`` runs from
             ``vertices[i]`` to ``vertices[i + 1]`` (cyclic), and ``A[i]`` is its normal.
 
-    Example:
+    Examples:
         >>> sq = ConvexPolygon.from_vertices([[0, 0], [1, 0], [1, 1], [0, 1]])
         >>> sq.area, bool(sq.contains([0.5, 0.5])), sq.A.shape
         (1.0, True, (4, 2))

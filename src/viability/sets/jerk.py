@@ -160,7 +160,7 @@ def peak_gain(limits: JerkLimits, v: ArrayLike, a: ArrayLike) -> Array:
     broadcast. States outside ``W`` are projected on it first (their rise is then a lower
     bound of nothing: such states are not viable).
 
-    Example:
+    Examples:
         >>> lim = JerkLimits.symmetric(q=3.0, v=2.0, a=10.0, j=1000.0)
         >>> float(peak_gain(lim, 0.0, 0.0)), round(float(peak_gain(lim, 1.0, 0.0)), 6)
         (0.0, 0.054958)
@@ -243,7 +243,7 @@ class JerkMaximalSet:
     Attributes:
         limits: The joint's limits.
 
-    Example:
+    Examples:
         >>> m = JerkMaximalSet(JerkLimits.symmetric(q=3.0, v=2.0, a=10.0, j=1000.0))
         >>> bool(m.contains([2.9, 1.0, 0.0])), bool(m.contains([2.96, 1.0, 0.0]))
         (True, False)
@@ -290,7 +290,7 @@ class JerkMaximalSet:
         Returns:
             ``(lower, upper)`` [rad]; ``lower > upper`` where no position is viable.
 
-        Example:
+        Examples:
             >>> m = JerkMaximalSet(JerkLimits.symmetric(q=3.0, v=2.0, a=10.0, j=1000.0))
             >>> lo, up = m.boundary(1.0, 0.0)
             >>> float(lo), round(float(up), 6)
@@ -448,7 +448,7 @@ def stack_polytopes(polytopes: Sequence[JerkPolytope]) -> tuple[Array, Array, tu
     Raises:
         SetError: No polytope given.
 
-    Example:
+    Examples:
         >>> P = JerkPolytope.hull([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
         ...                       JerkLimits.symmetric(1, 1, 1, 10))
         >>> A, b, rows = stack_polytopes([P, P])

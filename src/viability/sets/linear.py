@@ -26,7 +26,7 @@ def box_halfplanes(limits: JointLimits) -> tuple[np.ndarray, np.ndarray]:
 def linear_set(limits: JointLimits) -> ConvexPolygon:
     """The Eq. 8 set of one joint, intersected with its position and velocity box.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits, as_joint_limits
         >>> p = linear_set(JointLimits.symmetric(3.14, 2.16, 6.0))
         >>> len(p.vertices)

@@ -38,7 +38,7 @@ class MaximalSet:
     Attributes:
         limits: The joint's limits.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> m = MaximalSet(JointLimits.symmetric(3.14, 2.16, 6.0))
         >>> bool(m.contains([3.1, -1.0])), bool(m.contains([3.1, 1.0]))

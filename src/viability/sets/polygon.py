@@ -104,7 +104,7 @@ def optimal_polygon(limits: JointLimits, sides: int) -> ViablePolygon:
     Returns:
         The polygon; ``A @ (q, q̇) <= b`` has at most ``2 h + 2`` rows.
 
-    Example:
+    Examples:
         >>> from viability.limits import JointLimits
         >>> p = optimal_polygon(JointLimits.symmetric(3.14, 2.16, 6.0), sides=3)
         >>> round(quarter_area_ratio(p), 4)
@@ -150,7 +150,7 @@ def polygon_arrays(limits: RobotLimits, sides: int) -> tuple[np.ndarray, np.ndar
         ``(A, b, vertices)`` of shapes (n, 2 h + 2, 2), (n, 2 h + 2), (n, 2 h + 2, 2); row
         ``k`` of joint ``i`` is the edge from ``vertices[i, k]`` to ``vertices[i, k + 1]``.
 
-    Example:
+    Examples:
         >>> from viability.limits import RobotLimits
         >>> A, b, v = polygon_arrays(RobotLimits.symmetric(3, [2, 3], 3), sides=4)
         >>> A.shape, b.shape

@@ -57,7 +57,7 @@ def halfplane_margin(A: ArrayLike, b: ArrayLike, x: ArrayLike) -> NDArray[np.flo
     Returns:
         The largest row violation per state, shape (...,), in the units of ``b``.
 
-    Example:
+    Examples:
         >>> halfplane_margin([[0.0, 1.0], [0.0, -1.0]], [3.0, 2.0], [[5.0, 1.0], [0.0, -4.0]])
         array([-2.,  2.])
     """
@@ -134,7 +134,7 @@ def stack(polygons: Sequence[HalfPlaneSet], names: Sequence[str] = ()) -> Stacke
     Raises:
         SetError: No set given, or ``names`` of the wrong length.
 
-    Example:
+    Examples:
         >>> from viability.limits import RobotLimits
         >>> c = stack(robot_polygons(RobotLimits.symmetric(3, [2, 3], 3), sides=2))
         >>> c.A.shape, bool(c.contains(np.zeros(4)))
