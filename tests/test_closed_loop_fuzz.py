@@ -2,7 +2,7 @@
 
 The long campaign (10⁴ one-step runs and 10³ MPC runs of 500 steps) is
 ``benchmarks/closed_loop_campaign.py``; its outcome is in the README. Here: a seeded slice of
-both, the issue's reproducers, and a check that the oracle does catch a recipe that is not safe.
+both, the known reproducers, and a check that the oracle does catch a recipe that is not safe.
 """
 
 from __future__ import annotations
@@ -34,18 +34,26 @@ from viability.sim.campaign import (
     violation,
 )
 
-#: The issue's first reproducer: a joint that clipping drives onto its bound.
+#: The first known reproducer: a joint that clipping drives onto its bound.
 REPRO = JointLimits(q_min=-77.48036812959424, q_max=-77.31635883831095,
                     v_min=-8.75007957288194, v_max=8.75007957288194, a_min=-36.01774536737157,
                     a_max=2.187298031816367)
 REPRO_T = 0.023682048680606152
 
 
+@pytest.mark.slow  # 160 runs x 150 steps; a smaller slice follows
 def test_one_step_campaign_slice_keeps_every_limit_at_and_between_samples() -> None:
     out = run_campaign(runs=160, steps=150, seed=20261216)
     assert out.runs == 160 and out.steps >= 150 * (160 - out.refused)
     assert out.clean, out.to_dict()
     assert out.refused <= 3, out.messages
+
+
+def test_one_step_campaign_small_slice_keeps_every_limit() -> None:
+    """The fast loop's share of the slice above (24 runs of 100 steps)."""
+    out = run_campaign(runs=24, steps=100, seed=20261216)
+    assert out.runs == 24 and out.steps >= 100 * (24 - out.refused)
+    assert out.clean, out.to_dict()
 
 
 def test_mpc_campaign_slice_with_solver_faults_keeps_every_limit() -> None:
@@ -80,7 +88,7 @@ def test_the_oracle_catches_a_recipe_that_is_not_safe() -> None:
     assert worst > 0.0  # the oracle sees it
 
 
-def test_issue_reproducer_a_state_on_the_bound_brakes_gently_and_comes_back() -> None:
+def test_reproducer_a_state_on_the_bound_brakes_gently_and_comes_back() -> None:
     lim, T = REPRO, REPRO_T
     p = sampled_polygon(lim, 4, T)
     x = np.array([lim.q_max, 1e-13])
@@ -121,14 +129,14 @@ def test_states_of_a_certified_set_on_its_boundary_always_get_an_interval() -> N
      "q_max - q_min = 0.001000046730041504 is below the resolution of double precision at "
      "|q| = 1e+09 (it must span at least 2^20 units in the last place, 0.125)"),
 ])
-def test_issue_reproducer_limits_outside_the_supported_range_are_one_clear_error(
+def test_reproducer_limits_outside_the_supported_range_are_one_clear_error(
         kwargs: dict[str, float], message: str) -> None:
     with pytest.raises(LimitsError) as e:
         JointLimits(**kwargs)
     assert str(e.value).startswith(message)
 
 
-def test_issue_reproducer_a_period_outside_the_supported_range_is_one_clear_error() -> None:
+def test_reproducer_a_period_outside_the_supported_range_is_one_clear_error() -> None:
     lim = JointLimits.symmetric(1.0, 1.0, 1.0)
     with pytest.raises(SetError, match=r"^period must be in \[1e-06, 10\] s \(the supported "
                                        r"range\), got 1e\+300$"):

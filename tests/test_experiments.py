@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from viability.errors import SetError
+from viability.paper import Q_END
 from viability.sim import (
     EXCEED_TOL,
     NEVER_TOL,
@@ -73,7 +74,7 @@ def test_joint6_does_not_exceed_its_limit_without_bounds_unlike_the_paper(runs: 
     assert m(runs, "exp1", "none")["max_violation_per_joint"][5] == 0.0
 
 
-def test_every_issue_claim_holds_and_the_remarks_are_reported(runs: dict) -> None:
+def test_every_closed_loop_claim_holds_and_the_remarks_are_reported(runs: dict) -> None:
     claims = evaluate_claims(runs)
     assert all(c["holds"] for c in claims if c["kind"] == "claim")
     remarks = {c["id"]: c["holds"] for c in claims if c["kind"] == "remark"}
@@ -111,3 +112,33 @@ def test_unknown_experiment_and_mode_are_rejected() -> None:
         run_experiment("exp3", "eq8")
     with pytest.raises(SetError, match="mode must be none, box, eq8 or h<sides>, got 'hx'"):
         mode_config("hx")
+
+
+def test_metrics_record_where_each_joint_ends_and_where_the_reference_leaves_its_set(
+        runs: dict) -> None:
+    r = runs["exp1"]["eq8"]
+    M = r.metrics()
+    assert M["final_position_per_joint"] == r.q_meas[-1].tolist()
+    assert M["final_velocity_per_joint"] == r.qd_meas[-1].tolist()
+    assert M["duration_s"] == float(r.t[-1]) and M["max_measured_minus_mpc"] <= 1e-12
+    # Eq. 8 caps joint 6 at q̇ <= q_max - q: it is still short of Q_end when the run ends
+    assert Q_END[5] - M["final_position_per_joint"][5] > EXCEED_TOL
+    assert abs(M["final_position_per_joint"][0] - Q_END[0]) <= EXCEED_TOL
+    exits = runs["exp2"]["h3"].metrics()["reference_exit_position_per_joint"]
+    h3 = runs["exp2"]["h3"].sets[0]
+    assert h3 is not None and exits[0] is not None
+    k = int(np.flatnonzero(runs["exp2"]["h3"].q_ref[:, 0] == exits[0])[0])
+    x = runs["exp2"]["h3"]
+    assert h3.margin(np.array([x.q_ref[k, 0], x.qd_ref[k, 0]])) > 1e-9
+    assert (h3.margin(np.stack([x.q_ref[:k, 0], x.qd_ref[:k, 0]], 1)) <= 1e-9).all()
+    assert runs["exp2"]["h4"].metrics()["reference_exit_position_per_joint"][0] is None
+    assert runs["exp1"]["none"].metrics()["reference_exit_position_per_joint"] == [None] * 6
+
+
+def test_solver_steps_count_the_steps_that_called_the_solver(runs: dict) -> None:
+    for exp in runs.values():
+        for r in exp.values():
+            M = r.metrics()
+            assert M["solver_steps"] == int((r.n_solved > 0).sum())
+            assert M["joint_solves"] == int(r.n_solved.sum())
+            assert M["screened_steps"] == 0  # screening is off by default

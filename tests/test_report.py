@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import ast
+import importlib
+import inspect
 from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
 
 import viability.report as report
 from viability.sim.experiments import accel_fraction_windows, reference_exit
@@ -33,7 +39,7 @@ def test_the_choice_of_f_paragraph_states_the_windows_of_its_scan() -> None:
     text = report._f_paragraph(data)
     assert "(f from 0.1 to 0.19, step 0.01) both hold only for 0.13 ≤ f ≤ 0.15." in text
     assert "We use f = 0.14 (in the window 0.13–0.15)." in text
-    assert "only for 0.1 ≤ f ≤ 0.11," in text
+    assert "only for 0.1 ≤ f ≤ 0.11, never together with joint 1's statements;" in text
     assert "0.22" not in text and "0.315" not in text
 
 
@@ -64,7 +70,9 @@ def test_the_sensitivity_paragraph_reports_each_f_from_the_data() -> None:
     assert lines[1] == ("- f = 0.3 (in the window 0.3–0.31): every closed-loop claim holds; "
                         "experiment 1's reference peaks at 2.0014 rad/s (cap 2) and the "
                         "unbounded MPC reaches 3.0879 rad, 87.9 mrad past q_max.")
-    assert lines[2].startswith("- At f = 0.225 the h = 3 polygon already contains")
+    assert lines[2] == ("- At f = 0.225 the h = 3 polygon already contains experiment 2's "
+                        "reference of joint 1 (RMS 0.100 mrad with h = 3, 0.200 mrad with "
+                        "h = 4).")  # twice the error: not "alike"
 
 
 def test_the_tables_paragraph_names_the_columns_that_differ() -> None:
@@ -74,3 +82,137 @@ def test_the_tables_paragraph_names_the_columns_that_differ() -> None:
         "Ours match the paper to ±5e-5 except Table 1 at h = 4, where ours are larger. Our "
         "polygons are the global optimum of Eq. 23 in closed form, so the paper's multi-start "
         "search stopped at local optima there (its tables repeat the h = 3 value at h = 4).")
+
+
+def test_a_joint_that_ends_off_its_target_is_said_to_end_there() -> None:
+    m = {"final_position_per_joint": [2.9, 2.826], "final_velocity_per_joint": [-7e-4, 0.174],
+         "duration_s": 3.072}
+    assert report._end_phrase(0, m, 0.0, 2.9) == (
+        "joint 1 settles on Q_end = 2.9 rad (2.9000 rad at t = 3.072 s)")
+    assert report._end_phrase(1, m, 0.5, 2.9) == (
+        "joint 2 ends the run (t = 3.072 s) at 2.8260 rad, 74.0 mrad short of Q_end = 2.9 rad, "
+        "still moving at 0.174 rad/s")
+    down = {"final_position_per_joint": [-1.49], "final_velocity_per_joint": [0.0],
+            "duration_s": 1.0}
+    assert "10.0 mrad short of Q_end = -1.5 rad" in report._end_phrase(0, down, 0.5, -1.5)
+    assert "10.0 mrad past Q_end = -1.48 rad" in report._end_phrase(0, down, 0.5, -1.48)
+
+
+def _solver_data(steps: int, solver: int, screened: int) -> dict[str, Any]:
+    run = {"steps": steps, "solver_steps": solver, "screened_steps": screened}
+    return {"experiments": {"exp": {"runs": {"a": run, "b": run}}},
+            "settings": {"screen": screened > 0}}
+
+
+def test_the_solve_time_caption_counts_solver_and_screened_steps() -> None:
+    assert report._solver_note(_solver_data(10, 10, 0)) == (
+        " Every one of the 20 MPC steps of these 2 runs called the QP solver; screening (off) "
+        "answered no joint without it.")
+    assert report._solver_note(_solver_data(10, 7, 4)) == (
+        " 14 of the 20 MPC steps of these 2 runs called the QP solver and 6 did not; in 8 steps "
+        "screening answered at least one joint without it.")
+
+
+def test_screening_is_counted_per_step_in_the_run_metrics() -> None:
+    from viability.paper import Q_END, Q_START, ur10_limits
+    from viability.sim import LineReference, mode_config, simulate
+
+    r = simulate(ur10_limits(), LineReference(Q_START, Q_END, 2.65, 0.3),
+                 mode_config("h4", screen=True), 0.2)
+    m = r.metrics()
+    assert r.n_screened is not None and r.n_screened.max() > 0
+    assert m["screened_steps"] == int((r.n_screened > 0).sum()) > 0
+    assert m["solver_steps"] == int((r.n_solved > 0).sum()) <= m["steps"]
+    assert m["joint_solves"] + int(r.n_screened.sum()) <= 6 * m["steps"]
+
+
+def _tables(gains6: list[float], gains3: list[float]) -> list[dict[str, Any]]:
+    def ours(eq8: float, gains: list[float]) -> dict[str, float]:
+        out, x = {"eq8": eq8, "3": 0.9}, 0.9
+        for h, g in zip((4, 5, 6), gains, strict=True):
+            x += g
+            out[str(h)] = x
+        return out
+
+    return [{"a_max": 6.0, "ours": ours(0.91, gains6)}, {"a_max": 3.0, "ours": ours(0.82, gains3)}]
+
+
+def test_the_figure_4_note_compares_the_tables_it_reads() -> None:
+    every = report._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.01, 0.004]))
+    assert every == (" Eq. 8 covers 0.8200 of the maximal set's first-quarter area here, against "
+                     "0.9100 with q̈ ±6 rad/s²; every edge added from h = 3 to h = 6 wins back "
+                     "more area than there.")
+    some = report._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.001, 0.004]))
+    assert some.endswith("an added edge wins back more area than there only at h = 4 and 6.")
+    assert report._fig4_note(_tables([0.01] * 3, [0.001] * 3)).endswith(
+        "no added edge wins back more area than there.")
+    assert report._fig3_note(_tables([0.01] * 3, [0.01] * 3)) == (
+        " First-quarter area over the maximal set's (Table 1): Eq. 8 0.9100, h = 3 0.9000, "
+        "h = 4 0.9100, h = 6 0.9300.")
+
+
+def test_the_polygons_paragraph_names_the_polygons_the_runs_used() -> None:
+    rows = [{"viable_at_T": True, "area_loss_sampled": 0.0}, {"viable_at_T": False}]
+    sampled = report._polygons_paragraph(rows, 0.008, "sampled")
+    assert sampled.startswith("The h = 3 and h = 4 runs use `sampled_polygon`, the largest")
+    assert "finds 1 of the 2 viable" in sampled and "returns the same polygons" in sampled
+    assert report._polygons_paragraph(rows, 0.008, "continuous").startswith(
+        "The h = 3 and h = 4 runs use the paper's continuous-time optimal polygons.")
+
+
+def test_the_choice_of_f_paragraph_says_whether_joint_6_can_join_joint_1() -> None:
+    def text(j6: set[int]) -> str:
+        rows = [scan_row(round(0.1 + 0.01 * k, 2), 3 <= k <= 5, j6=k in j6) for k in range(10)]
+        return report._f_paragraph({"accel_fraction_scan": rows, "settings": {"f": 0.14},
+                                    "f_windows": accel_fraction_windows(rows)})
+
+    assert "only for 0.1 ≤ f ≤ 0.11, never together with joint 1's statements;" in text({0, 1})
+    assert ("only for 0.12 ≤ f ≤ 0.14, together with joint 1's statements for 0.13 ≤ f ≤ 0.14;"
+            in text({2, 3, 4}))
+
+
+def test_the_lag_sentence_states_the_measured_gap() -> None:
+    assert report._lag_gap({"0.02": {"max_measured_minus_mpc": 0.0123}}) == (
+        "the measured position then differs from the MPC's by up to 12.300 mrad with τ = 0.02 s")
+
+
+def test_limits_are_written_as_they_are() -> None:
+    assert report._pm([-3.0] * 2, [3.0] * 2, "rad") == "±3 rad"
+    assert report._pm([-2.0, -3.0], [2.0, 3.0], "rad/s") == "±(2, 3) rad/s"
+    assert report._pm([-1.0, -3.0], [2.0, 3.0], "rad") == "[-1, 2], [-3, 3] rad"
+
+
+def _docstrings(mod: ModuleType) -> list[str]:
+    out = [mod.__doc__ or ""]
+    for obj in vars(mod).values():
+        if getattr(obj, "__module__", None) != mod.__name__:
+            continue
+        out.append(getattr(obj, "__doc__", None) or "")
+        if inspect.isclass(obj):
+            out += [getattr(v, "__doc__", None) or "" for v in vars(obj).values()]
+    return out
+
+
+@pytest.mark.parametrize("name", ["viability.report", "viability.plots", "viability.sim",
+                                  "viability.sim.experiments", "viability.sim.ik_demo",
+                                  "viability.sim.jerk_demo", "viability.sim.campaign",
+                                  "viability.sim.loop", "viability.sim.tables",
+                                  "viability.sim.trajectory", "viability.cli.reproduce",
+                                  "viability.cli.demo"])
+def test_api_reference_and_help_have_no_tracker_words(name: str) -> None:
+    pytest.importorskip("click")
+    text = " ".join(_docstrings(importlib.import_module(name))).lower()
+    assert text.strip()
+    for word in ("issue", "moonshot", "tracker"):
+        assert word not in text, (name, word)
+
+
+def test_cli_help_has_no_tracker_words() -> None:
+    from click.testing import CliRunner
+
+    from viability.cli.main import cli
+
+    for args in (["reproduce", "--help"], ["demo", "--help"], ["demo", "ik", "--help"]):
+        out = CliRunner().invoke(cli, args).output.lower()
+        assert "usage" in out
+        assert not [w for w in ("issue", "moonshot", "tracker") if w in out], args

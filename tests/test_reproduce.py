@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import re
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 import pytest
 from click.testing import CliRunner
@@ -27,7 +30,7 @@ def test_reproduce_writes_report_json_and_every_figure(out: tuple[Path, str]) ->
     assert "6/6 claims of the paper hold" in text
 
 
-def test_results_json_has_the_issue_schema(out: tuple[Path, str]) -> None:
+def test_results_json_has_the_documented_schema(out: tuple[Path, str]) -> None:
     data = json.loads((out[0] / "results.json").read_text())
     exps = data["experiments"]
     assert exps["exp1"]["t_end"] == 2.07 and set(exps["exp1"]["runs"]) == {"none", "box", "eq8"}
@@ -105,3 +108,90 @@ def test_phase_figures_have_a_readable_width(out: tuple[Path, str], name: str) -
     head = (out[0] / name).read_bytes()[:24]
     width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
     assert width <= 1300 and height <= 1200  # 2 x 2 panels, not 4 in a 2,300 px row
+
+
+def _load(out: tuple[Path, str]) -> tuple[dict[str, Any], str]:
+    return (json.loads((out[0] / "results.json").read_text()),
+            (out[0] / "report.md").read_text())
+
+
+def test_report_says_where_joint_6_of_the_eq8_run_ends(out: tuple[Path, str]) -> None:
+    data, text = _load(out)
+    m = data["experiments"]["exp1"]["runs"]["eq8"]
+    q6, v6, q_end = (m["final_position_per_joint"][5], m["final_velocity_per_joint"][5],
+                     data["settings"]["q_end"][5])
+    assert q_end - q6 > 1e-3 and v6 > 1e-2  # it is still riding the Eq. 8 line at the end
+    assert (f"joint 6 ends the run (t = {m['duration_s']:.3f} s) at {q6:.4f} rad, "
+            f"{1e3 * (q_end - q6):.1f} mrad short of Q_end = {q_end:g} rad, still moving at "
+            f"{v6:.3f} rad/s") in text
+    assert "joint 6 likewise" not in text and "settles on Q_end = 2.9 rad without" not in text
+
+
+def test_solve_time_caption_counts_the_steps_that_called_the_solver(out: tuple[Path, str]
+                                                                     ) -> None:
+    data, text = _load(out)
+    runs = [m for block in data["experiments"].values() for m in block["runs"].values()]
+    total = sum(m["steps"] for m in runs)
+    solver = sum(round(m["solver_step_fraction"] * m["steps"]) for m in runs)
+    caption = data["figure_captions"]["fig_solve_times.png"]
+    assert caption.startswith(FIGURES["fig_solve_times.png"]) and caption in text
+    counted = (f"Every one of the {total} MPC steps of these {len(runs)} runs called the QP "
+               "solver" if solver == total else
+               f"{solver} of the {total} MPC steps of these {len(runs)} runs called the QP solver")
+    assert counted in caption
+    assert "unconstrained shortcut" not in text
+
+
+def test_report_is_dated_in_utc_and_uses_no_relative_dates(out: tuple[Path, str]) -> None:
+    data, text = _load(out)
+    started = datetime.strptime(data["generated_utc"], "%Y-%m-%d %H:%M:%S UTC")
+    age = datetime.now(UTC).replace(tzinfo=None) - started
+    assert timedelta(0) <= age < timedelta(hours=1)
+    assert text.count(data["generated_utc"]) == 2  # the header and the solve times
+    assert not re.search(r"\b(today|yesterday|tonight|this (morning|week))\b", text, re.I)
+
+
+def test_user_facing_output_has_no_tracker_words(out: tuple[Path, str]) -> None:
+    d, cli_output = out
+    for name, text in (("report.md", (d / "report.md").read_text()),
+                       ("results.json", (d / "results.json").read_text()),
+                       ("output", cli_output)):
+        for word in ("issue", "moonshot", "tracker"):
+            assert word not in text.lower(), (name, word)
+
+
+def test_report_states_the_polygons_and_limits_the_runs_used(out: tuple[Path, str]) -> None:
+    data, text = _load(out)
+    s = data["settings"]
+    assert s["polygon_kind"] == "sampled" and s["screen"] is False
+    assert "The h = 3 and h = 4 runs use `sampled_polygon`" in text
+    assert "We use the paper's continuous-time optimal polygons" not in text
+    assert s["limits"]["v_max"] == [2.0, 2.0, 3.0, 3.0, 3.0, 3.0]
+    assert "Q ±3 rad, Q̇ ±(2, 2, 3, 3, 3, 3) rad/s, Q̈ ±3 rad/s²" in text
+    steps = sum(m["steps"] for b in data["experiments"].values() for m in b["runs"].values())
+    assert f"was off: every joint's QP went to the solver at every step ({steps} steps" in text
+
+
+def test_runs_paragraph_reads_the_exits_and_the_box_run_from_the_data(out: tuple[Path, str]
+                                                                      ) -> None:
+    data, text = _load(out)
+    e1, e2 = data["experiments"]["exp1"]["runs"], data["experiments"]["exp2"]["runs"]
+    x8, x3 = (e2[k]["reference_exit_position_per_joint"][0] for k in ("eq8", "h3"))
+    assert e2["h4"]["reference_exit_position_per_joint"][0] is None
+    assert x8 is not None and x3 is not None and x8 < x3
+    q_max = data["settings"]["limits"]["q_max"][0]
+    assert (f"joint 1's reference leaves the Eq. 8 set at q = {x8:.3f} rad "
+            f"({q_max - x8:.3f} rad before q_max), leaves the h = 3 polygon at q = {x3:.3f} "
+            "rad") in text
+    assert "stays inside the h = 4 polygon" in text
+    box = e1["box"]
+    assert (f"infeasible at t = {box['first_infeasible_time_s']:.3f} s and it falls back to "
+            f"braking for {box['fallback_steps']} steps") in text
+    assert "follows the reference through q_max" not in text
+
+
+def test_the_report_is_written_from_results_json_alone(out: tuple[Path, str]) -> None:
+    from viability.report import _markdown
+
+    data, text = _load(out)
+    assert _markdown(data) == text

@@ -3,7 +3,7 @@
 matplotlib is an optional extra: it is imported only inside the functions that need it, and
 every function draws on an ``Axes`` the caller owns, so it fits any figure layout.
 
-Example:
+Examples:
     >>> import matplotlib
     >>> matplotlib.use("Agg")
     >>> import matplotlib.pyplot as plt

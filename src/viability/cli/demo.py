@@ -22,7 +22,7 @@ import numpy as np
 
 from viability.cli.options import emit_json, prepare_out_dir
 
-__all__ = ["demo", "ik", "plot_ik_demo"]
+__all__ = ["demo", "ik", "plot_ik_demo", "range_note"]
 
 #: Violations at most this [rad] count as none (round-off of the position update).
 NO_VIOLATION = 1e-9
@@ -73,12 +73,15 @@ def ik(ctx: click.Context, quick: bool, as_json: bool, out: Path | None) -> None
     ctx.exit(0 if ok else 1)
 
 
-def plot_ik_demo(result: Any, path: Path) -> None:
+def plot_ik_demo(result: Any, path: Path) -> list[str]:
     """Draw the demo's figure: per stack, joint 4 over time, in the phase plane, all joints.
 
     Args:
         result: A :class:`viability.sim.ik_demo.IKDemo`.
         path: Output PNG.
+
+    Returns:
+        The words of the bottom panels (title, then note, per stack).
     """
     import matplotlib
 
@@ -91,19 +94,21 @@ def plot_ik_demo(result: Any, path: Path) -> None:
     stacks = [s for s in ORDER if any(r.stack == s for r in result.runs)]
     fig, axes = plt.subplots(3, len(stacks), figsize=(5.2 * len(stacks), 11), squeeze=False)
     j = JOINTS.index(LIMITED)
+    words: list[str] = []
     try:
         for col, stack in enumerate(stacks):
             runs = {r.limits: r for r in result.runs if r.stack == stack}
             joint = panda_constraints(SCHEME[stack]).joints[j]
             _positions(axes[0, col], runs, j, f"{_TITLE[stack]}: {LIMITED}")
             _phase(axes[1, col], runs, j, joint, SCHEME[stack])
-            _ranges(axes[2, col], runs.get("viability"), JOINTS)
+            words += _ranges(axes[2, col], runs.get("viability"), JOINTS)
         handles, labels = axes[0, 0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize="small")
         fig.tight_layout(rect=(0, 0.03, 1, 1))
         fig.savefig(path, dpi=110)
     finally:
         plt.close(fig)
+    return words
 
 
 def _positions(ax: Any, runs: dict[str, Any], j: int, title: str) -> None:
@@ -133,20 +138,52 @@ def _phase(ax: Any, runs: dict[str, Any], j: int, joint: Any, scheme: str) -> No
     ax.legend(fontsize="x-small", loc="lower left")
 
 
-def _ranges(ax: Any, run: Any, names: tuple[str, ...]) -> None:
+def range_note(run: Any) -> str:
+    """How far the run's arm joints went past their position limits, or how close they came.
+
+    Both as fractions of each joint's range, at and between samples; the excursion is never
+    negative (0 when no limit was passed), and the closest approach is stated apart.
+
+    Args:
+        run: A :class:`viability.sim.ik_demo.IKRun`.
+
+    Returns:
+        Two lines: the largest excursion past a limit (``0 (none passed)`` when none) and,
+        when none was passed, the closest approach to one, naming the joint.
+    """
+    from viability.sim.ik_demo import JOINTS
+
+    span = run.limits_hi[0] - run.limits_lo[0]
+    past = run.position_excess() / span
+    if float(past.max()) > 0.0:
+        j = int(np.argmax(past))
+        return (f"largest excursion past a limit:\n{past[j]:.2e} of the range "
+                f"({JOINTS[j].replace('panda_', '')})")
+    clear = run.limit_clearance() / span
+    j = int(np.argmin(clear))
+    return (f"largest excursion past a limit: 0 (none passed)\nclosest approach to a limit: "
+            f"{clear[j]:.2e} of the range ({JOINTS[j].replace('panda_', '')})")
+
+
+def _ranges(ax: Any, run: Any, names: tuple[str, ...]) -> list[str]:
+    """Every arm joint's position over its range; returns the panel's title and note."""
     if run is None:
         ax.set_axis_off()
-        return
+        return []
     lo, hi = run.limits_lo[0], run.limits_hi[0]
     frac = (run.q - lo) / (hi - lo)
     for i, name in enumerate(names):
         ax.plot(run.t, frac[:, i], lw=1.0, label=name.replace("panda_", ""))
     ax.axhline(0.0, color="black", lw=0.9)
     ax.axhline(1.0, color="black", lw=0.9)
-    ax.set(title="viability: every arm joint in its range", xlabel="t [s]",
-           ylabel="(q - q_min) / (q_max - q_min)", ylim=(-0.08, 1.08))
+    inside = float(run.position_excess().max()) == 0.0
+    title = ("viability: every arm joint in its range" if inside else
+             "viability: arm joints against their ranges")
+    ax.set(title=title, xlabel="t [s]", ylabel="(q - q_min) / (q_max - q_min)",
+           ylim=(-0.08, 1.08))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="x-small", ncol=4, loc="lower right")
-    worst = float(np.max(np.maximum(-frac, frac - 1)))
-    ax.text(0.01, 0.95, f"largest excursion past a limit: {worst:+.2e} of the range",
-            transform=ax.transAxes, fontsize="x-small")
+    note = range_note(run)
+    ax.text(0.01, 0.17, note, transform=ax.transAxes, fontsize="x-small", va="bottom",
+            bbox={"facecolor": "white", "alpha": 0.85, "lw": 0})
+    return [title, note]

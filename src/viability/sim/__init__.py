@@ -1,6 +1,6 @@
 """Simulation of the paper's UR10 experiments: reference, low-level loop, closed-loop runs.
 
-Example:
+Examples:
     >>> from viability.sim import trapezoid
     >>> float(trapezoid(1.0, t_end=2.0, f=0.3)[0])
     0.5

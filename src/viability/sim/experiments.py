@@ -20,8 +20,8 @@ prints their ends, computed from the scan). In the upper one joint 1 of experime
 the maximal set only through its velocity cap (:func:`reference_exit`: at ``f = 0.3`` the
 reference cruises at 2.0014 rad/s against 2); (c) needs a much smaller ``f``, incompatible with
 (a); (d) holds for no ``f`` (joint 3 moves from 0.5 to -1.5 rad, far from its ±3 rad limits).
-We take ``f = 0.3``: a round value in the upper window, and the value of the issue's own
-single-joint check. The report lists what every claim gives for other ``f`` too.
+We take ``f = 0.3``: a round value in the upper window. The report lists what every claim
+gives for other ``f`` too.
 """
 
 from __future__ import annotations
@@ -77,8 +77,11 @@ EXPERIMENTS: dict[str, tuple[float, tuple[str, ...]]] = {
 EXCEED_TOL = 1e-3
 #: "Never exceeds a limit" means by at most this [rad].
 NEVER_TOL = 1e-6
-#: Simulated time after ``t_end`` [s], so every run settles on ``Q_end`` (or its limit).
+#: Simulated time after ``t_end`` [s] (every run is simulated this long past the reference's
+#: end; the report states where each joint actually ends).
 SETTLE = 1.0
+#: Position gain of the low-level loop ``q̇_cmd = q̇_mpc + kp (q_mpc - q_meas)`` [1/s].
+LOOP_GAIN = 7.0
 
 
 def mode_config(mode: str, **overrides: Any) -> MPCConfig:
@@ -88,7 +91,7 @@ def mode_config(mode: str, **overrides: Any) -> MPCConfig:
         mode: ``none``, ``box``, ``eq8`` or ``h<sides>`` (e.g. ``h4``).
         **overrides: Any other :class:`~viability.mpc.MPCConfig` field.
 
-    Example:
+    Examples:
         >>> mode_config("h3").sides, mode_config("box").position_mode
         (3, 'box')
     """
@@ -118,6 +121,19 @@ def _inside(sets: Sequence[ConvexPolygon | None], limits: RobotLimits, mode: str
                 ok = ok and bool(((q[:, i] <= limits.q_max[i] + 1e-9)
                                   & (q[:, i] >= limits.q_min[i] - 1e-9)).all())
         out.append(bool(ok))
+    return out
+
+
+def _exit_positions(sets: Sequence[ConvexPolygon | None], q: NDArray[np.float64],
+                    qd: NDArray[np.float64]) -> list[float | None]:
+    """Per joint, the position [rad] of the first state (K, n) outside its set (else None)."""
+    out: list[float | None] = []
+    for i, s in enumerate(sets):
+        if s is None:
+            out.append(None)
+            continue
+        outside = np.flatnonzero(s.margin(np.stack([q[:, i], qd[:, i]], axis=1)) > 1e-9)
+        out.append(float(q[outside[0], i]) if outside.size else None)
     return out
 
 
@@ -151,6 +167,8 @@ class RunResult:
         joint_infeasible: Per-step, per-joint infeasibility flags, shape (K, n).
         joint_fallback: Per-step, per-joint fallback flags, shape (K, n).
         lag: Velocity-tracking lag of the low-level loop [s].
+        n_screened: Joints answered by screening (their unconstrained minimiser, no solver
+            call) per step, shape (K,); ``None`` when not recorded (counted as none).
     """
 
     experiment: str
@@ -174,6 +192,7 @@ class RunResult:
     joint_infeasible: NDArray[np.bool_]
     joint_fallback: NDArray[np.bool_]
     lag: float = 0.0
+    n_screened: NDArray[np.int_] | None = None
     _metrics: dict[str, Any] | None = field(default=None, repr=False)
 
     @property
@@ -197,13 +216,22 @@ class RunResult:
     def metrics(self) -> dict[str, Any]:
         """JSON-ready metrics (per-joint lists are in joint order).
 
-        Keys: ``infeasible_steps``, ``fallback_steps`` (ints, and ``*_per_joint`` lists),
-        ``max_violation`` (measured, over all joints, rad), ``max_violation_per_joint`` and
-        ``max_violation_mpc_per_joint``, ``rms_tracking_error`` and ``max_tracking_error``
-        (measured, per joint, rad), ``solve_time_median_s``, ``solve_time_p99_s``,
-        ``solve_time_max_s``, ``iterations_median``, ``iterations_max``, ``solver_step_fraction``
-        (share of steps that called the QP solver), ``reference_inside_set`` and
-        ``reference_inside_maximal`` (per joint booleans), ``first_infeasible_time_s``.
+        Keys: ``steps`` and ``duration_s`` (simulated time [s]), ``infeasible_steps``,
+        ``fallback_steps`` (ints, and ``*_per_joint`` lists), ``max_violation`` (measured, over
+        all joints, rad), ``max_violation_per_joint`` and ``max_violation_mpc_per_joint``,
+        ``rms_tracking_error`` and ``max_tracking_error`` (measured, per joint, rad),
+        ``final_position_per_joint`` [rad] and ``final_velocity_per_joint`` [rad/s] (measured,
+        last sample), ``min_position_per_joint`` and ``max_position_per_joint`` (measured,
+        rad), ``max_measured_minus_mpc`` (largest ``|q_meas - q_mpc|`` [rad]),
+        ``solve_time_median_s``, ``solve_time_p99_s``, ``solve_time_max_s`` [s],
+        ``iterations_median``, ``iterations_max``, ``joint_solves`` (joint QPs sent to the
+        solver, all steps), ``solver_steps`` (steps that called the QP solver),
+        ``screened_steps`` (steps where screening answered at least one joint),
+        ``solver_step_fraction`` (share of steps that called the QP solver),
+        ``reference_inside_set`` and ``reference_inside_maximal`` (per joint booleans),
+        ``reference_exit_position_per_joint`` (the reference's position [rad] at its first
+        sample outside the run's set; ``None`` where it stays inside or the run has no set),
+        ``first_infeasible_time_s`` [s].
         """
         if self._metrics is not None:
             return self._metrics
@@ -214,9 +242,12 @@ class RunResult:
         in_max = [bool(m.margin(np.stack([self.q_ref[:, i], self.qd_ref[:, i]], 1)).max()
                        <= 1e-9) for i, m in enumerate(maximal)]
         st = self.solve_time_s
+        screened = (np.zeros(len(self.status), int) if self.n_screened is None
+                    else self.n_screened)
         self._metrics = {
             "mode": self.mode,
             "steps": len(self.status),
+            "duration_s": float(self.t[-1]),
             "infeasible_steps": self.infeasible_steps,
             "fallback_steps": self.fallback_steps,
             "infeasible_steps_per_joint": self.joint_infeasible.sum(axis=0).tolist(),
@@ -228,22 +259,32 @@ class RunResult:
             "max_violation_mpc_per_joint": viol_mpc.tolist(),
             "rms_tracking_error": np.sqrt(np.mean(err**2, axis=0)).tolist(),
             "max_tracking_error": np.abs(err).max(axis=0).tolist(),
+            "joint_solves": int(self.n_solved.sum()),
+            "final_position_per_joint": self.q_meas[-1].tolist(),
+            "final_velocity_per_joint": self.qd_meas[-1].tolist(),
+            "min_position_per_joint": self.q_meas.min(axis=0).tolist(),
+            "max_position_per_joint": self.q_meas.max(axis=0).tolist(),
+            "max_measured_minus_mpc": float(np.abs(self.q_meas - self.q_mpc).max()),
             "solve_time_median_s": float(np.median(st)),
             "solve_time_p99_s": float(np.percentile(st, 99)),
             "solve_time_max_s": float(st.max()),
             "iterations_median": float(np.median(self.iterations)),
             "iterations_max": int(self.iterations.max()),
+            "solver_steps": int(np.count_nonzero(self.n_solved > 0)),
+            "screened_steps": int(np.count_nonzero(screened > 0)),
             "solver_step_fraction": float(np.mean(self.n_solved > 0)),
             "reference_inside_set": _inside(self.sets, self.limits, self.mode,
                                             self.q_ref, self.qd_ref),
+            "reference_exit_position_per_joint": _exit_positions(self.sets, self.q_ref,
+                                                                 self.qd_ref),
             "reference_inside_maximal": in_max,
         }
         return self._metrics
 
 
 def simulate(limits: RobotLimits, reference: LineReference, config: MPCConfig,
-             duration: float, lag: float = 0.0, kp: float = 7.0, experiment: str = "custom",
-             mode: str | None = None) -> RunResult:
+             duration: float, lag: float = 0.0, kp: float = LOOP_GAIN,
+             experiment: str = "custom", mode: str | None = None) -> RunResult:
     """Run the MPC and the low-level loop from rest at ``reference.q_start``.
 
     Args:
@@ -271,7 +312,7 @@ def simulate(limits: RobotLimits, reference: LineReference, config: MPCConfig,
     q_mpc[0] = q_meas[0] = reference.q_start
     u_all = np.zeros((K, n))
     status: list[str] = []
-    iters, times, nos = np.zeros(K, int), np.zeros(K), np.zeros(K, int)
+    iters, times, nos, scr = np.zeros(K, int), np.zeros(K), np.zeros(K, int), np.zeros(K, int)
     j_inf, j_fb = np.zeros((K, n), bool), np.zeros((K, n), bool)
     for k in range(K):
         res = mpc.step(np.concatenate([q_mpc[k], qd_mpc[k]]), q_win[k + 1:k + N + 1])
@@ -283,13 +324,14 @@ def simulate(limits: RobotLimits, reference: LineReference, config: MPCConfig,
         u_all[k] = u
         status.append(res.status)
         iters[k], times[k], nos[k] = res.iterations, res.step_time_s, res.n_solved
+        scr[k] = res.joint_status.count("screened")
         j_inf[k], j_fb[k] = res.joint_infeasible, res.joint_fallback
     return RunResult(experiment=experiment, mode=mode or config.label, limits=limits,
                      config=config, reference=reference, sets=mpc.sets, t=t, q_ref=q_ref,
                      qd_ref=qd_ref, q_mpc=q_mpc, qd_mpc=qd_mpc, q_meas=q_meas,
                      qd_meas=qd_meas, u=u_all, status=status, iterations=iters,
                      solve_time_s=times, n_solved=nos, joint_infeasible=j_inf,
-                     joint_fallback=j_fb, lag=lag)
+                     joint_fallback=j_fb, lag=lag, n_screened=scr)
 
 
 def run_experiment(name: str, mode: str, f: float = DEFAULT_ACCEL_FRACTION, lag: float = 0.0,
@@ -400,7 +442,7 @@ def accel_fraction_windows(scan: Sequence[dict[str, Any]], key: str = "all"
     Returns:
         ``[(f_first, f_last), ...]``: each run's first and last ``f`` on the scan's grid.
 
-    Example:
+    Examples:
         >>> rows = [{"f": f, "all": f in (0.2, 0.25, 0.4)} for f in (0.15, 0.2, 0.25, 0.3, 0.4)]
         >>> accel_fraction_windows(rows)
         [(0.2, 0.25), (0.4, 0.4)]
@@ -456,8 +498,8 @@ def evaluate_claims(results: dict[str, dict[str, RunResult]]) -> list[dict[str, 
 
     Returns:
         One dict per statement: ``id``, ``claim`` (the paper's words, abridged), ``holds``
-        (bool), ``detail`` (the figures behind it) and ``kind`` (``"claim"`` for the issue's
-        closed-loop claims, ``"remark"`` for the paper's other statements).
+        (bool), ``detail`` (the figures behind it) and ``kind`` (``"claim"`` for the paper's
+        claims about the closed loop, ``"remark"`` for its statements about the setting).
     """
     e1, e2 = results["exp1"], results["exp2"]
     m1 = {k: r.metrics() for k, r in e1.items()}
@@ -469,8 +511,9 @@ def evaluate_claims(results: dict[str, dict[str, RunResult]]) -> list[dict[str, 
                     "kind": kind})
 
     v = m1["none"]["max_violation"]
+    worst = int(np.argmax(m1["none"]["max_violation_per_joint"])) + 1
     add("exp1_none_exceeds", "Exp. 1, no position bound: the joint exceeds q_max",
-        v > EXCEED_TOL, f"max violation {v:.4f} rad (joint 1)")
+        v > EXCEED_TOL, f"max violation {v:.4f} rad (joint {worst})")
     b = m1["box"]
     add("exp1_box_infeasible_exceeds", "Exp. 1, box: the QP becomes infeasible and the "
         "joint exceeds q_max anyway", b["infeasible_steps"] > 0 and b["max_violation"]
@@ -499,7 +542,8 @@ def evaluate_claims(results: dict[str, dict[str, RunResult]]) -> list[dict[str, 
     v6 = m1["none"]["max_violation_per_joint"][5]
     add("exp1_joint6_exceeds", "Exp. 1, no position bound: joint 6 also exceeds its limit",
         v6 > EXCEED_TOL, f"joint 6 max violation {v6:.2e} rad, highest MPC position "
-        f"{float(e1['none'].q_mpc[:, 5].max()):.4f} rad (limit 3)", kind="remark")
+        f"{float(e1['none'].q_mpc[:, 5].max()):.4f} rad (limit "
+        f"{float(e1['none'].limits.q_max[5]):g})", kind="remark")
     out_max = m1["none"]["reference_inside_maximal"]
     add("exp1_reference_outside_maximal", "Exp. 1: the references of joints 1 and 6 leave "
         "the maximal set", not out_max[0] and not out_max[5],

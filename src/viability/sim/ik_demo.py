@@ -195,10 +195,11 @@ class IKRun:
         """The accelerations applied [rad/s²], shape (k, 7)."""
         return np.diff(self.v, axis=0) / PERIOD
 
-    def position_excess(self) -> _Arr:
-        """Worst position excess [rad] beyond the limits per joint, at and between samples (7,).
+    def _reach(self) -> tuple[_Arr, _Arr]:
+        """Highest and lowest arm positions [rad] at each sample and in the period before it.
 
-        Constant acceleration: the exact peak of each period; velocity scheme: the samples.
+        Constant acceleration: the exact extremum of each period; velocity scheme: the samples
+        (the position is affine between them). Each of shape (k + 1, 7).
         """
         q, v, u = self.q[:-1], self.v[:-1], self.u
         hi, lo = self.q[1:].copy(), self.q[1:].copy()
@@ -208,17 +209,41 @@ class IKRun:
             ts = np.where(np.isfinite(ts), ts, 0.0)
             peak = q + ts * v + 0.5 * ts**2 * u
             hi, lo = np.maximum(hi, peak), np.minimum(lo, peak)
+        return np.vstack([self.q[:1], hi]), np.vstack([self.q[:1], lo])
+
+    def position_excess(self) -> _Arr:
+        """Worst position excess [rad] beyond the limits per joint, at and between samples (7,).
+
+        Never negative: 0 for a joint that never passed a limit (:meth:`limit_clearance` says
+        how close it came).
+        """
+        hi, lo = self._reach()
         excess = np.maximum(hi - self.limits_hi[0], self.limits_lo[0] - lo)
         return np.asarray(np.maximum(excess.max(axis=0), 0.0), dtype=float)
 
+    def limit_clearance(self) -> _Arr:
+        """Closest approach to a position limit [rad] per joint, at and between samples (7,).
+
+        Never negative: 0 for a joint that reached or passed a limit (:meth:`position_excess`
+        says by how much).
+        """
+        hi, lo = self._reach()
+        gap = np.minimum(self.limits_hi[0] - hi, lo - self.limits_lo[0])
+        return np.asarray(np.maximum(gap.min(axis=0), 0.0), dtype=float)
+
     def metrics(self) -> dict[str, Any]:
-        """The JSON entry: infeasible steps, violations, RMS tracking error, step time."""
+        """The JSON entry: infeasible steps, violations, closest approach, RMS error, step time.
+
+        ``max_violation`` is the largest excursion past a position limit [rad] (0 when none),
+        ``limit_clearance`` the closest approach to one [rad] (0 when one was reached).
+        """
         vx = np.maximum(self.v - self.limits_hi[1], self.limits_lo[1] - self.v)
         ax = np.maximum(self.u - self.limits_hi[2], self.limits_lo[2] - self.u)
         bad = np.flatnonzero(self.infeasible)
         return {"stack": self.stack, "limits": self.limits,
                 "infeasible_steps": int(self.infeasible.sum()),
                 "max_violation": float(self.position_excess().max()),
+                "limit_clearance": float(self.limit_clearance().min()),
                 "rms_error": float(np.sqrt(np.mean((self.q - self.q_ref) ** 2))),
                 "step_median_s": float(np.median(self.step_s)),
                 "max_velocity_excess": float(max(vx.max(), 0.0)),
@@ -493,7 +518,8 @@ class IKDemo:
         steps = len(self.runs[0].infeasible) if self.runs else 0
         return {"runs": [r.metrics() for r in self.runs], "skipped": dict(self.skipped),
                 "period": PERIOD, "joint": LIMITED, "steps": steps, "quick": self.quick,
-                "units": {"max_violation": "rad", "rms_error": "rad", "step_median_s": "s",
+                "units": {"max_violation": "rad", "limit_clearance": "rad", "rms_error": "rad",
+                          "step_median_s": "s",
                           "max_velocity_excess": "rad/s",
                           "max_acceleration_excess": "rad/s^2"}}
 

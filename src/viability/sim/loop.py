@@ -47,7 +47,7 @@ class LowLevelLoop:
         e: Tracking error ``q_mpc - q_m`` per joint [rad], shape (n,).
         d: Velocity error ``q̇_mpc - v_m`` per joint [rad/s], shape (n,).
 
-    Example:
+    Examples:
         >>> loop = LowLevelLoop(period=0.008, kp=7.0, lag=0.0, e=np.array([1e-3]))
         >>> loop.advance(np.array([2.0])); round(float(loop.e[0]), 8)
         0.00094554

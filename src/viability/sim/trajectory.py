@@ -38,7 +38,7 @@ def trapezoid(t: ArrayLike, t_end: float, f: float) -> tuple[NDArray[np.float64]
     Returns:
         ``(r, ṙ, r̈)`` [1, 1/s, 1/s²], each the shape of ``t``.
 
-    Example:
+    Examples:
         >>> r, rd, _ = trapezoid([0.0, 1.0, 2.0], t_end=2.0, f=0.25)
         >>> r.tolist(), rd.tolist()
         ([0.0, 0.5, 1.0], [0.0, 0.6666666666666666, 0.0])
