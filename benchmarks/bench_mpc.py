@@ -1,6 +1,6 @@
 """MPC: stress test of both backends, vs cvxpy + Parameters, DAQP figures, step profile.
 
-Run: `python benchmarks/bench_mpc.py [--quick] [--json]`.
+Run: `python benchmarks/bench_mpc.py [--quick] [--json] [--out FILE.json]`.
 """
 
 from viability.bench import script_main

@@ -1,6 +1,6 @@
 """Polygon solver: closed form vs multistart SLSQP on Eq. 23 (fair and paper baselines).
 
-Run: `python benchmarks/bench_polygon.py [--quick] [--json]`.
+Run: `python benchmarks/bench_polygon.py [--quick] [--json] [--out FILE.json]`.
 """
 
 from viability.bench import script_main

@@ -1,6 +1,6 @@
 """Quality: tracking vs the full-preview optimum and the exact NMPC (N = 20, 90).
 
-Run: `python benchmarks/bench_quality.py [--quick] [--json]`.
+Run: `python benchmarks/bench_quality.py [--quick] [--json] [--out FILE.json]`.
 """
 
 from viability.bench import script_main

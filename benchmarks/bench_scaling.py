@@ -1,6 +1,6 @@
 """Scaling: step time against the number of joints, every joint constrained, both backends.
 
-Run: `python benchmarks/bench_scaling.py [--quick] [--json]`.
+Run: `python benchmarks/bench_scaling.py [--quick] [--json] [--out FILE.json]`.
 """
 
 from viability.bench import script_main

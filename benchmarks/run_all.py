@@ -1,6 +1,6 @@
 """All benchmarks in one run (same as `viability bench`).
 
-Run: `python benchmarks/run_all.py [--quick] [--json]`.
+Run: `python benchmarks/run_all.py [--quick] [--json] [--out FILE.json]`.
 """
 
 from viability.bench import script_main

@@ -1,6 +1,9 @@
 """Correctness of the benchmark baselines, oracles and output (no timing assertions)."""
 
+import copy
+import datetime
 import json
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -8,15 +11,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from viability.bench import SMOKE, format_report, run_benchmarks
+from viability.bench import SMOKE, format_report, run_benchmarks, runner
 from viability.bench.baselines import SlsqpPolygon, _Eq23, eq23_area, eq23_violation, slsqp_polygon
 from viability.bench.closed_loop import LoopStep, mpc_step_fn, run_loop, run_loops
 from viability.bench.cvxpy_mpc import CvxpyMPC
 from viability.bench.instrument import SolveLog, StalledBackend, recording
 from viability.bench.machine import machine_info
+from viability.bench.markdown import render_markdown
 from viability.bench.nmpc import ExactNMPC, eq7_margin
 from viability.bench.profile import profile_step, profiled_mpc
 from viability.bench.quality import full_preview
+from viability.bench.results import ResultsError, json_ready, read_results, write_results
 from viability.bench.scaling import loglog_slope
 from viability.bench.scenario import experiment_reference, replicated, stress_reference
 from viability.bench.solver import iteration_fit, recommend_cap
@@ -253,7 +258,7 @@ def smoke():
     return run_benchmarks(sizes=SMOKE)
 
 
-def test_bench_json_has_the_keys_of_issue_10(smoke):
+def test_bench_json_has_the_headline_keys(smoke):
     out = json.loads(json.dumps(smoke))
     for b in ("daqp", "osqp"):
         s = out["mpc"]["stress"][b]
@@ -273,9 +278,9 @@ def test_bench_json_has_the_keys_of_issue_10(smoke):
     assert {r["n"] for r in out["scaling"]["rows"]} == {6, 12}
     assert set(out["mpc"]["profile"]["screen"]["stages"]) >= {"step_bounds", "solver"}
     assert out["mpc"]["daqp"]["recommendation"]["iter_limit"] >= 25
-    for key in ("cpu", "cores", "python", "numpy", "osqp"):
+    for key in ("cpu", "cores", "python", "numpy", "osqp", "viability", "started_utc",
+                "ended_utc"):
         assert out["machine"][key]
-    assert out["date"]
 
 
 def test_bench_stress_keeps_every_limit_and_our_mpc_never_beats_the_ceiling(smoke):
@@ -303,6 +308,7 @@ def test_blas_threads_are_pinned_and_restored():
         assert set_blas_threads(before) == before
 
 
+@pytest.mark.slow  # a Python process per script: about 1 s each
 @pytest.mark.parametrize("script", sorted(p.name for p in
                                           (Path(__file__).parents[1] / "benchmarks").glob("*.py")))
 def test_benchmark_scripts_parse_their_options(script: str) -> None:
@@ -313,3 +319,149 @@ def test_benchmark_scripts_parse_their_options(script: str) -> None:
     out = subprocess.run([sys.executable, str(path), "--help"], capture_output=True, text=True,
                          check=True).stdout
     assert "--quick" in out and "--json" in out
+
+
+def test_run_benchmarks_records_the_run_the_machine_and_the_load(monkeypatch):
+    monkeypatch.setattr(runner, "_RUNNERS", {"polygon": lambda s: {"ran": s.quick}})
+    out = run_benchmarks(parts=("polygon",), sizes=SMOKE, command=["viability", "bench"])
+    m = out["machine"]
+    start = datetime.datetime.fromisoformat(m["started_utc"])
+    end = datetime.datetime.fromisoformat(m["ended_utc"])
+    assert start.utcoffset() == datetime.timedelta(0) and start <= end
+    assert m["command"] == ["viability", "bench"]
+    assert m["options"] == {"quick": True, "only": ["polygon"], "parts": ["polygon"],
+                            "sizes": "smoke"}
+    assert m["viability"] == metadata.version("viability")
+    for key in ("load_average", "load_average_end"):
+        assert m[key] is None or len(m[key]) == 3
+    assert "date" not in out and "load_average_end" not in out  # one place: the machine block
+    monkeypatch.setattr(runner, "_RUNNERS", {p: (lambda s: {}) for p in runner.PARTS})
+    m = run_benchmarks(quick=True)["machine"]
+    assert m["options"]["only"] is None and m["command"] is None
+    assert m["options"]["parts"] == list(runner.available_parts(quick=True))
+    assert m["options"]["sizes"] == "quick"
+
+
+def test_results_file_is_strict_json_and_reads_back(tmp_path):
+    res = {"machine": {"cpu": "x"}, "seconds": {"mpc": 1.5}, "mpc": {"r": [1.0, float("nan")]}}
+    path = tmp_path / "bench.json"
+    written = write_results(res, path)
+    text = path.read_text(encoding="utf-8")
+    assert "NaN" not in text and text.endswith("\n")
+    assert read_results(path) == written == {**res, "mpc": {"r": [1.0, None]},
+                                             "non_finite": ["mpc.r[1] = nan"]}
+    assert json_ready(written) == written  # idempotent
+    for content, msg in (("{", "is not JSON"), ("[]", "holds a list"),
+                         ('{"machine": {}}', "no 'seconds' object")):
+        path.write_text(content, encoding="utf-8")
+        with pytest.raises(ResultsError, match=msg):
+            read_results(path)
+
+
+def test_markdown_page_of_a_smoke_run_has_every_part_and_is_deterministic(smoke):
+    res = json.loads(json.dumps(json_ready(smoke)))
+    page = render_markdown(res)
+    assert page == render_markdown(copy.deepcopy(res)) and page.endswith("\n")
+    assert page.startswith("# Performance\n")
+    m = res["machine"]
+    for text in (f"| CPU | {m['cpu']} |", f"| logical cores | {m['cores']} |",
+                 f"numpy {m['numpy']}", f"| viability | {m['viability']} |",
+                 "a **smoke run**", "## Optimal polygon: closed form vs SLSQP on Eq. 23",
+                 "## MPC stress test: ours (DAQP) vs the OSQP backend",
+                 "## MPC: ours vs cvxpy with Parameters", "## MPC: the DAQP backend",
+                 "## MPC: where a step's time goes", "## Scaling with the number of joints",
+                 "## Tracking quality", "## One-step robot bounds", "## Targets",
+                 "## Where we lose", "## Run time"):
+        assert text in page, text
+    assert "## Jerk-limited joints" not in page  # not in a smoke run
+    rows = [line for line in page.splitlines() if line.startswith("| ")]
+    assert all(line.endswith(" |") for line in rows)
+
+
+def test_markdown_figures_come_from_the_result(smoke):
+    res = json.loads(json.dumps(json_ready(smoke)))
+    res["polygon"]["rows"][0]["speedup"] = 12345.0
+    res["mpc"]["stress"]["osqp"]["median_s"] = 0.5
+    st = res["mpc"]["stress"]
+    side = st.get("daqp_side_by_side", st["daqp"])
+    side["median_s"] = 0.25e-3
+    page = render_markdown(res)
+    assert "| 12,345× |" in page
+    assert "| median step | 250.0 µs | 500.00 ms | 2,000× |" in page
+
+
+def test_markdown_leaves_out_missing_parts_and_shows_failed_ones(smoke):
+    res = json.loads(json.dumps(json_ready(smoke)))
+    del res["scaling"]
+    res["quality"] = {"error": "quality needs the 'bench' extra: no module named casadi"}
+    page = render_markdown(res)
+    assert "## Scaling" not in page
+    assert "## Tracking quality\n\nNot measured in this run: quality needs the 'bench' extra" \
+        in page
+    bare = render_markdown({"machine": {"cpu": "X", "cores": 2}, "seconds": {}})
+    assert "##" not in bare and "| CPU | X |" in bare
+
+
+def test_where_we_lose_says_only_what_the_numbers_say(smoke):
+    res = json.loads(json.dumps(json_ready(smoke)))
+    c = res["mpc"]["cvxpy"]["stress"]["cvxpy"]["clarabel"]
+    c["ratio"], c["agrees"], c["max_abs_du"] = 2.0, True, 1e-7
+    res["mpc"]["cvxpy"]["stress"]["speedup"] = 2.0
+    page = render_markdown(res)
+    assert "cvxpy + clarabel is faster than our step on stress" not in page
+    c["ratio"] = 0.5
+    assert "cvxpy + clarabel is faster than our step on stress" in render_markdown(res)
+    c["ratio"], c["agrees"], c["max_abs_du"] = 1.5, False, 0.25
+    page = render_markdown(res)
+    assert ("cvxpy + clarabel (defaults) is faster than the baseline we quote on stress "
+            "(ours ÷ it: 1.50× against 2.00×), but its first inputs differ from ours by up "
+            "to 0.25 rad/s²") in page
+    res["mpc"]["daqp"]["screen_speedup"] = {"stress": 2.0}
+    assert "Screening costs time on" not in render_markdown(res)
+    res["mpc"]["daqp"]["screen_speedup"] = {"stress": 0.5}
+    assert "Screening costs time on stress (median step 2.00× the default's)" in \
+        render_markdown(res)
+
+
+def test_performance_page_is_the_rendering_of_the_recorded_results():
+    root = Path(__file__).parents[1] / "docs"
+    data = read_results(root / "data" / "bench.json")
+    assert data["machine"]["command"][:2] == ["viability", "bench"]
+    assert (root / "performance.md").read_text(encoding="utf-8") == render_markdown(data)
+
+
+def _jerk_part(ours_violations=0, box_rms=0.2):
+    demo = [{"scenario": "step", "variant": v, "violations": {"q": q, "qd": 0, "qdd": 0,
+                                                              "jerk": 0},
+             "max_jerk_ratio": 1.0, "infeasible_steps": 0, "fallback_steps": 0,
+             "rms_error": rms, "setup_s": 0.5, "step_mean_s": 1e-3, "step_max_s": 2e-3}
+            for v, q, rms in (("jerk-viable", ours_violations, 0.1), ("box", 0, box_rms))]
+    adv = {"accepted": 50, "violating": 3, "worst_violation": 1e-3, "empty_ranges": 0}
+    return {"volume": [{"case": "c", "sides": 3, "rings": 1, "facets_per_bound": 9,
+                        "rows": 20, "vertices": 30, "volume_ratio": 0.8125, "certified": True,
+                        "build_s": 0.2, "certify_s": 0.01}],
+            "ruckig": [{"case": "c", "states": 500, "max_dt_s": 1e-12, "max_dq_rad": 2e-12,
+                        "peak_gap_min_rad": 0.0, "peak_gap_max_rad": 1e-9, "ruckig_us": 30.0,
+                        "peak_gain_us": 0.5}],
+            "klimits": [{"case": "c", "states": 50, "seconds": 0.5,
+                         "klimits_width_mean": 100.0, "ours_width_mean": 80.0,
+                         "klimits_wider_frac": 0.25, "klimits_contains_ours_frac": 0.9,
+                         "klimits_us_per_call": 40.0, "ours_us_per_call": 20.0,
+                         "klimits": adv, "ours": {**adv, "violating": 0}}],
+            "demo": demo}
+
+
+def test_markdown_jerk_part_tables_and_losses():
+    res = {"machine": {"cpu": "X", "cores": 2}, "seconds": {"jerk": 12.0}, "jerk": _jerk_part()}
+    page = render_markdown(res)
+    assert "## Jerk-limited joints" in page
+    assert "| c | 3 | 1 | 9 | 20 | 0.8125 | yes |" in page
+    assert "| 30.0 µs | 0.5 µs | 60.0× |" in page  # Ruckig ÷ ours
+    assert "| 40.0 µs | 20.0 µs | 2.00× |" in page  # klimits ÷ ours
+    assert "hold 0.812 to 0.812 of the maximal set's volume" in page
+    assert "klimits' one-step range is wider than ours on 25 % of the states of c" in page
+    assert "jerk-viable MPC violated" not in page and "tracks better" not in page
+    res["jerk"] = _jerk_part(ours_violations=2, box_rms=0.05)
+    page = render_markdown(res)
+    assert "the jerk-viable MPC violated a limit 2 times" in page
+    assert "the box MPC tracks better without violating a limit: RMS error 0.0500 rad" in page

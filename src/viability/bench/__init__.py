@@ -1,4 +1,4 @@
-"""Benchmarks (issues 5 and 10): every figure measured in one run, beside its baseline.
+"""Benchmarks: every figure measured in one run, beside its baseline, naming the machine.
 
 Top floor of the package (it imports :mod:`viability.mpc`, :mod:`viability.sim` and the
 optional ``cvxpy``/``casadi`` lazily). Parts (:data:`PARTS`):
@@ -12,10 +12,16 @@ optional ``cvxpy``/``casadi`` lazily). Parts (:data:`PARTS`):
 * ``scaling`` (:mod:`~viability.bench.scaling`): n = 6…48, every joint constrained;
 * ``quality`` (:mod:`~viability.bench.quality`): tracking vs the full-preview optimum and the
   exact NMPC;
-* ``onestep``: the one-step robot bounds (``viability.bench.onestep``, when present).
+* ``onestep`` (:mod:`~viability.bench.onestep`): the one-step robot bounds;
+* ``jerk`` (:mod:`~viability.bench.jerk`): jerk-limited joints (volume, Ruckig, klimits, the
+  Panda demo); full runs only.
 
-:mod:`~viability.bench.runner` runs them into one JSON object (``viability bench --json``);
-:mod:`~viability.bench.blas` runs the BLAS libraries single-threaded while measuring.
+:mod:`~viability.bench.runner` runs them into one JSON object (``viability bench --json``),
+naming the machine, the start and end of the run and the load; :mod:`~viability.bench.results`
+writes it as a results file (``viability bench --out FILE.json``) and
+:mod:`~viability.bench.markdown` renders that file as the performance page (``viability bench
+--markdown FILE.json``); :mod:`~viability.bench.blas` runs the BLAS libraries single-threaded
+while measuring.
 """
 
 from viability.bench.machine import machine_info, machine_line

@@ -51,7 +51,7 @@ def eq23_area(px: ArrayLike, py: ArrayLike) -> float:
         px: Vertex positions [rad], shape (h + 1,), increasing.
         py: Vertex velocities [rad/s], shape (h + 1,), decreasing.
 
-    Example:
+    Examples:
         >>> eq23_area([0.0, 1.0], [1.0, 0.0])
         0.5
     """
@@ -204,7 +204,7 @@ def slsqp_polygon(limits: JointLimits, sides: int, starts: int = 20, seed: int =
     Raises:
         SetError: If ``sides`` or ``starts`` is out of range, or no start ended feasible.
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_joint1
         >>> res = slsqp_polygon(ur10_joint1(6.0), sides=3, starts=5)
         >>> round(res.quarter_ratio, 4), res.violation <= 1e-8

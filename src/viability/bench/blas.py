@@ -1,13 +1,12 @@
 """Pin the BLAS libraries already loaded in this process to a number of threads.
 
 Tiny dense problems (SLSQP's least-squares subproblems, small matrix products) gain nothing
-from a multithreaded BLAS, and on a busy machine its threads wait for cores: we measured the
-SLSQP baseline of Eq. 23 at ``h = 10`` taking 1.16 s with OpenBLAS's default threads against
-0.18 s with one thread while other work ran on both cores. The benchmarks therefore run every
-library single-threaded. This does what ``threadpoolctl`` does for OpenBLAS, with ``ctypes``
-only: find the loaded OpenBLAS builds (numpy's and scipy's, whose symbols carry a prefix) in
-``/proc/self/maps`` and call their ``set_num_threads``. On systems without ``/proc`` (or without
-OpenBLAS) it does nothing and says so.
+from a multithreaded BLAS, and on a busy machine its threads wait for cores (the SLSQP
+baseline of Eq. 23 suffers most). The benchmarks therefore run every library single-threaded
+and record both settings in the result's ``machine`` block. This does what ``threadpoolctl``
+does for OpenBLAS, with ``ctypes`` only: find the loaded OpenBLAS builds (numpy's and scipy's,
+whose symbols carry a prefix) in ``/proc/self/maps`` and call their ``set_num_threads``. On
+systems without ``/proc`` (or without OpenBLAS) it does nothing and says so.
 """
 
 from __future__ import annotations
@@ -42,7 +41,7 @@ def _symbol(lib: Any, verb: str) -> Any:
 def blas_threads() -> dict[str, int]:
     """Threads of every loaded OpenBLAS, keyed by library file name (empty if none found).
 
-    Example:
+    Examples:
         >>> all(n >= 1 for n in blas_threads().values())
         True
     """

@@ -28,7 +28,7 @@ def clarabel_plan(qp: CondensedQP, vec: QPVectors, joint: int,
                   settings: dict[str, Any] | None = None) -> tuple[NDArray[np.float64], str]:
     """Joint ``joint``'s optimal plan ``z`` (scaled inputs, shape (N,)) and Clarabel's status.
 
-    Example:
+    Examples:
         >>> from viability.mpc import JointSpaceMPC, MPCConfig
         >>> from viability.paper import ur10_limits
         >>> mpc = JointSpaceMPC(ur10_limits(), MPCConfig())

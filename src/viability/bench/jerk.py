@@ -1,8 +1,9 @@
 """The jerk-limited benchmark part: volume vs facets, Ruckig, klimits, the Panda demo, times.
 
-:func:`bench_jerk` returns one JSON-ready dict; :func:`format_jerk` renders it as markdown
-tables (``benchmarks/bench_jerk.py`` prints them). Ruckig and klimits are the ``jerk`` extra;
-without them their parts hold ``{"error": ...}``.
+:func:`bench_jerk` returns one JSON-ready dict (the ``jerk`` part of ``viability bench``, a
+full run's or ``--only jerk``); :func:`format_jerk` renders it as markdown tables (the text
+report prints them). Ruckig and klimits are the ``jerk`` extra; without them their parts hold
+``{"error": ...}``.
 
 * ``volume``: per case and family member ``(sides, rings)``, the rows per position bound,
   the volume ratio to the maximal set, whether certified, build and certificate times;

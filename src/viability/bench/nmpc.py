@@ -53,7 +53,7 @@ def eq7_margin(limits: RobotLimits, q: ArrayLike, qd: ArrayLike) -> NDArray[np.f
     Returns:
         ``max`` over joints and over the upper and lower conditions [rad].
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_limits
         >>> float(eq7_margin(ur10_limits(), np.zeros(6), np.zeros(6)))
         -3.0
@@ -99,7 +99,7 @@ class ExactNMPC:
         lam: Weight ``λ`` of the acceleration term.
         ipopt_options: Overrides of :data:`IPOPT_OPTIONS` (CasADi ``nlpsol`` options).
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_limits
         >>> mpc = ExactNMPC(ur10_limits(), period=0.008, horizon=5, lam=1e-6)
         >>> res = mpc.step(np.zeros(12), np.full((5, 6), 0.01))

@@ -1,6 +1,6 @@
 r"""One-step robot bounds: :class:`~viability.certify.StepBounds` against looping per joint.
 
-The setting of issue 11: the Panda's seven arm joints (``example-robot-data`` URDF, Franka's
+The setting: the Panda's seven arm joints (``example-robot-data`` URDF, Franka's
 datasheet accelerations, :func:`viability.sim.ik_demo.panda_constraints`), polygons with
 ``h = 4``, ``T = 8 ms``, from stacked states ``x = (q_1..q_7, q̇_1..q̇_7)`` drawn inside the
 certified sets. Every candidate is timed on the same states, in the same process, batches of
@@ -36,7 +36,7 @@ from viability.certify import StepBounds, admissible_interval
 
 __all__ = ["TARGET_S", "format_onestep", "run_onestep"]
 
-#: The issue's target for 7 joints [s].
+#: The target time per call for 7 joints [s].
 TARGET_S = 20e-6
 
 _Arr = NDArray[np.float64]

@@ -142,7 +142,8 @@ def _nmpc(name: str, horizon: int, joints: Sequence[int]) -> dict[str, Any]:
         K = rec.u.shape[0]
         rms.append(float(tracking_rms(rec.q, ref[:K + 1, i:i + 1])[0]))
         times.append(float(np.median(rec.wall_s)))
-    return {"horizon": horizon, "rms": rms, "step_median_s": times}
+    return {"horizon": horizon, "joints": [i + 1 for i in joints], "rms": rms,
+            "step_median_s": times}
 
 
 def _ours(name: str, horizons: Sequence[int]) -> dict[str, Any]:
@@ -177,7 +178,7 @@ def bench_quality(experiments: Sequence[str] = ("exp1", "exp2"),
     Returns:
         JSON-ready: per experiment ``ceiling`` (per joint ``rms`` of the relaxation, the
         lower bound, and ``rms_upper`` of the restriction), ``nmpc`` and ``ours``, and the
-        keys of issue 10 for experiment 1, joint 1: ``ceiling_rms`` [rad] and ``ratio``
+        headline keys for experiment 1, joint 1: ``ceiling_rms`` [rad] and ``ratio``
         (mode -> horizon -> ours / ceiling), ``nmpc_ratio`` (horizon -> NMPC / ceiling).
     """
     out: dict[str, Any] = {"subsamples": subsamples, "solver": "Clarabel via cvxpy",

@@ -168,7 +168,7 @@ def _fmt_other(name: str, d: dict[str, Any]) -> list[str]:
     if name == "jerk":
         from viability.bench.jerk import format_jerk
 
-        return ["6. jerk-limited joints (issue 14):", *format_jerk(d)]
+        return ["6. Jerk-limited joints:", *format_jerk(d)]
     return [f"{name}:", *("   " + line for line in json.dumps(d, indent=1).splitlines()[:40])]
 
 
@@ -177,10 +177,20 @@ _FORMATS: dict[str, Callable[[dict[str, Any]], list[str]]] = {
 
 
 def format_result(result: dict[str, Any]) -> str:
-    """Readable tables of a :func:`~viability.bench.run_benchmarks` result."""
-    load = (result["machine"].get("load_average"), result.get("load_average_end"))
-    blas = result["machine"].get("blas_threads") or {}
-    lines = [f"machine: {result['machine_line']}; {result.get('date', '')}",
+    """Readable tables of a :func:`~viability.bench.run_benchmarks` result.
+
+    Args:
+        result: The result (or a results file read back).
+
+    Returns:
+        The tables, starting with the machine, the run's start and end (UTC) and the load.
+    """
+    m = result["machine"]
+    load = (m.get("load_average"), m.get("load_average_end"))
+    blas = m.get("blas_threads") or {}
+    lines = [f"machine: {result['machine_line']}",
+             f"run: {' '.join(m.get('command') or ['(command not recorded)'])}; started "
+             f"{m.get('started_utc', '?')}, ended {m.get('ended_utc', '?')}",
              f"load average (1/5/15 min) at start {load[0]}, at end {load[1]}; BLAS threads "
              + (", ".join(f"{k} {v}" for k, v in blas.items()) or "unknown"), ""]
     for part, d in result.items():
@@ -192,9 +202,11 @@ def format_result(result: dict[str, Any]) -> str:
             fmt = _FORMATS.get(part)
             lines += [*(fmt(d) if fmt else _fmt_other(part, d)), ""]
     if result.get("targets"):
-        lines.append("Targets (issue 10):")
+        lines.append("Targets:")
         lines += [f"   {'met   ' if t['met'] else 'MISSED'} {t['target']}: {t['measured']}"
                   for t in result["targets"]]
         lines.append("")
+    if result.get("non_finite"):
+        lines.append("not finite (null in the JSON): " + "; ".join(result["non_finite"]))
     lines.append("seconds: " + ", ".join(f"{k} {v:.1f}" for k, v in result["seconds"].items()))
     return "\n".join(lines)

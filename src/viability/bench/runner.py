@@ -9,23 +9,26 @@ the exact NMPC), and ``onestep``, the one-step robot bounds: its module
 ``format_onestep(result) -> str``; where it is missing the part is left out of the default
 run (:func:`available_parts`).
 
-Sizes (:class:`Sizes`): :data:`FULL` (the figures quoted in the README), :data:`QUICK`
-(``--quick``: every part, fewer steps and repeats, OSQP on a short prefix of the stress run;
-under a minute), :data:`SMOKE` (the tests: seconds). Every ratio is measured within one run.
+Sizes (:class:`Sizes`): :data:`FULL` (the run behind ``docs/performance.md``), :data:`QUICK`
+(``--quick``: every part but ``jerk``, fewer steps and repeats, OSQP on a short prefix of the
+stress run), :data:`SMOKE` (the tests' run, the smallest). Every ratio is measured within one
+run. The result names the machine, the run's start and end (UTC) and the load average at
+both (:func:`run_benchmarks`); :mod:`viability.bench.results` writes and reads it as a results
+file, and :mod:`viability.bench.markdown` renders that file as the performance page.
 """
 
 from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from viability.bench.machine import machine_info, machine_line
+from viability.bench.machine import load_average, machine_info, machine_line, utc_now
 
 __all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "format_report",
-           "run_benchmarks", "script_main", "targets"]
+           "run_benchmarks", "script_main", "sizes_name", "targets"]
 
 #: The benchmark parts, in run order.
 PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "jerk")
@@ -45,7 +48,7 @@ class Sizes:
         large_h: ``h`` values of the large-h rows.
         batch: Joints of the batch row.
         stress_steps: Steps of the default backend's stress run.
-        slow_steps: Steps of the side-by-side stress run (OSQP is ~1,000x slower).
+        slow_steps: Steps of the side-by-side stress run (OSQP is far slower per step).
         cvxpy_steps: Stress steps of the cvxpy comparison.
         cvxpy_every: cvxpy solves on every this-many-th step.
         solver_steps: Stress steps of the DAQP measurements.
@@ -173,7 +176,7 @@ _RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
 
 
 def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """The targets of issue 10 against a result: ``{"target", "measured", "met"}`` each.
+    """The performance targets against a result: ``{"target", "measured", "met"}`` each.
 
     Stress figures of the default backend are those of its run alone (``daqp_alone``); the
     ratio to OSQP is the side-by-side one. Wall time decides; CPU time is shown beside it (a
@@ -213,20 +216,43 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def available_parts(quick: bool = False) -> tuple[str, ...]:
-    """The parts run by default: all of :data:`PARTS`, ``jerk`` (30 s) only in a full run."""
+    """The parts run by default: all of :data:`PARTS`, ``jerk`` only in a full run.
+
+    Args:
+        quick: For a quick run (``--quick``, or sizes with ``quick`` set).
+    """
     return tuple(p for p in PARTS if not (quick and p == "jerk"))
+
+
+def sizes_name(sizes: Sizes) -> str:
+    """``"full"``, ``"quick"`` or ``"smoke"`` for :data:`FULL`, :data:`QUICK`, :data:`SMOKE`.
+
+    Args:
+        sizes: The sizes of a run.
+
+    Returns:
+        The name, ``"custom"`` for any other sizes.
+
+    Examples:
+        >>> sizes_name(QUICK), sizes_name(Sizes(**{**SMOKE.__dict__, "batch": 7}))
+        ('quick', 'custom')
+    """
+    return next((name for name, s in (("full", FULL), ("quick", QUICK), ("smoke", SMOKE))
+                 if s == sizes), "custom")
 
 
 def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
                    progress: Callable[[str], None] | None = None,
                    single_thread_blas: bool = True,
                    done: Callable[[str], None] | None = None,
-                   sizes: Sizes | None = None) -> dict[str, Any]:
+                   sizes: Sizes | None = None,
+                   command: Sequence[str] | None = None) -> dict[str, Any]:
     """Run the benchmark ``parts`` and return one JSON-ready dict.
 
     Args:
-        quick: Run :data:`QUICK` instead of :data:`FULL` (under a minute).
-        parts: Subset of :data:`PARTS` (default :func:`available_parts`).
+        quick: Run :data:`QUICK` instead of :data:`FULL` (fewer steps and repeats).
+        parts: Subset of :data:`PARTS` (default :func:`available_parts`); recorded as the
+            ``only`` option when given.
         progress: Called with a short message before each part (e.g. ``click.echo`` to stderr).
         single_thread_blas: Pin the loaded OpenBLAS libraries to one thread while running (see
             :mod:`viability.bench.blas`: a multithreaded BLAS only slows these tiny problems,
@@ -234,12 +260,20 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
             previous one is restored at the end.
         done: Called with the part's name after each part (e.g. to advance a progress bar).
         sizes: Explicit sizes (overrides ``quick``; :data:`SMOKE` for tests).
+        command: The command line that started the run (e.g. ``["viability", "bench",
+            "--quick"]``), recorded in ``machine.command``.
 
     Returns:
-        ``{"machine": …, "machine_line": …, "date": …, "quick": …, "seconds": {part: s},
-        "<part>": …}``; a part whose optional package (cvxpy, casadi) is missing holds
-        ``{"error": message}`` instead. Keys of issue 10: ``mpc.stress.<backend>.{median_s,
-        p99_s, max_s, cpu_p99_s, fallback_steps, infeasible_steps, max_violation}``,
+        ``{"machine": …, "machine_line": …, "quick": …, "seconds": {part: s}, "<part>": …,
+        "targets": …}``; a part whose optional package (cvxpy, casadi) is missing holds
+        ``{"error": message}`` instead. ``machine`` is
+        :func:`~viability.bench.machine.machine_info` at the start (``load_average`` is the
+        start's) plus ``blas_threads``, ``blas_threads_default``, ``started_utc`` and
+        ``ended_utc`` (UTC, ISO 8601), ``load_average_end``, ``command`` (None when not
+        given) and ``options`` (``quick``; ``only``: the parts asked for, None for the
+        default; ``parts``: the parts run; ``sizes``: :func:`sizes_name`). ``seconds`` holds
+        each part's wall time [s]. Main keys: ``mpc.stress.<backend>.{median_s, p99_s,
+        max_s, cpu_p99_s, fallback_steps, infeasible_steps, max_violation}``,
         ``mpc.speedup_vs_cvxpy_param``, ``mpc.speedup_vs_cvxpy_param_screened``,
         ``mpc.daqp`` (iterations, cost per iteration, shift, screening, worst case),
         ``mpc.profile``, ``scaling.rows``, ``polygon.speedup``, ``polygon.speedup_fair``,
@@ -247,18 +281,22 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
     """
     from viability.bench.blas import blas_threads, limit_blas_threads, set_blas_threads
 
+    only = None if parts is None else list(parts)
     parts = available_parts(quick or (sizes is not None and sizes.quick)) if parts is None \
-        else parts
+        else tuple(parts)
     bad = [p for p in parts if p not in _RUNNERS]
     if bad:
         raise ValueError(f"parts must be among {', '.join(PARTS)}, got {', '.join(bad)}")
     sz = sizes if sizes is not None else QUICK if quick else FULL
     info = machine_info()
+    info["started_utc"] = utc_now()
     info["blas_threads_default"] = blas_threads()
     info["blas_threads"] = limit_blas_threads(1) if single_thread_blas else blas_threads()
+    info["command"] = None if command is None else list(command)
+    info["options"] = {"quick": sz.quick, "only": only, "parts": list(parts),
+                       "sizes": sizes_name(sz)}
     out: dict[str, Any] = {"machine": info, "machine_line": machine_line(info),
-                           "date": time.strftime("%Y-%m-%d %H:%M %Z"), "quick": sz.quick,
-                           "seconds": {}}
+                           "quick": sz.quick, "seconds": {}}
     try:
         for part in parts:
             if progress is not None:
@@ -277,7 +315,8 @@ def run_benchmarks(quick: bool = False, parts: tuple[str, ...] | None = None,
                 done(part)
     finally:
         set_blas_threads(info["blas_threads_default"])
-    out["load_average_end"] = machine_info()["load_average"]
+    info["ended_utc"] = utc_now()
+    info["load_average_end"] = load_average()
     out["targets"] = targets(out)
     return out
 
@@ -291,7 +330,7 @@ def format_report(result: dict[str, Any]) -> str:
 
 def script_main(description: str, parts: tuple[str, ...] | None = None,
                 argv: list[str] | None = None) -> None:
-    """Command-line entry of the ``benchmarks/*.py`` scripts: ``[--quick] [--json]``.
+    """Command-line entry of the ``benchmarks/*.py`` scripts: ``[--quick] [--json] [--out F]``.
 
     Args:
         description: One line for ``--help``.
@@ -302,10 +341,19 @@ def script_main(description: str, parts: tuple[str, ...] | None = None,
     import json
     import sys
 
+    from viability.bench.results import json_ready, write_results
+
     parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--quick", action="store_true", help="fewer steps and repeats")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--out", default=None, metavar="FILE.json",
+                        help="also write the results file (JSON) here")
     args = parser.parse_args(argv)
-    result = run_benchmarks(quick=args.quick, parts=parts,
-                            progress=lambda m: print(m, file=sys.stderr))
-    print(json.dumps(result, indent=2) if args.json else format_report(result))
+    command = ["python", sys.argv[0], *(sys.argv[1:] if argv is None else argv)]
+    result = json_ready(run_benchmarks(quick=args.quick, parts=parts,
+                                       progress=lambda m: print(m, file=sys.stderr),
+                                       command=command))
+    if args.out:
+        write_results(result, args.out)
+    print(json.dumps(result, indent=2, allow_nan=False) if args.json
+          else format_report(result))

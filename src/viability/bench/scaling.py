@@ -5,8 +5,8 @@ stress scenario with every target beyond a limit
 (:func:`~viability.bench.scenario.stress_reference` with ``beyond=True``), so that every
 joint is constrained at almost every step (``solver_joint_fraction`` reports the share of
 joint-steps that needed the solver). Both backends run side by side
-(:func:`~viability.bench.stress.side_by_side`); OSQP on fewer steps (it needs about 0.3 s per
-six joints here). The growth is summarised by the least-squares slope of ``log(time)``
+(:func:`~viability.bench.stress.side_by_side`); OSQP on fewer steps (its step is far slower:
+the results give its time). The growth is summarised by the least-squares slope of ``log(time)``
 against ``log(n)``: 1 is linear growth.
 """
 
@@ -26,7 +26,7 @@ __all__ = ["bench_scaling", "loglog_slope"]
 def loglog_slope(x: Sequence[float], y: Sequence[float]) -> float:
     """Least-squares slope of ``log y`` against ``log x``.
 
-    Example:
+    Examples:
         >>> round(loglog_slope([1, 2, 4], [3, 6, 12]), 6)
         1.0
     """

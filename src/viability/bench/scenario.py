@@ -1,4 +1,4 @@
-"""The benchmark scenarios: the stress test of issue 10 and the paper's two experiments.
+"""The benchmark scenarios: the MPC stress test and the paper's two experiments.
 
 **Stress** (:func:`stress_reference`): every joint's reference jumps every ``0.4 s`` (all
 joints at once) to a random target drawn uniformly in ``±1.5 q_max`` around the range's
@@ -75,7 +75,7 @@ def stress_reference(limits: RobotLimits, steps: int = STRESS_STEPS,
     Returns:
         Shape (K + N + 1, n); row 0 is the start (the midpoints, at rest).
 
-    Example:
+    Examples:
         >>> from viability.paper import ur10_limits
         >>> ref = stress_reference(ur10_limits(), steps=100)
         >>> ref.shape, bool(abs(ref).max() <= 4.5)

@@ -10,7 +10,7 @@ on/off (``solver_settings={"shift": True}``); the default has neither.
   (one DAQP call per joint, its iterations and DAQP's own time logged): iterations per joint
   solve and the least-squares fit ``t = a + b · iterations`` (``b``: the cost of one
   iteration, ``a``: the fixed cost of a solve).
-* **Worst case of a step** (issue 10, item 4): the fallback step
+* **Worst case of a step**: the fallback step
   (:class:`~viability.bench.instrument.StalledBackend`: every joint at its cap, every joint on
   the braking law, its rollout predicted) timed in CPU time on the stress states, plus ``n``
   times the cap times a conservative cost per iteration (the 99th percentile of
@@ -117,7 +117,7 @@ def iteration_fit(iterations: NDArray[np.int_], times: NDArray[np.float64]) -> d
         solve preempted by the scheduler, and it carries each solve's fixed cost),
         ``per_iteration_max_s`` (the largest, preemptions included) and ``solves``.
 
-    Example:
+    Examples:
         >>> fit = iteration_fit(np.array([1, 2, 10]), np.array([2e-6, 3e-6, 11e-6]))
         >>> round(fit["per_iteration_s"] * 1e6, 6), round(fit["per_iteration_max_s"] * 1e6, 6)
         (1.0, 1.1)
@@ -168,7 +168,7 @@ def recommend_cap(max_iterations: int, factor: float = 1.5, step: int = 25) -> i
     for half as many iterations again as the worst solve seen, so that the cap only ends
     solves that would not end.
 
-    Example:
+    Examples:
         >>> recommend_cap(65)
         100
     """

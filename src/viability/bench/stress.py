@@ -1,4 +1,4 @@
-"""The stress benchmark of issue 10: every backend side by side on one hard closed loop.
+"""The MPC stress benchmark: every backend side by side on one hard closed loop.
 
 Scenario (:func:`~viability.bench.scenario.stress_reference`): the UR10's six joints with the
 paper's limits, polygons ``h = 4``, ``N = 20``, ``T = 8 ms`` (the default
@@ -78,7 +78,7 @@ def side_by_side(limits: RobotLimits | None = None, steps: int = STRESS_STEPS,
         limits: Robot limits (default the UR10's).
         steps: Steps of the default backend's run (``backends[0]``).
         slow_steps: Steps of the side-by-side run of every backend (default ``steps``; a
-            smaller value for a quick run, since OSQP needs ~0.3 s per step here).
+            smaller value for a quick run, since OSQP's step is far slower).
         backends: Backend names, the default first.
         beyond: Every target beyond a limit.
 

@@ -25,7 +25,7 @@ def per_call_time(fn: Callable[[], Any], number: int, repeat: int = 7) -> float:
     Returns:
         Seconds per call (median over batches).
 
-    Example:
+    Examples:
         >>> per_call_time(lambda: None, number=10, repeat=3) >= 0.0
         True
     """
@@ -41,7 +41,7 @@ def per_call_time(fn: Callable[[], Any], number: int, repeat: int = 7) -> float:
 def summarize(samples: Sequence[float]) -> dict[str, float]:
     """Median, p99, mean, min and max [s] of per-call samples (JSON-ready), plus ``count``.
 
-    Example:
+    Examples:
         >>> summarize([1.0, 2.0, 3.0])["median_s"]
         2.0
     """
@@ -69,7 +69,7 @@ def fixed_work_jitter(target_s: float, samples: int = 1500) -> dict[str, float]:
         :func:`summarize`'s figures plus ``ops`` (numpy operations per repetition) and
         ``p99_over_median``.
 
-    Example:
+    Examples:
         >>> j = fixed_work_jitter(2e-5, samples=50)
         >>> j["p99_over_median"] >= 1.0 and j["count"] == 50
         True
