@@ -4,7 +4,7 @@ Run: `python benchmarks/bench_onestep.py [--quick] [--json] [--out FILE.json]` (
 `viability bench --only onestep`).
 """
 
-from viability.bench import script_main
+from viability.lab.bench import script_main
 
 if __name__ == "__main__":
     script_main(__doc__.splitlines()[0], parts=("onestep",))

@@ -3,7 +3,7 @@
 Run: `python benchmarks/bench_scaling.py [--quick] [--json] [--out FILE.json]`.
 """
 
-from viability.bench import script_main
+from viability.lab.bench import script_main
 
 if __name__ == "__main__":
     script_main(__doc__.splitlines()[0], parts=("scaling",))

@@ -2,7 +2,7 @@
 
 The rows sit on ``jnt_dofadr`` by joint name (the shipped reconstructed Panda MJCF: an
 unlimited wrist, a passive hinge, fingers tied by an ``<equality>``; and the same rows stacked
-out of order); on the Panda compiled from example-robot-data's URDF (viability.sim.ik_demo)
+out of order); on the Panda compiled from example-robot-data's URDF (viability.lab.demos.ik)
 they give no infeasible step and no violation, where mink's own limits break the acceleration
 limits (they stop a joint within a step) and the boxes of Eqs. 4–6 go infeasible and overshoot.
 """
@@ -19,7 +19,7 @@ import pytest
 
 from viability.integrations import IntegrationError
 from viability.io import robot_constraints
-from viability.io.survey import example_robots
+from viability.lab.survey import example_robots
 
 mujoco = pytest.importorskip("mujoco")
 mink = pytest.importorskip("mink")
@@ -90,7 +90,7 @@ def test_the_unlimited_wrist_gets_velocity_rows_only() -> None:
 
 @needs_panda
 def test_in_minks_loop_viability_has_no_infeasible_step_nor_violation() -> None:
-    from viability.sim.ik_demo import QUICK_STEPS, run_stack
+    from viability.lab.demos.ik import QUICK_STEPS, run_stack
 
     runs = {v: run_stack("mink", v, QUICK_STEPS).metrics() for v in ("own", "box",
                                                                     "viability")}
@@ -105,7 +105,7 @@ def test_in_minks_loop_viability_has_no_infeasible_step_nor_violation() -> None:
 
 @needs_panda
 def test_from_model_gives_the_rows_of_from_files_on_the_same_limits() -> None:
-    from viability.sim.ik_demo import JOINTS, PANDA_ACCELERATIONS, panda_mujoco_model, panda_urdf
+    from viability.lab.demos.ik import JOINTS, PANDA_ACCELERATIONS, panda_mujoco_model, panda_urdf
 
     model = panda_mujoco_model()
     vel = dict(zip(JOINTS, (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61), strict=True))

@@ -2,7 +2,7 @@
 
 The rows sit on pinocchio's tangent indices by joint name (out-of-order Talos, continuous
 Tiago wheels, the Panda's mimic finger); on the Panda of example-robot-data driven into joint
-4's limit (viability.sim.ik_demo) they give no infeasible step and no violation where pink's
+4's limit (viability.lab.demos.ik) they give no infeasible step and no violation where pink's
 own limits and the boxes of Eqs. 4–6 go infeasible and overshoot.
 """
 
@@ -18,7 +18,7 @@ import pytest
 from viability.integrations import IntegrationError, StaleVelocityError
 from viability.io import robot_constraints
 from viability.io.pinocchio import build_model
-from viability.io.survey import example_robots
+from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 pink = pytest.importorskip("pink")
@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif("panda.urdf" not in URDFS,
 
 from viability.integrations.errors import MissingExtraError, SolverToleranceWarning  # noqa: E402
 from viability.integrations.pink import ViabilityLimit  # noqa: E402
-from viability.sim.ik_demo import (  # noqa: E402
+from viability.lab.demos.ik import (  # noqa: E402
     PANDA_ACCELERATIONS,
     Q0,
     QUICK_STEPS,

@@ -10,7 +10,7 @@ from viability.cli.main import cli
 from viability.errors import DescriptionError
 from viability.io import ExportedConstraints, robot_constraints
 from viability.io.pinocchio import build_model, pinocchio_constraints, pinocchio_order
-from viability.io.survey import example_robots
+from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 URDFS = example_robots()

@@ -7,8 +7,8 @@ from hypothesis import strategies as st
 
 from viability.errors import DescriptionError
 from viability.io import describe_robot, parse_joint_limits_yaml, parse_urdf, robot_constraints
-from viability.io.survey import example_robots
 from viability.io.torque import torque_accelerations
+from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 URDFS = example_robots()

@@ -17,9 +17,9 @@ from viability.certify.jerk import (
     sampled_polytope,
 )
 from viability.errors import SetError
+from viability.lab.demos.jerk import _extremes
 from viability.limits import JerkLimits
 from viability.sets.jerk import JerkMaximalSet, JerkPolytope, dip_gain, peak_gain
-from viability.sim.jerk_demo import _extremes
 
 #: A small asymmetric joint whose polytope builds in well under a second (T = 10 ms).
 TEST_JOINT = JerkLimits(q_min=-0.4, q_max=1.2, v_min=-0.8, v_max=1.5, a_min=-6.0, a_max=4.0,

@@ -10,9 +10,9 @@ from click.testing import CliRunner
 
 from viability.cli.main import cli
 from viability.errors import LimitsError, SetError
+from viability.lab.demos.jerk import violations
 from viability.limits import JerkLimits
 from viability.mpc.jerk import JerkMPC, JerkMPCConfig, jerk_maps
-from viability.sim.jerk_demo import violations
 
 JOINTS = (JerkLimits(q_min=-0.4, q_max=1.2, v_min=-0.8, v_max=1.5, a_min=-6.0, a_max=4.0,
                      j_min=-80.0, j_max=120.0),
@@ -132,7 +132,7 @@ joint_limits:
 
 
 def test_bench_part_measures_a_member_and_formats_markdown(monkeypatch) -> None:
-    from viability.bench import jerk as bench
+    from viability.lab.bench import jerk as bench
 
     short = {k: v for k, v in bench.CASES.items() if k.startswith("short")}
     monkeypatch.setattr(bench, "CASES", short)

@@ -128,7 +128,7 @@ def test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force(data) ->
 
 def _ruckig_stop(lim: JerkLimits, v: float, a: float) -> tuple[float, float, float]:
     pytest.importorskip("ruckig")
-    from viability.bench.jerk import ruckig_stop
+    from viability.lab.bench.jerk import ruckig_stop
 
     return ruckig_stop(lim, v, a)
 

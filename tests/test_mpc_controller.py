@@ -11,6 +11,8 @@ import pytest
 
 from viability.certify import StepBounds, braking_acceleration, inside, sampled_polygon
 from viability.errors import LimitsError, SetError, SolverError
+from viability.lab.campaign import FaultyBackend, excursion
+from viability.lab.paper import LineReference
 from viability.limits import RobotLimits
 from viability.mpc import (
     BatchSolution,
@@ -22,8 +24,6 @@ from viability.mpc import (
 )
 from viability.mpc.build import CondensedQP, QPVectors
 from viability.paper import Q_END, Q_START, ur10_limits
-from viability.sim import LineReference
-from viability.sim.campaign import FaultyBackend, excursion
 
 LIM = ur10_limits()
 T, N = 0.008, 20

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viability.bench.exact_qp import binding_joints, clarabel_plan
-from viability.bench.scenario import experiment_reference, stress_reference
+from viability.lab.bench.exact_qp import binding_joints, clarabel_plan
+from viability.lab.bench.scenario import experiment_reference, stress_reference
 from viability.mpc import JointSpaceMPC, MPCConfig
 from viability.mpc.build import first_bounds
 from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viability.bench.onestep import format_onestep, run_onestep
 from viability.certify import StepBounds, admissible_interval, sampled_polygon
-from viability.io.survey import example_robots
+from viability.lab.bench.onestep import format_onestep, run_onestep
+from viability.lab.survey import example_robots
 from viability.limits import JointLimits, RobotLimits
 
 needs_panda = pytest.mark.skipif("panda.urdf" not in example_robots(),

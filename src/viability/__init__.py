@@ -6,8 +6,9 @@ Layers, ground floor first (each imports only from the floors below it):
 2. :mod:`viability.sets` — maximal (Eq. 7), linear (Eq. 8) and optimal polygon (Eq. 23) sets.
 3. :mod:`viability.certify` — discrete-time certificates, admissible accelerations, braking.
 4. :mod:`viability.mpc` — QP build (pure) and solve (one adapter per backend), MPC loop.
-5. :mod:`viability.sim` — trajectories, the low-level joint loop, the paper's experiments.
-6. :mod:`viability.plots`, :mod:`viability.report`, :mod:`viability.cli` — optional extras.
+5. :mod:`viability.plots`, :mod:`viability.cli` — optional extras; the lab
+   (:mod:`viability.lab`: benchmarks, the paper's experiments and report, the campaign, the
+   demos) beside the CLI, which is the only way into it.
 
 Examples:
     >>> import viability as vb

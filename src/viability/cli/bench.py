@@ -2,13 +2,13 @@
 
 ``viability bench [--quick] [--only PART]... [--json] [--out FILE.json] [--no-progress]``
 runs the benchmarks and prints the tables (or the JSON); with ``--out`` it also writes the
-results file (:mod:`viability.bench.results`), which names the machine, the start and end of
+results file (:mod:`viability.lab.bench.results`), which names the machine, the start and end of
 the run (UTC), the load average at both and the command. A progress bar on stderr (one step
 per part, its elapsed time redrawn every second while a part runs) shows the run is alive;
 ``--no-progress`` hides it.
 
 ``viability bench --markdown RESULTS.json [--out PAGE.md]`` runs nothing: it renders the
-performance page of a results file (:func:`viability.bench.markdown.render_markdown`) to
+performance page of a results file (:func:`viability.lab.bench.markdown.render_markdown`) to
 ``PAGE.md`` or stdout.
 """
 
@@ -22,8 +22,8 @@ from typing import Any
 
 import click
 
-from viability.bench.runner import PARTS
 from viability.cli.options import InputError, emit_json, prepare_out_file
+from viability.lab.bench.runner import PARTS
 
 __all__ = ["REFRESH_S", "bench", "progress_bar"]
 
@@ -78,8 +78,8 @@ def _command(quick: bool, only: tuple[str, ...], as_json: bool, no_progress: boo
 
 def _render(results: Path, out: Path | None) -> None:
     """``--markdown``: render the page of ``results`` to ``out`` (or stdout)."""
-    from viability.bench.markdown import render_markdown
-    from viability.bench.results import ResultsError, read_results
+    from viability.lab.bench.markdown import render_markdown
+    from viability.lab.bench.results import ResultsError, read_results
 
     try:
         page = render_markdown(read_results(results))
@@ -130,8 +130,8 @@ def bench(as_json: bool, quick: bool, only: tuple[str, ...], no_progress: bool,
             prepare_out_file(out)
         _render(markdown, out)
         return
-    from viability.bench import available_parts, format_report, run_benchmarks
-    from viability.bench.results import json_ready, write_results
+    from viability.lab.bench import available_parts, format_report, run_benchmarks
+    from viability.lab.bench.results import json_ready, write_results
 
     if out is not None:
         prepare_out_file(out)

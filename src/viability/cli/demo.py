@@ -2,7 +2,7 @@
 
 For each stack — an acceleration-level QP, pink, mink — three limit variants side by side:
 the stack's own limits, the one-step boxes of Eqs. 4–6, and ``viability``'s certified sets
-(:mod:`viability.sim.ik_demo` describes the setting). Prints a table (or ``--json``); with
+(:mod:`viability.lab.demos.ik` describes the setting). Prints a table (or ``--json``); with
 ``--out DIR`` also writes ``DIR/ik_demo.json`` and the figure ``DIR/ik_demo.png`` (joint 4's
 position against its limits, joint 4 in the phase plane with its set, every arm joint within
 its range). A stack whose package is missing is skipped with the line to install it.
@@ -51,7 +51,7 @@ def ik(ctx: click.Context, quick: bool, as_json: bool, out: Path | None) -> None
     Table: infeasible steps, worst overshoot of the position limits at and between samples,
     worst excess over the acceleration limits, RMS tracking error, median step time.
     """
-    from viability.sim.ik_demo import format_table, run_demo
+    from viability.lab.demos.ik import format_table, run_demo
 
     if out is not None:
         prepare_out_dir(out)
@@ -77,7 +77,7 @@ def plot_ik_demo(result: Any, path: Path) -> list[str]:
     """Draw the demo's figure: per stack, joint 4 over time, in the phase plane, all joints.
 
     Args:
-        result: A :class:`viability.sim.ik_demo.IKDemo`.
+        result: A :class:`viability.lab.demos.ik.IKDemo`.
         path: Output PNG.
 
     Returns:
@@ -88,8 +88,8 @@ def plot_ik_demo(result: Any, path: Path) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from viability.sim.ik_demo import JOINTS, LIMITED, SCHEME, panda_constraints
-    from viability.sim.ik_demo import STACKS as ORDER
+    from viability.lab.demos.ik import JOINTS, LIMITED, SCHEME, panda_constraints
+    from viability.lab.demos.ik import STACKS as ORDER
 
     stacks = [s for s in ORDER if any(r.stack == s for r in result.runs)]
     fig, axes = plt.subplots(3, len(stacks), figsize=(5.2 * len(stacks), 11), squeeze=False)
@@ -145,13 +145,13 @@ def range_note(run: Any) -> str:
     negative (0 when no limit was passed), and the closest approach is stated apart.
 
     Args:
-        run: A :class:`viability.sim.ik_demo.IKRun`.
+        run: A :class:`viability.lab.demos.ik.IKRun`.
 
     Returns:
         Two lines: the largest excursion past a limit (``0 (none passed)`` when none) and,
         when none was passed, the closest approach to one, naming the joint.
     """
-    from viability.sim.ik_demo import JOINTS
+    from viability.lab.demos.ik import JOINTS
 
     span = run.limits_hi[0] - run.limits_lo[0]
     past = run.position_excess() / span

@@ -20,7 +20,7 @@ def reproduce(out_dir: Path, quick: bool, no_progress: bool) -> None:
     from tqdm import tqdm
 
     from viability.cli.options import prepare_out_dir
-    from viability.report import build_report, report_steps
+    from viability.lab.paper.report import build_report, report_steps
 
     prepare_out_dir(out_dir)
     t0 = time.perf_counter()

@@ -254,7 +254,7 @@ def _defaults(option: str, items: tuple[str, ...]) -> tuple[tuple[str, float], .
 def invoke(args: Sequence[str]) -> tuple[int, str, str, BaseException | None]:
     """Run ``viability ARGS`` in this process: exit status, stdout, stderr, escaped exception.
 
-    The runner of :func:`viability.io.survey.survey`.
+    The runner of :func:`viability.lab.survey.survey`.
     """
     from click.testing import CliRunner
 
@@ -269,9 +269,9 @@ def survey_main(argv: Sequence[str] | None = None) -> int:
     """Print the survey table for every example-robot-data URDF (or the files given).
 
     ``python -m viability.cli.robot [FILE...]``: runs
-    :data:`viability.io.survey.COMMAND` on each file.
+    :data:`viability.lab.survey.COMMAND` on each file.
     """
-    from viability.io.survey import example_robot_urdfs, format_table, survey
+    from viability.lab.survey import example_robot_urdfs, format_table, survey
 
     args = list(sys.argv[1:] if argv is None else argv)
     paths = [Path(a) for a in args] or example_robot_urdfs()

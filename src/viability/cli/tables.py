@@ -5,8 +5,8 @@ from __future__ import annotations
 import click
 
 from viability.cli.options import emit_json
+from viability.lab.paper.tables import compute_tables
 from viability.paper import TABLE_COLUMNS
-from viability.sim.tables import compute_tables
 
 __all__ = ["tables"]
 

@@ -1,0 +1,39 @@
+"""Simulation of the paper's UR10 experiments: reference, low-level loop, closed-loop runs.
+
+Examples:
+    >>> from viability.lab.paper import trapezoid
+    >>> float(trapezoid(1.0, t_end=2.0, f=0.3)[0])
+    0.5
+"""
+
+from viability.lab.paper.experiments import (
+    EXCEED_TOL,
+    EXPERIMENTS,
+    NEVER_TOL,
+    RunResult,
+    accel_fraction_scan,
+    mode_config,
+    reference_properties,
+    run_all,
+    run_experiment,
+    simulate,
+)
+from viability.lab.paper.loop import LowLevelLoop
+from viability.lab.paper.trajectory import DEFAULT_ACCEL_FRACTION, LineReference, trapezoid
+
+__all__ = [
+    "DEFAULT_ACCEL_FRACTION",
+    "EXCEED_TOL",
+    "EXPERIMENTS",
+    "NEVER_TOL",
+    "LineReference",
+    "LowLevelLoop",
+    "RunResult",
+    "accel_fraction_scan",
+    "mode_config",
+    "reference_properties",
+    "run_all",
+    "run_experiment",
+    "simulate",
+    "trapezoid",
+]
