@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 
 from viability.integrations import IntegrationError
-from viability.io import robot_constraints
-from viability.lab.survey import example_robots
+from viability.io import example_robots, robot_constraints
 
 mujoco = pytest.importorskip("mujoco")
 mink = pytest.importorskip("mink")

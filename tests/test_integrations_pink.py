@@ -16,9 +16,8 @@ import numpy as np
 import pytest
 
 from viability.integrations import IntegrationError, StaleVelocityError
-from viability.io import robot_constraints
+from viability.io import example_robots, robot_constraints
 from viability.io.pinocchio import build_model
-from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 pink = pytest.importorskip("pink")

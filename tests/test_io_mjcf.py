@@ -81,3 +81,39 @@ def test_without_mujoco_the_error_names_the_extra(monkeypatch: pytest.MonkeyPatc
     with pytest.raises(DescriptionError) as e:
         read_mjcf(ARM)
     assert str(e.value) == f"{ARM}: reading MJCF needs mujoco: pip install 'viability[mjcf]'"
+
+
+def test_a_urdf_compiles_into_a_mujoco_model_with_its_joints_ranges_and_mimic() -> None:
+    import mujoco
+
+    from viability.io import example_robots, read_urdf
+    from viability.io.mjcf import mujoco_from_urdf
+
+    panda = example_robots().get("panda.urdf")
+    if panda is None:
+        pytest.skip("example-robot-data is not installed")
+    model = mujoco_from_urdf(panda)
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+    urdf = read_urdf(panda)
+    assert names == [*(j.name for j in urdf.joints), "panda_finger_joint2"]  # and its mimic
+    assert "mimics" in urdf.skipped["panda_finger_joint2"]
+    assert [tuple(r) for r in model.jnt_range[:-1]] == [(j.lower, j.upper) for j in urdf.joints]
+    assert (model.neq, model.ngeom) == (1, 0)  # the finger's <mimic>; the meshes dropped
+    with pytest.raises(DescriptionError, match=r"MuJoCo cannot compile it: .*link0\.stl"):
+        mujoco_from_urdf(panda, meshes=True)  # package:// meshes are not MuJoCo assets
+
+
+def test_mujoco_from_urdf_fails_with_one_line_naming_the_file(tmp_path: Path) -> None:
+    from viability.io import example_path
+    from viability.io.mjcf import mujoco_from_urdf
+
+    with pytest.raises(DescriptionError, match="URDF file not found"):
+        mujoco_from_urdf(tmp_path / "none.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'>")
+    with pytest.raises(DescriptionError, match=r"bad\.urdf: not well-formed XML"):
+        mujoco_from_urdf(bad)
+    with pytest.raises(DescriptionError) as info:  # the shipped UR10 has no inertias
+        mujoco_from_urdf(example_path("ur10"))
+    assert "MuJoCo cannot compile it: Error: mass and inertia" in str(info.value)
+    assert "\n" not in str(info.value)

@@ -8,9 +8,8 @@ from click.testing import CliRunner
 
 from viability.cli.main import cli
 from viability.errors import DescriptionError
-from viability.io import ExportedConstraints, robot_constraints
+from viability.io import ExportedConstraints, example_robots, robot_constraints
 from viability.io.pinocchio import build_model, pinocchio_constraints, pinocchio_order
-from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 URDFS = example_robots()

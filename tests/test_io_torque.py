@@ -6,9 +6,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from viability.errors import DescriptionError
-from viability.io import describe_robot, parse_joint_limits_yaml, parse_urdf, robot_constraints
+from viability.io import (
+    describe_robot,
+    example_robots,
+    parse_joint_limits_yaml,
+    parse_urdf,
+    robot_constraints,
+)
 from viability.io.torque import torque_accelerations
-from viability.lab.survey import example_robots
 
 pin = pytest.importorskip("pinocchio")
 URDFS = example_robots()

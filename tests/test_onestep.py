@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from viability.certify import StepBounds, admissible_interval, sampled_polygon
+from viability.io import example_robots
 from viability.lab.bench.onestep import format_onestep, run_onestep
-from viability.lab.survey import example_robots
 from viability.limits import JointLimits, RobotLimits
 
 needs_panda = pytest.mark.skipif("panda.urdf" not in example_robots(),

@@ -316,12 +316,12 @@ def test_blas_threads_are_pinned_and_restored():
 
 @pytest.mark.slow  # a Python process per script: about 1 s each
 @pytest.mark.parametrize("script", sorted(p.name for p in
-                                          (Path(__file__).parents[1] / "benchmarks").glob("*.py")))
+                                          (Path(__file__).parents[2] / "benchmarks").glob("*.py")))
 def test_benchmark_scripts_parse_their_options(script: str) -> None:
     import subprocess
     import sys
 
-    path = Path(__file__).parents[1] / "benchmarks" / script
+    path = Path(__file__).parents[2] / "benchmarks" / script
     out = subprocess.run([sys.executable, str(path), "--help"], capture_output=True, text=True,
                          check=True).stdout
     assert "--quick" in out and "--json" in out
@@ -430,7 +430,7 @@ def test_where_we_lose_says_only_what_the_numbers_say(smoke):
 
 
 def test_performance_page_is_the_rendering_of_the_recorded_results():
-    root = Path(__file__).parents[1] / "docs"
+    root = Path(__file__).parents[2] / "docs"
     data = read_results(root / "data" / "bench.json")
     assert data["machine"]["command"][:2] == ["viability", "bench"]
     assert (root / "performance.md").read_text(encoding="utf-8") == render_markdown(data)

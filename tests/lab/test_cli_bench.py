@@ -18,7 +18,7 @@ from viability.lab.bench import runner
 from viability.lab.bench.markdown import render_markdown
 from viability.lab.bench.results import read_results
 
-ROOT = Path(__file__).parents[1]
+ROOT = Path(__file__).parents[2]
 #: The recorded results file and the page rendered from it.
 RESULTS, PAGE = ROOT / "docs" / "data" / "bench.json", ROOT / "docs" / "performance.md"
 #: Words of the project's issue tracker, which nothing a user reads may hold.

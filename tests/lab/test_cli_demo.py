@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from viability.cli.main import cli
-from viability.lab.survey import example_robots
+from viability.io import example_robots
 
 pytest.importorskip("pink")
 pytest.importorskip("mink")

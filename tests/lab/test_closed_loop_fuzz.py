@@ -1,7 +1,7 @@
 """The closed-loop guarantee, tried as an adversary would (the CI slice of the campaign).
 
-The long campaign (10⁴ one-step runs and 10³ MPC runs of 500 steps) is
-``benchmarks/closed_loop_campaign.py``; its outcome is in the README. Here: a seeded slice of
+The long campaign (10⁴ one-step runs and 10³ MPC runs of 500 steps) is ``viability campaign``;
+its outcome is in docs/certification.md. Here: a seeded slice of
 both, the known reproducers, and a check that the oracle does catch a recipe that is not safe.
 """
 

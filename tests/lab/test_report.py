@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+import viability.lab.paper.report.captions as captions
 import viability.lab.paper.report.prose as report
 from viability.lab.paper.experiments import accel_fraction_windows, reference_exit
 
@@ -48,7 +49,7 @@ def test_experiment_1_leaves_the_maximal_set_only_through_the_velocity_cap() -> 
     ex = reference_exit(0.3)
     assert round(ex["peak_velocity"], 4) == 2.0014 and ex["velocity_cap"] == 2.0
     assert ex["outside_maximal"] and ex["only_through_cap"]
-    assert report._exit_sentence(ex) == (
+    assert captions._exit_sentence(ex) == (
         "Experiment 1's reference of joint 1 leaves the maximal set only by peaking at 2.0014 "
         "rad/s against q̇_max = 2 rad/s: with the velocity cap lifted it stays inside Eq. 7 "
         "(Figure 7, bottom right).")
@@ -106,10 +107,10 @@ def _solver_data(steps: int, solver: int, screened: int) -> dict[str, Any]:
 
 
 def test_the_solve_time_caption_counts_solver_and_screened_steps() -> None:
-    assert report._solver_note(_solver_data(10, 10, 0)) == (
+    assert captions._solver_note(_solver_data(10, 10, 0)) == (
         " Every one of the 20 MPC steps of these 2 runs called the QP solver; screening (off) "
         "answered no joint without it.")
-    assert report._solver_note(_solver_data(10, 7, 4)) == (
+    assert captions._solver_note(_solver_data(10, 7, 4)) == (
         " 14 of the 20 MPC steps of these 2 runs called the QP solver and 6 did not; in 8 steps "
         "screening answered at least one joint without it.")
 
@@ -139,15 +140,15 @@ def _tables(gains6: list[float], gains3: list[float]) -> list[dict[str, Any]]:
 
 
 def test_the_figure_4_note_compares_the_tables_it_reads() -> None:
-    every = report._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.01, 0.004]))
+    every = captions._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.01, 0.004]))
     assert every == (" Eq. 8 covers 0.8200 of the maximal set's first-quarter area here, against "
                      "0.9100 with q̈ ±6 rad/s²; every edge added from h = 3 to h = 6 wins back "
                      "more area than there.")
-    some = report._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.001, 0.004]))
+    some = captions._fig4_note(_tables([0.01, 0.005, 0.002], [0.02, 0.001, 0.004]))
     assert some.endswith("an added edge wins back more area than there only at h = 4 and 6.")
-    assert report._fig4_note(_tables([0.01] * 3, [0.001] * 3)).endswith(
+    assert captions._fig4_note(_tables([0.01] * 3, [0.001] * 3)).endswith(
         "no added edge wins back more area than there.")
-    assert report._fig3_note(_tables([0.01] * 3, [0.01] * 3)) == (
+    assert captions._fig3_note(_tables([0.01] * 3, [0.01] * 3)) == (
         " First-quarter area over the maximal set's (Table 1): Eq. 8 0.9100, h = 3 0.9000, "
         "h = 4 0.9100, h = 6 0.9300.")
 

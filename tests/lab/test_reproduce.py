@@ -191,7 +191,7 @@ def test_runs_paragraph_reads_the_exits_and_the_box_run_from_the_data(out: tuple
 
 
 def test_the_report_is_written_from_results_json_alone(out: tuple[Path, str]) -> None:
-    from viability.lab.paper.report.prose import _markdown
+    from viability.lab.paper.report.markdown import render_markdown
 
     data, text = _load(out)
-    assert _markdown(data) == text
+    assert render_markdown(data) == text

@@ -3,7 +3,8 @@
 import pytest
 
 from viability.cli.robot import invoke
-from viability.lab.survey import COMMAND, example_robot_urdfs, format_table, run_one, survey
+from viability.io import example_robot_urdfs
+from viability.lab.survey import COMMAND, format_table, run_one, survey
 
 try:
     URDFS = example_robot_urdfs()

@@ -33,6 +33,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "reproduce": ("viability.cli.reproduce", "reproduce",
                   "Reproduce the paper's experiments (report, JSON, figures)."),
     "bench": ("viability.cli.bench", "bench", "Benchmarks against the baselines."),
+    "campaign": ("viability.cli.campaign", "campaign",
+                 "Closed-loop fuzz campaign of the guarantee (limits, faults)."),
     "demo": ("viability.cli.demo", "demo", "Demos: 'demo ik', the Panda in qp, pink and mink."),
 }
 

@@ -271,7 +271,8 @@ def survey_main(argv: Sequence[str] | None = None) -> int:
     ``python -m viability.cli.robot [FILE...]``: runs
     :data:`viability.lab.survey.COMMAND` on each file.
     """
-    from viability.lab.survey import example_robot_urdfs, format_table, survey
+    from viability.io import example_robot_urdfs
+    from viability.lab.survey import format_table, survey
 
     args = list(sys.argv[1:] if argv is None else argv)
     paths = [Path(a) for a in args] or example_robot_urdfs()

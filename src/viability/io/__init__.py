@@ -12,6 +12,8 @@
 * :mod:`viability.io.pinocchio` — the rows in a pinocchio model's own ``q`` / ``v`` layout.
 * :mod:`viability.io.export` — numpy, JSON and NPZ (documented schema, loads back), and
   hand-offs to qpsolvers, cvxpy and CasADi (each imported only when its helper is called).
+* :mod:`viability.io.examples` — :func:`example_robots`, the URDFs of ``example-robot-data``
+  (``robots`` extra); :func:`example_path`, the robot shipped in this package.
 
 This layer sits beside :mod:`viability.certify`: it uses limits, sets and certify only.
 :class:`~viability.sets.VelocityBand`, :class:`~viability.certify.BandCertificate`,
@@ -41,6 +43,7 @@ from viability.io.describe import (
     parse_defaults,
     read_description,
 )
+from viability.io.examples import example_robot_urdfs, example_robots
 from viability.io.export import (
     ExportedConstraints,
     as_arrays,
@@ -81,6 +84,8 @@ __all__ = [
     "certify_band",
     "describe_robot",
     "example_path",
+    "example_robot_urdfs",
+    "example_robots",
     "load_json",
     "load_npz",
     "parse_defaults",

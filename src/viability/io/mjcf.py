@@ -17,17 +17,21 @@ MuJoCo applies them; ranges come out in radians and metres. Joints are read in t
 MJCF has no velocity or acceleration limits: they come from a ``joint_limits.yaml`` or the
 defaults (``default_velocity``, ``default_acceleration``), as for a URDF, and every joint left
 without one is listed in one error.
+
+:func:`mujoco_from_urdf` goes the other way for a robot that has only a URDF: MuJoCo compiles
+it into an ``MjModel`` (for mink, say) with the same joints, ranges and inertias.
 """
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
 from viability.errors import DescriptionError
 from viability.io.urdf import URDFJoint, URDFModel
 
-__all__ = ["MJCF_EXTRA", "read_mjcf"]
+__all__ = ["MJCF_EXTRA", "mujoco_from_urdf", "read_mjcf"]
 
 #: The install line printed when :mod:`mujoco` is missing.
 MJCF_EXTRA = "pip install 'viability[mjcf]'"
@@ -118,3 +122,51 @@ def _joint(m: Any, j: int, name: str, jtype: str, effort: float | None) -> URDFJ
         return URDFJoint(name, "continuous", None, None, None, effort)
     lo, hi = (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])) if limited else (None, None)
     return URDFJoint(name, jtype, lo, hi, None, effort)
+
+
+def mujoco_from_urdf(urdf: str | Path, meshes: bool = False) -> Any:
+    """Compile a URDF into a ``mujoco.MjModel`` (the ``mjcf`` extra).
+
+    MuJoCo reads the URDF's joints, ranges, inertias and ``<mimic>`` joints (as equalities).
+    Visual and collision meshes are dropped unless ``meshes``: a URDF's ``package://`` meshes
+    are rarely where MuJoCo looks for assets. Static bodies are kept (``fusestatic="false"``),
+    so every link of the URDF is a body of the model.
+
+    Args:
+        urdf: The URDF file.
+        meshes: Keep the ``<visual>`` and ``<collision>`` elements.
+
+    Returns:
+        The compiled model.
+
+    Raises:
+        DescriptionError: The file is missing or unreadable, mujoco is not installed, or
+            MuJoCo cannot compile it (its message, one line).
+
+    Examples:
+        The Panda of ``example-robot-data`` (the ``robots`` extra), as ``docs/ik.md`` runs it:
+
+        >>> from viability.io import example_robots
+        >>> model = mujoco_from_urdf(example_robots()["panda.urdf"])  # doctest: +SKIP
+        >>> model.njnt  # seven arm joints, two fingers  # doctest: +SKIP
+        9
+    """
+    p = Path(urdf)
+    if not p.is_file():
+        raise DescriptionError(f"URDF file not found: {p}")
+    mj = _mujoco(p)
+    try:
+        root = ET.parse(p).getroot()
+    except ET.ParseError as e:
+        raise DescriptionError(f"{p}: not well-formed XML: {e}") from e
+    if not meshes:
+        for link in root.iter("link"):
+            for tag in ("visual", "collision"):
+                for elem in link.findall(tag):
+                    link.remove(elem)
+    ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", fusestatic="false")
+    try:
+        return mj.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+    except ValueError as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else "compile error"
+        raise DescriptionError(f"{p}: MuJoCo cannot compile it: {first}") from e

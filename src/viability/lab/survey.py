@@ -5,7 +5,8 @@ the installed ``example-robot-data`` package (the ``robots`` extra) through a *r
 real CLI, :func:`viability.cli.robot.invoke`, which this layer does not import — and
 :func:`format_table` prints a markdown table: robot, joints constrained, joints skipped and
 why, certified, what happened (exit status, or the error line). An exception other than the
-CLI's own exit is counted as a traceback. ``python -m viability.cli.robot`` prints the table.
+CLI's own exit is counted as a traceback. ``python -m viability.cli.robot`` prints the table
+(the files: :func:`viability.io.example_robot_urdfs`).
 """
 
 from __future__ import annotations
@@ -14,11 +15,9 @@ import json
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 
-__all__ = ["COMMAND", "Runner", "SurveyRow", "example_robot_urdfs", "example_robots",
-           "format_table", "run_one", "survey"]
+__all__ = ["COMMAND", "Runner", "SurveyRow", "format_table", "run_one", "survey"]
 
 #: The command line run on every file (``{urdf}`` is replaced by the file).
 COMMAND: tuple[str, ...] = ("robot", "--urdf", "{urdf}", "--sides", "4", "--period", "0.008",
@@ -58,33 +57,10 @@ class SurveyRow:
         return Path(self.path).name.removesuffix(".urdf")
 
 
-def example_robot_urdfs() -> list[Path]:
-    """Every ``.urdf`` file of the installed ``example-robot-data`` package, sorted by name.
-
-    Raises:
-        ModuleNotFoundError: ``example-robot-data`` is not installed (``viability[robots]``).
-    """
-    try:
-        files = metadata.files("example-robot-data") or []
-    except metadata.PackageNotFoundError as e:
-        raise ModuleNotFoundError("the survey needs example-robot-data: pip install "
-                                  "'viability[robots]'") from e
-    paths = [Path(str(f.locate())) for f in files if str(f).endswith(".urdf")]
-    return sorted(paths, key=lambda p: (p.name, str(p)))
-
-
 _FIX = {'velocity="0"': "--default-velocity V (or max_velocity in --limits)",
         "no velocity": "--default-velocity V (or max_velocity in --limits)",
         "no <limit> (passive)": "--default-velocity V, if it is actuated",
         "no range": "min_position/max_position in --limits"}
-
-
-def example_robots() -> dict[str, Path]:
-    """File name -> path of every ``example-robot-data`` URDF; empty if it is not installed."""
-    try:
-        return {p.name: p for p in example_robot_urdfs()}
-    except ModuleNotFoundError:
-        return {}
 
 
 def _kind(reason: str) -> str:

@@ -1,7 +1,7 @@
 """Benchmarks: every figure measured in one run, beside its baseline, naming the machine.
 
-Top floor of the package (it imports :mod:`viability.mpc`, :mod:`viability.lab.paper` and the
-optional ``cvxpy``/``casadi`` lazily). Parts (:data:`PARTS`):
+Part of the lab (it imports :mod:`viability.mpc`, :mod:`viability.lab.paper` and the optional
+``cvxpy``/``casadi`` lazily); ``viability bench`` runs it. Parts (:data:`PARTS`):
 
 * ``polygon`` (:mod:`~viability.lab.bench.polygon`): closed form vs SLSQP on Eq. 23 (20 random
   starts, and one good start), the vectorised batch;

@@ -3,59 +3,41 @@
 Tiny dense problems (SLSQP's least-squares subproblems, small matrix products) gain nothing
 from a multithreaded BLAS, and on a busy machine its threads wait for cores (the SLSQP
 baseline of Eq. 23 suffers most). The benchmarks therefore run every library single-threaded
-and record both settings in the result's ``machine`` block. This does what ``threadpoolctl``
-does for OpenBLAS, with ``ctypes`` only: find the loaded OpenBLAS builds (numpy's and scipy's,
-whose symbols carry a prefix) in ``/proc/self/maps`` and call their ``set_num_threads``. On
-systems without ``/proc`` (or without OpenBLAS) it does nothing and says so.
+and record both settings in the result's ``machine`` block, keyed by library file name.
+:mod:`threadpoolctl` (the ``bench`` extra) finds the loaded BLAS libraries — numpy's and
+scipy's OpenBLAS builds, MKL, BLIS — and sets their threads; without it nothing is changed
+and no library is reported.
 """
 
 from __future__ import annotations
 
-import ctypes
+from pathlib import Path
 from typing import Any
 
 __all__ = ["blas_threads", "limit_blas_threads", "set_blas_threads"]
 
-_PREFIXES = ("", "scipy_")
-_SUFFIXES = ("", "64_", "_64_")
 
-
-def _openblas_paths() -> list[str]:
+def _blas_libraries() -> list[dict[str, Any]]:
+    """What threadpoolctl reports of every loaded BLAS library (empty without it)."""
     try:
-        with open("/proc/self/maps", encoding="utf-8") as fh:
-            paths = {line.split()[-1] for line in fh if "openblas" in line.lower()}
-    except OSError:
+        from threadpoolctl import threadpool_info
+    except ImportError:  # pragma: no cover - the bench extra installs it
         return []
-    return sorted(p for p in paths if p.startswith("/"))
-
-
-def _symbol(lib: Any, verb: str) -> Any:
-    for pre in _PREFIXES:
-        for suf in _SUFFIXES:
-            fn = getattr(lib, f"{pre}openblas_{verb}_num_threads{suf}", None)
-            if fn is not None:
-                return fn
-    return None
+    return [lib for lib in threadpool_info() if lib.get("user_api") == "blas"]
 
 
 def blas_threads() -> dict[str, int]:
-    """Threads of every loaded OpenBLAS, keyed by library file name (empty if none found).
+    """Threads of every loaded BLAS library, keyed by library file name (empty if none found).
 
     Examples:
         >>> all(n >= 1 for n in blas_threads().values())
         True
     """
-    out: dict[str, int] = {}
-    for path in _openblas_paths():
-        get = _symbol(ctypes.CDLL(path), "get")
-        if get is not None:
-            get.restype = ctypes.c_int
-            out[path.rsplit("/", 1)[-1]] = int(get())
-    return out
+    return {Path(lib["filepath"]).name: int(lib["num_threads"]) for lib in _blas_libraries()}
 
 
 def limit_blas_threads(threads: int = 1) -> dict[str, int]:
-    """Set every loaded OpenBLAS (numpy's and scipy's, loaded first) to ``threads`` threads.
+    """Set every loaded BLAS library (numpy's and scipy's, loaded first) to ``threads`` threads.
 
     Args:
         threads: Threads per library, >= 1.
@@ -65,23 +47,22 @@ def limit_blas_threads(threads: int = 1) -> dict[str, int]:
     """
     import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS, used by SLSQP)
 
-    for path in _openblas_paths():
-        set_fn = _symbol(ctypes.CDLL(path), "set")
-        if set_fn is not None:
-            set_fn.argtypes = [ctypes.c_int]
-            set_fn(max(1, int(threads)))
+    if _blas_libraries():
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=max(1, int(threads)), user_api="blas")
     return blas_threads()
 
 
 def set_blas_threads(threads: dict[str, int]) -> dict[str, int]:
-    """Set each loaded OpenBLAS named in ``threads`` (as :func:`blas_threads` keys them).
+    """Set each loaded BLAS library named in ``threads`` (as :func:`blas_threads` keys them).
 
     Used to restore the settings :func:`limit_blas_threads` changed.
     """
-    for path in _openblas_paths():
-        name = path.rsplit("/", 1)[-1]
-        set_fn = _symbol(ctypes.CDLL(path), "set")
-        if name in threads and set_fn is not None:
-            set_fn.argtypes = [ctypes.c_int]
-            set_fn(max(1, int(threads[name])))
+    limits = {lib["filepath"]: max(1, int(threads[Path(lib["filepath"]).name]))
+              for lib in _blas_libraries() if Path(lib["filepath"]).name in threads}
+    if limits:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=limits)
     return blas_threads()

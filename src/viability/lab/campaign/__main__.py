@@ -1,6 +1,8 @@
-"""``python -m viability.lab.campaign``: the long campaign (:mod:`~viability.lab.campaign`)."""
+"""``python -m viability.lab.campaign [OPTIONS]``: the ``viability campaign`` command itself."""
 
-from viability.lab.campaign.runs import main
+import sys
+
+from viability.cli.main import main
 
 if __name__ == "__main__":  # pragma: no cover - the long campaign, run by hand
-    raise SystemExit(main())
+    main(["campaign", *sys.argv[1:]])

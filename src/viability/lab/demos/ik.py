@@ -4,7 +4,8 @@ r"""The IK demo: the Panda driven into joint 4's limit and back, in three stacks
 with the acceleration limits of Franka's datasheet in a MoveIt ``joint_limits.yaml``
 (:data:`PANDA_LIMITS_YAML`); the seven arm joints are constrained, the fingers are held.
 pink runs on the pinocchio model of that URDF; mink on a MuJoCo model compiled from the same
-URDF (:func:`panda_mujoco_model`), so both see the same kinematics and limits.
+URDF (:func:`panda_mujoco_model`, :func:`viability.io.mjcf.mujoco_from_urdf`), so both see the
+same kinematics and limits.
 
 **The motion.** A joint-space reference (:func:`reference`), tracked by each stack's posture
 task at ``T = 8 ms``: joint 4 swings ``-1.5 + 1.75 sin(2t)`` rad, beyond its upper limit
@@ -41,7 +42,6 @@ from __future__ import annotations
 
 import logging
 import time
-import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -53,9 +53,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds
 from viability.errors import DescriptionError
-from viability.io import RobotConstraints, robot_constraints
+from viability.io import RobotConstraints, example_robots, robot_constraints
+from viability.io.mjcf import mujoco_from_urdf
 from viability.io.moveit import parse_joint_limits_yaml
-from viability.lab.survey import example_robots
 from viability.limits import RobotLimits
 
 __all__ = [
@@ -146,18 +146,10 @@ def panda_constraints(integration: str, sides: int = 4) -> RobotConstraints:
 def panda_mujoco_model(urdf: Path | None = None) -> Any:
     """A ``mujoco.MjModel`` of the Panda compiled from its URDF (meshes dropped, bodies kept).
 
-    MuJoCo reads the joints, ranges, inertias and the finger ``<mimic>`` (as an equality);
-    visual and collision meshes are removed (they are not installed as MuJoCo assets).
+    :func:`viability.io.mjcf.mujoco_from_urdf` on :func:`panda_urdf` (or ``urdf``): MuJoCo
+    reads the joints, ranges, inertias and the finger ``<mimic>`` (as an equality).
     """
-    import mujoco
-
-    root = ET.parse(urdf or panda_urdf()).getroot()
-    for link in root.iter("link"):
-        for tag in ("visual", "collision"):
-            for elem in link.findall(tag):
-                link.remove(elem)
-    ET.SubElement(ET.SubElement(root, "mujoco"), "compiler", fusestatic="false")
-    return mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+    return mujoco_from_urdf(urdf or panda_urdf())
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,4 +1,9 @@
-"""Simulation of the paper's UR10 experiments: reference, low-level loop, closed-loop runs.
+"""The paper's experiments: reference, low-level loop, the UR10 closed-loop runs, Tables 1–2.
+
+:mod:`~viability.lab.paper.trajectory` (the reference of Eq. 33), :mod:`~viability.lab.paper.loop`
+(the joints' low-level loop), :mod:`~viability.lab.paper.experiments` (experiments 1–2, their
+metrics and the paper's claims), :mod:`~viability.lab.paper.tables` (Tables 1–2) and
+:mod:`~viability.lab.paper.report` (the reproduction report of ``viability reproduce``).
 
 Examples:
     >>> from viability.lab.paper import trapezoid

@@ -1,0 +1,73 @@
+"""A campaign as ``viability campaign`` runs it: each kind's runs, timed, in one JSON object.
+
+:func:`campaign_report` runs the one-step and the MPC campaigns (each when it has runs) and
+gathers their outcomes (:meth:`~viability.lab.campaign.runs.Outcome.to_dict`, plus
+``wall_time_s``) under ``one_step`` and ``mpc``, beside ``steps_per_run`` and ``seed``;
+:func:`summary_lines` says what a part saw in words and :func:`is_clean` whether every count
+that must be 0 is.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from viability.lab.campaign.runs import run_campaign
+
+__all__ = ["DEFAULT_RUNS", "PART", "campaign_report", "is_clean", "summary_lines"]
+
+#: Runs of the long campaign, per kind (``python -m viability.lab.campaign`` with no option).
+DEFAULT_RUNS: dict[str, int] = {"onestep": 10_000, "mpc": 1_000}
+#: The report's key of each kind's part.
+PART: dict[str, str] = {"onestep": "one_step", "mpc": "mpc"}
+#: The counts of a part that must be 0.
+_MUST_BE_ZERO = ("violation_steps", "empty_inside", "left_set", "exceptions")
+
+
+def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int,
+                    done: Callable[[str, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Run each kind's campaign of ``runs[kind]`` runs (none when 0), in the order given.
+
+    Args:
+        runs: Kind (``"onestep"``, ``"mpc"``) -> runs.
+        steps: Steps per run.
+        seed: Master seed of every kind.
+        workers: Processes.
+        done: Called with each part's key and its entry once it has run.
+
+    Returns:
+        ``{"steps_per_run", "seed", "one_step"?, "mpc"?}``, each part an outcome's counts and
+        ``wall_time_s``.
+    """
+    report: dict[str, Any] = {"steps_per_run": steps, "seed": seed}
+    for kind, count in runs.items():
+        if count <= 0:
+            continue
+        t0 = time.perf_counter()
+        out = run_campaign(count, steps, seed, workers, kind=kind)
+        report[PART[kind]] = {**out.to_dict(), "wall_time_s": time.perf_counter() - t0}
+        if done is not None:
+            done(PART[kind], report[PART[kind]])
+    return report
+
+
+def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
+    """What one part of :func:`campaign_report` saw, in one line (two with runs per mode)."""
+    lines = [f"{name}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
+             f"violating steps (max {part['max_violation']:.3g}), {part['empty_inside']} empty "
+             f"intervals inside, {part['left_set']} steps outside the certified set, "
+             f"{part['exceptions']} exceptions, {part['refused']} refused at construction "
+             f"({part['wall_time_s']:.0f} s)"]
+    if part["ran"]:
+        modes: dict[str, int] = {}
+        for key, count in part["ran"].items():
+            modes[key.split("/")[0]] = modes.get(key.split("/")[0], 0) + count
+        lines.append("  runs that ran, per mode: " + ", ".join(
+            f"{k} {v}" for k, v in sorted(modes.items())))
+    return lines
+
+
+def is_clean(report: dict[str, Any]) -> bool:
+    """Whether every count that must be 0 is, in every part of ``report``."""
+    return all(report[p][k] == 0 for p in PART.values() if p in report for k in _MUST_BE_ZERO)
