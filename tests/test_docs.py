@@ -97,20 +97,20 @@ def _imports(path: Path) -> set[str]:
     return out
 
 
-def _is_shim(path: Path) -> bool:
-    """A deprecated alias of a moved module (its docstring says so): kept one release, no floor."""
-    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
-    return doc.startswith("Deprecated alias")
-
-
 def test_layout_tables_agree_and_cover_every_module() -> None:
     readme = _layout_table(README.read_text(encoding="utf-8"))
     assert _layout_table((DOCS / "layout.md").read_text(encoding="utf-8")) == readme
     tops = {p.name.removesuffix(".py") for p in PACKAGE.iterdir()
             if (p.suffix == ".py" or (p / "__init__.py").exists())
             and not p.name.startswith("_")
-            and not _is_shim(p if p.suffix == ".py" else p / "__init__.py")}
+            and not _is_deprecated_alias(p if p.suffix == ".py" else p / "__init__.py")}
     assert tops == set(readme), f"table and package differ: {tops ^ set(readme)}"
+
+
+def _is_deprecated_alias(path: Path) -> bool:
+    """Whether the module's docstring starts with "Deprecated alias" (it imports upward)."""
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8")))
+    return doc is not None and doc.startswith("Deprecated alias")
 
 
 def test_layout_table_is_what_the_imports_draw() -> None:
@@ -118,7 +118,9 @@ def test_layout_table_is_what_the_imports_draw() -> None:
     up = []
     for path in PACKAGE.rglob("*.py"):
         top = path.relative_to(PACKAGE).parts[0].removesuffix(".py")
-        if top.startswith("_") or _is_shim(path):  # deprecated aliases sit on no floor
+        if top.startswith("_"):
+            continue
+        if _is_deprecated_alias(path):  # an old path forwarding to its new home, by design
             continue
         for dep in _imports(path) - {top}:
             # Private helpers (``_validate``) sit on the ground floor, below every package.
