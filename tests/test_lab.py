@@ -30,7 +30,7 @@ OLD = [
     ("viability.sim.ik_demo", "run_demo", "viability.lab.demos.ik"),
     ("viability.sim.jerk_demo", "run_variant", "viability.lab.demos.jerk"),
     ("viability.bench", "run_benchmarks", "viability.lab.bench"),
-    ("viability.bench.markdown", "render_markdown", "viability.lab.bench.markdown"),
+    ("viability.bench", "markdown", "viability.lab.bench"),
     ("viability.report", "build_report", "viability.lab.paper.report"),
     ("viability.io.survey", "survey", "viability.lab.survey"),
     ("viability.io.survey", "example_robots", "viability.io"),
@@ -87,25 +87,39 @@ def test_the_old_import_statements_work() -> None:
     from viability.lab.campaign import one_step_run as new
 
     assert one_step_run is new
-    import viability.sim.ik_demo as old_demo
+    import viability.sim.ik_demo as old_demo  # an old module, now an alias: its names warn
 
     with pytest.warns(DeprecationWarning, match="viability.lab.demos.ik.JOINTS"):
         assert old_demo.JOINTS == importlib.import_module("viability.lab.demos.ik").JOINTS
-    from viability.bench import runner  # an old submodule: its names warn
+    with pytest.warns(DeprecationWarning, match="use viability.lab.bench.runner"):
+        from viability.bench import runner
+    assert runner is importlib.import_module("viability.lab.bench.runner")
 
-    with pytest.warns(DeprecationWarning, match="viability.lab.bench.runner.PARTS"):
-        assert runner.PARTS is importlib.import_module("viability.lab.bench.runner").PARTS
+
+OLD_MODULES = sorted({old for old, _, _ in OLD})
 
 
-def test_a_shim_is_a_deprecated_alias_that_knows_only_the_new_names() -> None:
-    for old in {o for o, _, _ in OLD}:
-        mod = importlib.import_module(old)
-        assert (mod.__doc__ or "").startswith("Deprecated alias"), old
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
-                getattr(mod, "no_such_name")  # noqa: B009
-            assert not hasattr(mod, "__all__")  # a dunder is never forwarded, never warns
+@pytest.mark.parametrize("old", OLD_MODULES)
+def test_every_name_of_an_old_module_warns_and_is_the_object_at_its_new_path(old: str) -> None:
+    mod = importlib.import_module(old)
+    assert (mod.__doc__ or "").startswith("Deprecated alias"), old
+    assert mod.__all__
+    for name in mod.__all__:
+        with pytest.warns(DeprecationWarning) as record:
+            value = getattr(mod, name)
+        new = re.fullmatch(rf"{re.escape(old)}\.{name} is deprecated; use (\S+)\.{name}",
+                           str(record[0].message))
+        assert new is not None, str(record[0].message)
+        assert value is getattr(importlib.import_module(new[1]), name)
+
+
+@pytest.mark.parametrize("old", OLD_MODULES)
+def test_an_old_module_knows_no_other_name_and_warns_nothing_for_it(old: str) -> None:
+    mod = importlib.import_module(old)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
+            getattr(mod, "no_such_name")  # noqa: B009
 
 
 def test_importing_an_old_path_imports_nothing_of_the_lab() -> None:

@@ -1,86 +1,49 @@
-"""Deprecated aliases: the old import paths of the lab, kept for one release.
+"""Forwarding of deprecated module paths: a module-level ``__getattr__`` that warns.
 
-A shim module's docstring starts with "Deprecated alias"; its module-level ``__getattr__``
-(:func:`forwarder`) warns (:class:`DeprecationWarning`, naming the new path) and forwards each
-name to its new module, so importing the old path imports nothing of the new one. Old
-submodules that no longer exist as files are registered as alias modules of the same kind
-(:func:`alias_modules`), so ``import viability.sim.experiments`` and ``from viability.bench
-import runner`` keep working.
+A deprecated module (its docstring starts with "Deprecated alias") keeps its old names for one
+release by forwarding each to its new home, with a :class:`DeprecationWarning` naming the new
+path; the new module is imported only when an old name is used, so the alias imports nothing
+upwards at import time. The module defines ``__getattr__`` as a one-line call of the function
+:func:`forwarder` returns (so that the warning points at the caller). It defines no
+``__dir__``: tools that walk ``dir(module)`` (pytest's collection, for one) would trip every
+warning; the old names stay in the module's ``__all__``, so ``from ... import *`` still works.
+
+Examples:
+    >>> import warnings
+    >>> get = forwarder("old.place", {"REL_TOL": "viability.certify.tolerance"})
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     value = get("REL_TOL")
+    >>> value, str(caught[0].message)
+    (1e-09, 'old.place.REL_TOL is deprecated; use viability.certify.tolerance.REL_TOL')
 """
 
 from __future__ import annotations
 
 import importlib
-import pkgutil
-import sys
-import types
 import warnings
 from collections.abc import Callable, Mapping
-from pathlib import Path
 from typing import Any
 
-__all__ = ["alias_modules", "forwarder", "submodules"]
+__all__ = ["forwarder"]
 
 
-def forwarder(old: str, new: str, moved: Mapping[str, str] | None = None
-              ) -> Callable[[str], Any]:
-    """The ``__getattr__`` of the shim ``old``: ``old.name`` warns and returns ``new.name``.
+def forwarder(old: str, new: Mapping[str, str | tuple[str, str]]) -> Callable[[str], Any]:
+    """The ``__getattr__`` of module ``old``, whose names moved.
 
     Args:
         old: The deprecated module's name.
-        new: The module its names moved to.
-        moved: Names that moved elsewhere -> their module.
-
-    Returns:
-        A module ``__getattr__``; a name none of the modules has (a dunder among them) is an
-        :class:`AttributeError`, without a warning.
+        new: Per old name, the new module (same name there) or ``(module, new name)``.
     """
+    table = {k: (v, k) if isinstance(v, str) else v for k, v in new.items()}
+
     def __getattr__(name: str) -> Any:
-        if not (name.startswith("__") and name.endswith("__")):
-            target = (moved or {}).get(name, new)
-            value = _lookup(target, name)
-            if value is not _MISSING:
-                warnings.warn(f"{old}.{name} is deprecated: use {target}.{name} ({old} is an "
-                              "alias kept for one release)", DeprecationWarning, stacklevel=2)
-                return value
-        raise AttributeError(f"module {old!r} has no attribute {name!r}")
+        if name not in table:
+            raise AttributeError(f"module {old!r} has no attribute {name!r}")
+        module, attr = table[name]
+        # stacklevel 3: past this function and the module's own __getattr__, at the caller
+        warnings.warn(f"{old}.{name} is deprecated; use {module}.{attr}", DeprecationWarning,
+                      stacklevel=3)
+        return getattr(importlib.import_module(module), attr)
 
     return __getattr__
-
-
-_MISSING = object()
-
-
-def _lookup(module: str, name: str) -> Any:
-    """``module.name``, or the submodule ``module.name``, or :data:`_MISSING`."""
-    mod = importlib.import_module(module)
-    if hasattr(mod, name):
-        return getattr(mod, name)
-    if hasattr(mod, "__path__") and name in submodules(module):
-        return importlib.import_module(f"{module}.{name}")
-    return _MISSING
-
-
-def alias_modules(package: str, modules: Mapping[str, str]) -> dict[str, types.ModuleType]:
-    """Register ``package.name`` as a deprecated alias of ``modules[name]``, for every name.
-
-    Args:
-        package: The deprecated package (already imported: its shim calls this).
-        modules: Old submodule name -> the module it moved to.
-
-    Returns:
-        Name -> alias module, for the package to bind as attributes.
-    """
-    out: dict[str, types.ModuleType] = {}
-    for name, new in modules.items():
-        old = f"{package}.{name}"
-        mod = types.ModuleType(old, f"Deprecated alias of :mod:`{new}`, kept for one release.")
-        mod.__getattr__ = forwarder(old, new)  # type: ignore[method-assign]
-        out[name] = sys.modules.setdefault(old, mod)
-    return out
-
-
-def submodules(package: str) -> list[str]:
-    """The modules of the ``viability`` package ``package``, found without importing them."""
-    path = Path(__file__).parent.joinpath(*package.split(".")[1:])
-    return sorted(m.name for m in pkgutil.iter_modules([str(path)]))

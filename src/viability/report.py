@@ -1,10 +1,19 @@
 """Deprecated alias of :mod:`viability.lab.paper.report`, kept for one release.
 
 The reproduction report moved into the lab wing (``report/data.py``, ``figures.py``,
-``captions.py``, ``prose.py``, ``markdown.py``); ``viability.report.build_report`` and the
-other public names still work, with a :class:`DeprecationWarning` naming the new path.
+``captions.py``, ``prose.py``, ``markdown.py``, ``build.py``); every name this module
+exported is forwarded there with a :class:`DeprecationWarning` naming the new path.
 """
+
+# ruff: noqa: F822 - the names of __all__ are forwarded by __getattr__, not defined here
+from typing import Any
 
 from viability._deprecated import forwarder
 
-__getattr__ = forwarder(__name__, "viability.lab.paper.report")
+__all__ = ["FIGURES", "SENSITIVITY_F", "SENSITIVITY_LAG", "build_report", "report_steps"]
+
+_forward = forwarder(__name__, dict.fromkeys(__all__, "viability.lab.paper.report"))
+
+
+def __getattr__(name: str) -> Any:
+    return _forward(name)

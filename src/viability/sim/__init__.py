@@ -1,19 +1,66 @@
 """Deprecated alias of :mod:`viability.lab.paper` and the other modules of the lab.
 
-``viability.sim`` moved into the lab wing: the experiments to :mod:`viability.lab.paper`
-(``experiments``, ``trajectory``, ``loop``, ``tables``), the campaign to
-:mod:`viability.lab.campaign`, the demos to :mod:`viability.lab.demos` (``ik_demo`` is
-:mod:`~viability.lab.demos.ik`, ``jerk_demo`` :mod:`~viability.lab.demos.jerk`). Every old name
-still works for one release, with a :class:`DeprecationWarning` naming its new path.
+Kept for one release. ``viability.sim`` moved into the lab wing: the experiments to
+:mod:`viability.lab.paper` (``experiments``, ``trajectory``, ``loop``, ``tables``), the
+campaign to :mod:`viability.lab.campaign`, the demos to :mod:`viability.lab.demos`
+(``ik_demo`` is :mod:`~viability.lab.demos.ik`, ``jerk_demo`` :mod:`~viability.lab.demos.jerk`).
+Every name this package and its modules had is forwarded to its new home with a
+:class:`DeprecationWarning` naming the new path. The old modules are registered as aliases of
+the same kind (no file: their old files moved), so ``import viability.sim.campaign`` works.
 """
 
-from viability._deprecated import alias_modules, forwarder
+import sys
+import types
+from typing import Any
 
-#: Old submodule -> the module it moved to.
-MOVED = {**{m: f"viability.lab.paper.{m}" for m in ("experiments", "trajectory", "loop",
-                                                     "tables")},
-         "campaign": "viability.lab.campaign", "ik_demo": "viability.lab.demos.ik",
-         "jerk_demo": "viability.lab.demos.jerk"}
+from viability._deprecated import forwarder
 
-globals().update(alias_modules(__name__, MOVED))
-__getattr__ = forwarder(__name__, "viability.lab.paper")
+__all__ = ["DEFAULT_ACCEL_FRACTION", "EXCEED_TOL", "EXPERIMENTS", "NEVER_TOL", "LineReference",
+           "LowLevelLoop", "RunResult", "accel_fraction_scan", "mode_config",
+           "reference_properties", "run_all", "run_experiment", "simulate", "trapezoid"]
+
+#: Old module -> its new home and the names it had (its ``__all__``, and those it was used for).
+_MOVED: dict[str, tuple[str, tuple[str, ...]]] = {
+    "experiments": ("viability.lab.paper.experiments", (
+        "EXCEED_TOL", "EXPERIMENTS", "LOOP_GAIN", "NEVER_TOL", "SETTLE", "RunResult",
+        "accel_fraction_scan", "accel_fraction_windows", "evaluate_claims", "mode_config",
+        "reference_exit", "reference_properties", "run_all", "run_experiment", "simulate")),
+    "trajectory": ("viability.lab.paper.trajectory",
+                   ("DEFAULT_ACCEL_FRACTION", "LineReference", "trapezoid")),
+    "loop": ("viability.lab.paper.loop", ("LowLevelLoop",)),
+    "tables": ("viability.lab.paper.tables", ("compute_tables",)),
+    "campaign": ("viability.lab.campaign", (
+        "FAULTS", "MPC_VARIANTS", "REFERENCES", "SOLVER_FAULTS", "Case", "FaultyBackend",
+        "Outcome", "draw_case", "draw_limits", "excursion", "mpc_campaign", "mpc_run",
+        "one_step_run", "plant_step", "reference", "run_campaign", "violation")),
+    "ik_demo": ("viability.lab.demos.ik", (
+        "JOINTS", "LIMITED", "PANDA_ACCELERATIONS", "PANDA_LIMITS_YAML", "PERIOD", "QUICK_STEPS",
+        "SCHEME", "STACKS", "STEPS", "VARIANTS", "IKDemo", "IKRun", "format_table",
+        "panda_constraints", "panda_mujoco_model", "panda_urdf", "reference", "run_demo",
+        "run_stack")),
+    "jerk_demo": ("viability.lab.demos.jerk", (
+        "PANDA", "SCENARIOS", "VARIANTS", "DemoResult", "panda_jerk_limits", "panda_reference",
+        "run_demo", "run_variant", "violations")),
+}
+
+
+def _alias(name: str) -> types.ModuleType:
+    """``viability.sim.NAME``: a deprecated alias of its new home, like this package."""
+    new, names = _MOVED[name]
+    old = f"{__name__}.{name}"
+    forward = forwarder(old, dict.fromkeys(names, new))
+    module = types.ModuleType(old, f"Deprecated alias of :mod:`{new}`, kept for one release.")
+
+    def __getattr__(attr: str) -> Any:
+        return forward(attr)
+
+    vars(module).update(__getattr__=__getattr__, __all__=list(names))
+    return sys.modules.setdefault(old, module)
+
+
+globals().update({name: _alias(name) for name in _MOVED})
+_forward = forwarder(__name__, dict.fromkeys(__all__, "viability.lab.paper"))
+
+
+def __getattr__(name: str) -> Any:
+    return _forward(name)
