@@ -74,7 +74,8 @@ def tolerance(lim: JointLimits) -> float:
     return 1e-9 * (1 + lim.q_range + lim.v_max - lim.v_min)
 
 
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.slow)  # the long ones
+                                  if c == "reduced_speed_8ms" else c for c in CASES])
 @pytest.mark.parametrize("law", ["braking", "random"])
 def test_sampled_polygon_closed_loop_never_leaves_the_set_nor_the_limits(case: str,
                                                                          law: str) -> None:

@@ -29,6 +29,7 @@ def strong_slow_joints(draw: st.DrawFn) -> JointLimits:
                        a_min=-draw(st.floats(5.0, 100.0)), a_max=draw(st.floats(5.0, 100.0)))
 
 
+@pytest.mark.slow  # 4 to 24 s: its wild examples vary from run to run
 @settings(max_examples=25, deadline=None)
 @given(lim=st.one_of(joint_limits(), short_joint_limits(), strong_slow_joints(),
                      wild_joint_limits()),
@@ -47,6 +48,19 @@ def test_sampled_polygon_is_certified_for_its_period(lim: JointLimits, h: int,
         assert poly.upper.decel <= -lim.a_min and poly.lower.decel <= lim.a_max
 
 
+@pytest.mark.parametrize("scheme", INTEGRATIONS)
+def test_sampled_polygons_of_two_fixed_joints_are_certified_for_their_period(scheme: str) -> None:
+    """The fast loop's share of the property above: the reduced-speed and the UR10's joint 1."""
+    for lim in (SLOW, ur10_joint1()):
+        continuous = optimal_polygon(lim, 6)
+        for T in PERIODS:
+            poly = sampled_polygon(lim, 6, T, integration=scheme)
+            assert certify_polygon(poly, lim, T, integration=scheme).viable
+            assert certify_polygon(poly, lim, T, tol=0, integration=scheme).viable
+            assert poly.area <= continuous.area * (1 + 1e-9)
+
+
+@pytest.mark.slow  # up to 20 s on a loaded machine
 @settings(max_examples=25, deadline=None)
 @given(lim=st.one_of(strong_slow_joints(), wild_joint_limits()), T=wild_periods,
        scheme=st.sampled_from(INTEGRATIONS))
@@ -56,6 +70,7 @@ def test_more_sides_never_give_a_smaller_sampled_polygon(lim: JointLimits, T: fl
     assert all(b >= a for a, b in itertools.pairwise(areas)), areas
 
 
+@pytest.mark.slow  # 13 polygons of an extreme joint: 2 to 8 s
 def test_issue_reproducer_sampled_polygon_area_is_monotone_in_the_number_of_sides() -> None:
     lim = JointLimits(q_min=-0.00094857, q_max=0.00034120, v_min=-3.2680, v_max=0.0016588,
                       a_min=-449.93, a_max=0.22070)

@@ -71,6 +71,7 @@ def _ulps(x: np.ndarray) -> np.ndarray:
     return 8.0 * np.spacing(np.abs(x))
 
 
+@pytest.mark.slow  # 30 robots x 300 steps; the velocity scheme's loop stays fast
 @robots
 def test_acceleration_scheme_closed_loop_stays_in_the_set_and_between_samples_in_limits(
         joints: list, T: float, h: int, seed: int) -> None:

@@ -44,6 +44,7 @@ def _dense_ok(lim: JerkLimits, x: np.ndarray, j: float, T: float, n: int = 20001
                 and lim.j_min <= j <= lim.j_max)
 
 
+@pytest.mark.slow  # 150 examples, each a dense brute force
 @settings(max_examples=150, deadline=None)
 @given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0),
        st.sampled_from([0.001, 0.01, 0.1]))

@@ -288,30 +288,45 @@ def test_a_short_joint_with_a_long_period_gets_margins_that_fit_it() -> None:
         assert mpc.bounds.inside(x).all() and 0.0 <= x[0] <= 1e-4
 
 
-@pytest.fixture(scope="module")
-def long_runs() -> dict[str, dict[str, float]]:
+LONG_RUNS = {"eq8": MPCConfig(position_mode="eq8"), "h4": MPCConfig(sides=4),
+             "h4-osqp": MPCConfig(sides=4, solver="osqp")}
+
+
+def long_run(cfg: MPCConfig) -> dict[str, float]:
     """800 steps (6.4 s) of the back-and-forth line."""
-    out = {}
     K = 800
     refs = back_and_forth(K)
-    for name, cfg in {"eq8": MPCConfig(position_mode="eq8"), "h4": MPCConfig(sides=4),
-                      "h4-osqp": MPCConfig(sides=4, solver="osqp")}.items():
-        mpc = JointSpaceMPC(LIM, cfg)
-        assert mpc.bounds is not None
-        x = np.concatenate([Q_START, np.zeros(6)])
-        outside, inf, fb, q_max = 0, 0, 0, 0.0
-        for k in range(K):
-            res = mpc.step(x, refs[k + 1:k + N + 1])
-            inf += res.infeasible
-            fb += res.fallback
-            x = advance(x, res.u)
-            outside += int(not mpc.bounds.inside(x).all())
-            q_max = max(q_max, float(np.abs(x[:6]).max()))
-        out[name] = {"outside": outside, "infeasible": inf, "fallback": fb, "q_max": q_max}
-    return out
+    mpc = JointSpaceMPC(LIM, cfg)
+    assert mpc.bounds is not None
+    x = np.concatenate([Q_START, np.zeros(6)])
+    outside, inf, fb, q_max = 0, 0, 0, 0.0
+    for k in range(K):
+        res = mpc.step(x, refs[k + 1:k + N + 1])
+        inf += res.infeasible
+        fb += res.fallback
+        x = advance(x, res.u)
+        outside += int(not mpc.bounds.inside(x).all())
+        q_max = max(q_max, float(np.abs(x[:6]).max()))
+    return {"outside": outside, "infeasible": inf, "fallback": fb, "q_max": q_max}
 
 
-@pytest.mark.parametrize("case", ["eq8", "h4", "h4-osqp"])
+class LongRuns(dict[str, dict[str, float]]):
+    """The long run of each configuration, made on first use (a run not selected costs nothing)."""
+
+    def __missing__(self, name: str) -> dict[str, float]:
+        self[name] = out = long_run(LONG_RUNS[name])
+        return out
+
+
+@pytest.fixture(scope="module")
+def long_runs() -> dict[str, dict[str, float]]:
+    """:func:`long_run` of each configuration of ``LONG_RUNS``."""
+    return LongRuns()
+
+
+# OSQP's run is the slow one (about a minute: it falls back on hundreds of steps); DAQP's take
+# well under a second each and stay in the fast loop.
+@pytest.mark.parametrize("case", ["eq8", "h4", pytest.param("h4-osqp", marks=pytest.mark.slow)])
 def test_long_runs_are_never_infeasible_and_never_leave_the_set(
         long_runs: dict[str, dict[str, float]], case: str) -> None:
     r = long_runs[case]

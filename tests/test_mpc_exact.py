@@ -62,6 +62,7 @@ def results() -> dict[str, tuple[int, float]]:
     return out
 
 
+@pytest.mark.slow  # the results fixture: every paper run against Clarabel
 def test_first_inputs_equal_clarabels_on_over_a_thousand_binding_instances(results):
     total = sum(c for c, _ in results.values())
     worst = max(w for _, w in results.values())
@@ -69,12 +70,20 @@ def test_first_inputs_equal_clarabels_on_over_a_thousand_binding_instances(resul
     assert worst <= DU_TOL, results
 
 
+@pytest.mark.slow  # the results fixture: every paper run against Clarabel
 @pytest.mark.parametrize("run", [f"{n}/{m}" for n, ms in MODES.items() for m in ms])
 def test_every_paper_run_has_binding_instances_and_exact_first_inputs(results, run):
     count, worst = results[run]
     if run != "exp2/h4":  # h = 4 contains experiment 2's reference: nothing binds there
         assert count > 0
     assert worst <= DU_TOL
+
+
+def test_first_inputs_equal_clarabels_on_a_short_stress_run():
+    """The fast loop's share of the comparison above: the stress scenario's first steps."""
+    lim = ur10_limits()
+    count, worst = _worst(JointSpaceMPC(lim, MPCConfig()), stress_reference(lim, 60), every=2)
+    assert count >= 100 and worst <= DU_TOL
 
 
 def test_the_comparison_can_fail_on_a_wrong_input():
