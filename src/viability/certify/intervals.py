@@ -76,6 +76,7 @@ __all__ = [
     "admissible_interval",
     "constraint_intervals",
     "inside",
+    "intersect",
     "maximal_interval",
     "offset_vertices",
     "polygon_interval",
@@ -458,9 +459,21 @@ def maximal_interval(maximal: MaximalSet, x: ArrayLike, period: float) -> Interv
     return lo, hi
 
 
-def _intersect(*intervals: Interval) -> Interval:
-    lo = np.maximum.reduce([np.asarray(i[0], dtype=float) for i in intervals])
-    hi = np.minimum.reduce([np.asarray(i[1], dtype=float) for i in intervals])
+def intersect(*intervals: Interval) -> Interval:
+    """The intersection ``[max lo, min hi]`` of intervals, elementwise (shapes broadcast).
+
+    Used by both stacks: the second-order requirements here, the jerk ones in
+    :mod:`viability.jerk.intervals`; ``lo > hi`` where the intersection is empty.
+
+    Examples:
+        >>> lo, hi = intersect((-1.0, 2.0), (np.array([0.0, 3.0]), np.array([1.0, 4.0])))
+        >>> lo.tolist(), hi.tolist()
+        ([0.0, 3.0], [1.0, 2.0])
+    """
+    lo = np.maximum.reduce(np.broadcast_arrays(*(np.asarray(i[0], dtype=float)
+                                                 for i in intervals)))
+    hi = np.minimum.reduce(np.broadcast_arrays(*(np.asarray(i[1], dtype=float)
+                                                 for i in intervals)))
     return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
@@ -560,8 +573,8 @@ def admissible_interval(set_: SetLike | Sequence[SetLike],
         one = cast(SetLike, set_)
         lim = as_joint_limits(limits)
         eps = tolerance(lim, check_period(period), tol)
-        return _intersect(*constraint_intervals(one, lim, x, period, integration=integration,
-                                                eps=eps).values())
+        return intersect(*constraint_intervals(one, lim, x, period, integration=integration,
+                                               eps=eps).values())
     parts = [admissible_interval(s, j, xi, period, integration=integration, tol=tol)
              for s, j, xi in joints]
     return (np.stack([p[0] for p in parts], axis=-1), np.stack([p[1] for p in parts], axis=-1))

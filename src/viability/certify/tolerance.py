@@ -68,6 +68,7 @@ __all__ = [
     "CERT_LAND",
     "CERT_LIMIT",
     "CERT_STATES",
+    "CORRECTABLE",
     "INSIDE",
     "MAX_PERIOD",
     "MIN_PERIOD",
@@ -77,6 +78,7 @@ __all__ = [
     "SHRINK",
     "ULPS",
     "Tolerance",
+    "allowance",
     "check_period",
     "check_tol",
     "tolerance",
@@ -88,6 +90,10 @@ REL_TOL = 1e-9
 ULPS = 64
 #: Allowance multiples of the nesting table (module docstring).
 INSIDE, CERT_STATES, CERT_LAND, CERT_LIMIT, RUN_LAND, RUN_LIMIT = 2.0, 2.125, 1.0, 1.0, 1.5, 0.5
+#: An allowance stays below ``1/CORRECTABLE`` of what one period of the input can correct
+#: (``a T²/32``, ``a T/32`` here; ``J T³/(6·32)``, ``J T²/(2·32)``, ``J T/32`` for a jerk-limited
+#: joint, :func:`viability.jerk.jerk_tolerance`).
+CORRECTABLE = 32.0
 #: How far inside the limits :func:`~viability.certify.sampled_polygon` builds, in ``ε``.
 SHRINK = 4.0
 #: Supported sampling periods [s].
@@ -101,6 +107,19 @@ def check_period(period: Any) -> float:
         raise SetError(f"period must be in [{MIN_PERIOD:g}, {MAX_PERIOD:g}] s (the supported "
                        f"range), got {T!r}")
     return T
+
+
+def allowance(magnitude: float, *caps: float) -> float:
+    """One component of ``ε``: ``max(ULPS ulp(magnitude), min(caps))`` (module docstring).
+
+    Relative to the spans (``caps``), never to an offset, but never below the resolution of
+    doubles at the largest ``magnitude`` a step's arithmetic handles.
+
+    Examples:
+        >>> allowance(1.0, 1e-9, 2e-9) == 1e-9, allowance(1e9, 1e-9) == ULPS * 2.0**-23
+        (True, True)
+    """
+    return max(ULPS * math.ulp(magnitude), min(caps))
 
 
 def check_tol(tol: Any) -> float:
@@ -175,13 +194,11 @@ def tolerance(limits: JointLimits, period: float | None, tol: float = REL_TOL) -
     down = min(-limits.v_min, math.sqrt(2.0 * limits.a_max * L))
     q_bar = max(abs(limits.q_min), abs(limits.q_max), T * max(up, down), T * T * a_abs)
     v_bar = max(up, down, T * a_abs)
-    eps_q = ULPS * math.ulp(q_bar)
-    eps_v = ULPS * math.ulp(v_bar)
     if T > 0:
-        eps_q = max(eps_q, min(rho * L, a_brake * T * T / 32.0))
-        eps_v = max(eps_v, min(rho * (up + down), a_brake * T / 32.0, eps_q / (8.0 * T),
-                               math.sqrt(a_brake * eps_q) / 8.0))
+        eps_q = allowance(q_bar, rho * L, a_brake * T * T / CORRECTABLE)
+        eps_v = allowance(v_bar, rho * (up + down), a_brake * T / CORRECTABLE,
+                          eps_q / (8.0 * T), math.sqrt(a_brake * eps_q) / 8.0)
     else:
-        eps_q = max(eps_q, rho * L)
-        eps_v = max(eps_v, min(rho * (up + down), math.sqrt(a_brake * eps_q) / 8.0))
+        eps_q = allowance(q_bar, rho * L)
+        eps_v = allowance(v_bar, rho * (up + down), math.sqrt(a_brake * eps_q) / 8.0)
     return Tolerance(q=eps_q, v=eps_v)

@@ -70,6 +70,9 @@ __all__ = [
 REFERENCES: tuple[str, ...] = ("steps", "sine", "ramp", "bang")
 #: Faults injected into the controller's wish (one-step runs).
 FAULTS: tuple[str, ...] = ("none", "nan", "inf", "huge", "garbage")
+#: The magnitude of the ``"huge"`` fault: a finite wish near the top of double precision, far
+#: beyond :data:`viability._numeric.FREE` on purpose (a fault, not a "no bound" sentinel).
+HUGE_WISH = 1e300
 #: Faults a :class:`FaultyBackend` injects into the solver (MPC runs).
 SOLVER_FAULTS: tuple[str, ...] = ("none", "raise", "nan", "iteration_limit", "infeasible",
                                   "garbage")
@@ -260,7 +263,7 @@ def inject(fault: str, wish: float, lim: JointLimits, rng: np.random.Generator) 
     if fault == "inf":
         return math.inf * float(rng.choice([-1.0, 1.0]))
     if fault == "huge":
-        return 1e300 * float(rng.choice([-1.0, 1.0]))
+        return HUGE_WISH * float(rng.choice([-1.0, 1.0]))
     return float(rng.uniform(lim.a_min, lim.a_max)) * 3.0  # plausible, wrong
 
 
