@@ -30,6 +30,7 @@ nav:
       - limits: api/limits.md
       - sets: api/sets.md
       - certify: api/certify.md
+      - jerk: api/jerk.md
       - mpc: api/mpc.md
       - io: api/io.md
       - integrations: api/integrations.md

@@ -1,9 +1,10 @@
 """A long randomised campaign of the jerk tests' brute-force properties.
 
 Run from the repository root: ``python benchmarks/campaign_jerk.py [--quick] [--json out.json]
-[--examples N]``. Each property of ``tests/test_jerk_sets.py`` and ``tests/test_jerk_certify.py``
-that compares against a brute force (greedy simulation, LP, Ruckig, dense sampling) is run with
-``N`` hypothesis examples (default 500; 50 with ``--quick``) instead of the test suite's few.
+[--examples N]``. Each property of ``tests/test_jerk_profile.py`` and
+``tests/test_jerk_intervals.py`` that compares against a brute force (greedy simulation, LP,
+Ruckig, dense sampling) is run with ``N`` hypothesis examples (default 500; 50 with
+``--quick``) instead of the test suite's few.
 """
 
 from __future__ import annotations
@@ -18,13 +19,13 @@ from hypothesis import HealthCheck, settings
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tests import test_jerk_certify, test_jerk_sets
+from tests import test_jerk_intervals, test_jerk_profile
 
 PROPERTIES = (
-    (test_jerk_sets, "test_peak_gain_matches_a_brute_force_simulation_of_the_greedy_motion"),
-    (test_jerk_sets, "test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force"),
-    (test_jerk_sets, "test_time_optimal_stop_matches_ruckig_on_random_states"),
-    (test_jerk_certify, "test_limit_interval_is_exact_against_a_dense_brute_force"),
+    (test_jerk_profile, "test_peak_gain_matches_a_brute_force_simulation_of_the_greedy_motion"),
+    (test_jerk_profile, "test_no_admissible_motion_peaks_lower_than_peak_gain_lp_brute_force"),
+    (test_jerk_profile, "test_time_optimal_stop_matches_ruckig_on_random_states"),
+    (test_jerk_intervals, "test_limit_interval_is_exact_against_a_dense_brute_force"),
 )
 
 

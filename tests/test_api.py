@@ -6,6 +6,7 @@ The floors of the layout are checked against the README's table in ``test_docs.p
 import ast
 import importlib
 import pkgutil
+import warnings
 from pathlib import Path
 
 import pytest
@@ -17,14 +18,19 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(viability.__path__, "viab
 @pytest.mark.parametrize("name", ["viability", *MODULES])
 def test_every_exported_name_resolves(name: str) -> None:
     mod = importlib.import_module(name)
-    for attr in getattr(mod, "__all__", []):
-        assert hasattr(mod, attr), f"{name}.__all__ names {attr!r}, which does not exist"
+    # a deprecated alias warns on every name it forwards (tests/test_jerk_deprecated.py)
+    deprecated = (mod.__doc__ or "").startswith("Deprecated alias")
+    with warnings.catch_warnings():
+        if deprecated:
+            warnings.simplefilter("ignore", DeprecationWarning)
+        for attr in getattr(mod, "__all__", []):
+            assert hasattr(mod, attr), f"{name}.__all__ names {attr!r}, which does not exist"
 
 
 def test_core_never_imports_optional_extras() -> None:
     root = Path(viability.__file__).parent
     optional = {"matplotlib", "osqp", "click", "tqdm", "cvxpy", "casadi", "qpsolvers", "yaml"}
-    for sub in ("limits.py", "errors.py", "sets", "certify"):
+    for sub in ("limits.py", "errors.py", "sets", "certify", "jerk"):
         for path in (root / sub).rglob("*.py") if (root / sub).is_dir() else [root / sub]:
             tree = ast.parse(path.read_text())
             names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import)

@@ -106,12 +106,20 @@ def test_layout_tables_agree_and_cover_every_module() -> None:
     assert tops == set(readme), f"table and package differ: {tops ^ set(readme)}"
 
 
+def _is_deprecated_alias(path: Path) -> bool:
+    """Whether the module's docstring starts with "Deprecated alias" (it imports upward)."""
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8")))
+    return doc is not None and doc.startswith("Deprecated alias")
+
+
 def test_layout_table_is_what_the_imports_draw() -> None:
     floors = _layout_table(README.read_text(encoding="utf-8"))
     up = []
     for path in PACKAGE.rglob("*.py"):
         top = path.relative_to(PACKAGE).parts[0].removesuffix(".py")
         if top.startswith("_"):
+            continue
+        if _is_deprecated_alias(path):  # an old path forwarding to its new home, by design
             continue
         for dep in _imports(path) - {top}:
             # Private helpers (``_validate``) sit on the ground floor, below every package.

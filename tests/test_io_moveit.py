@@ -10,6 +10,7 @@ import pytest
 from viability.errors import DescriptionError
 from viability.io import LimitOverride, example_path, read_joint_limits_yaml
 from viability.io.moveit import parse_joint_limits_yaml
+from viability.limits import JerkLimits
 
 
 def entry(body: str, joint: str = "j") -> dict[str, LimitOverride]:
@@ -168,3 +169,30 @@ def test_shipped_ur10_yaml_gives_the_paper_accelerations() -> None:
     got = read_joint_limits_yaml(example_path("ur10", "limits"))
     assert [o.a_max for o in got.values()] == [3.0] * 6
     assert [o.v_max for o in got.values()] == [2.0, 2.0, 3.0, 3.0, 3.0, 3.0]
+
+
+def test_moveit_yaml_max_jerk_is_read_into_the_limits() -> None:
+    pytest.importorskip("yaml")
+    from viability.io.moveit import parse_joint_limits_yaml
+
+    text = """
+joint_limits:
+  panda_joint1:
+    has_velocity_limits: true
+    max_velocity: 2.175
+    has_acceleration_limits: true
+    max_acceleration: 15.0
+    has_jerk_limits: true
+    max_jerk: 7500.0
+  panda_joint2:
+    has_jerk_limits: false
+    max_jerk: 3750.0
+"""
+    lim = parse_joint_limits_yaml(text)
+    assert (lim["panda_joint1"].j_min, lim["panda_joint1"].j_max) == (-7500.0, 7500.0)
+    assert lim["panda_joint2"].j_max is None
+    jl = lim["panda_joint1"].jerk_limits(JerkLimits.symmetric(2.9, 2.175, 15.0, 1.0).joint)
+    assert jl is not None and (jl.j_min, jl.j_max, jl.a_max) == (-7500.0, 7500.0, 15.0)
+    assert lim["panda_joint2"].jerk_limits(jl.joint) is None
+    with pytest.raises(Exception, match="max_jerk must be > 0"):
+        parse_joint_limits_yaml("joint_limits:\n  j:\n    max_jerk: -1.0\n")

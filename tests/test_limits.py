@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from viability.errors import LimitsError, ViabilityError
-from viability.limits import FIELDS, JointLimits, RobotLimits
+from viability.limits import FIELDS, JerkLimits, JointLimits, RobotLimits
 
 GOOD = dict(q_min=-1.0, q_max=2.0, v_min=-1.5, v_max=1.0, a_min=-3.0, a_max=2.0)
 
@@ -88,3 +88,19 @@ def test_robot_limits_errors_name_field_index_and_joint():
                     a_min=[-1, -1], a_max=[1, 1])
     with pytest.raises(LimitsError, match=r"^names must have 2 entries, got 1$"):
         RobotLimits.symmetric(q=[1, 1], v=1, a=1, names=("x",))
+
+
+def test_jerk_limits_validate_with_one_clear_message() -> None:
+    with pytest.raises(LimitsError, match=r"^j_min must be < 0, got 1.0$"):
+        JerkLimits(q_min=-1, q_max=1, v_min=-1, v_max=1, a_min=-1, a_max=1, j_min=1, j_max=1)
+    with pytest.raises(LimitsError, match=r"^j_max must be > 0, got -2.0$"):
+        JerkLimits.symmetric(1, 1, 1, -2)
+    with pytest.raises(LimitsError, match=r"^a_max must be > 0, got 0.0$"):
+        JerkLimits.symmetric(1, 1, 0, 2)
+    with pytest.raises(LimitsError, match="jerk limits dict is missing j_min, j_max"):
+        JerkLimits.from_dict({"q_min": -1, "q_max": 1, "v_min": -1, "v_max": 1, "a_min": -1,
+                              "a_max": 1})
+    lim = JerkLimits.from_bounds(q_max=2, v_max=1, a_max=3, j_max=40, q_min=-1, j_min=-10)
+    assert JerkLimits.from_dict(lim.to_dict()) == lim
+    assert lim.lifted.q_range == pytest.approx(2.0) and lim.lifted.a_min == -10
+    assert lim.mirrored().mirrored() == lim

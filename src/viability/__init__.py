@@ -5,9 +5,13 @@ Layers, ground floor first (each imports only from the floors below it):
 1. :mod:`viability.limits` — validated joint and robot limits.
 2. :mod:`viability.sets` — maximal (Eq. 7), linear (Eq. 8) and optimal polygon (Eq. 23) sets.
 3. :mod:`viability.certify` — discrete-time certificates, admissible accelerations, braking.
-4. :mod:`viability.mpc` — QP build (pure) and solve (one adapter per backend), MPC loop.
-5. :mod:`viability.sim` — trajectories, the low-level joint loop, the paper's experiments.
-6. :mod:`viability.plots`, :mod:`viability.report`, :mod:`viability.cli` — optional extras.
+4. :mod:`viability.jerk` — the same for jerk-limited joints (third order).
+5. :mod:`viability.mpc` — QP build (pure) and solve (one adapter per backend), MPC loops.
+6. :mod:`viability.sim` — trajectories, the low-level joint loop, the paper's experiments.
+7. :mod:`viability.plots`, :mod:`viability.report`, :mod:`viability.cli` — optional extras.
+
+The full table of floors (with :mod:`viability.io`, :mod:`viability.integrations` and
+:mod:`viability.bench`) is the README's "Layout".
 
 Examples:
     >>> import viability as vb

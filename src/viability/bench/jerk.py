@@ -25,10 +25,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.jerk import FAMILY, JerkStepBounds, certify_polytope, sampled_polytope
 from viability.errors import SolverError
-from viability.limits import JerkLimits
-from viability.sets.jerk import JerkMaximalSet, peak_gain, rest_profile
+from viability.jerk import (
+    FAMILY,
+    JerkLimits,
+    JerkMaximalSet,
+    JerkStepBounds,
+    certify_polytope,
+    peak_gain,
+    rest_profile,
+    sampled_polytope,
+)
 from viability.sim.jerk_demo import VARIANTS, _extremes, panda_jerk_limits, run_variant
 
 __all__ = ["CASES", "bench_jerk", "format_jerk", "ruckig_stop"]

@@ -45,7 +45,7 @@ def polytope(q_max: float, q_min: float | None, v_max: float, v_min: float | Non
     The polytope is built and certified (exact vertex certificate, constant jerk over each
     period, bounds between samples included) for the sampling period T.
     """
-    from viability.certify.jerk import certify_polytope, polytope_for_facets
+    from viability.jerk import certify_polytope, polytope_for_facets
 
     lim = _limits(q_max, q_min, v_max, v_min, a_max, a_min, j_max, j_min)
     T = DEFAULT_PERIOD if period is None else period

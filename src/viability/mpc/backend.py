@@ -1,11 +1,13 @@
 """The QP backend protocol: what the controller asks of a solver, and nothing more.
 
-A backend is built once from the :class:`~viability.mpc.build.CondensedQP` (it may factorise,
-allocate workspaces, keep a hot start per joint) and then, each step, solves the QPs of the
-joints it is given with that step's :class:`~viability.mpc.build.QPVectors`. It answers with
-a :class:`BatchSolution`: one plan and one solver-neutral status per joint. A failed solve
-is a status, never an exception (an exception that escapes a backend anyway is turned into
-the status ``"error"`` by the controller).
+A backend is built once from the QPs, a :class:`~viability.mpc.qp.BatchQP` (the second-order
+:class:`~viability.mpc.build.CondensedQP` or the jerk MPC's
+:class:`~viability.mpc.jerk.JerkQP`; it may factorise, allocate workspaces, keep a hot start
+per joint) and then, each step, solves the QPs of the joints it is given with that step's
+:class:`~viability.mpc.qp.QPVectors`. It answers with a :class:`BatchSolution`: one plan and
+one solver-neutral status per joint. A failed solve is a status, never an exception (an
+exception that escapes a backend anyway is turned into the status ``"error"`` by the
+controller).
 
 Adding a backend is one file: a module ``viability/mpc/<name>_.py`` that defines ``BACKEND``,
 a class with this constructor and these methods (:class:`QPBackend`); then
@@ -24,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from viability.errors import SolverError
-from viability.mpc.build import CondensedQP, QPVectors, _violation
+from viability.mpc.qp import BatchQP, QPVectors, _violation
 
 __all__ = ["STATUSES", "BackendFactory", "BatchSolution", "QPBackend", "Screened", "load_backend"]
 
@@ -46,7 +48,7 @@ class BatchSolution:
         screened: Joints whose unconstrained minimiser was their exact optimum, so that no
             solver ran for them (:class:`Screened`), shape (k,).
         violation: Each plan's largest violation where the backend already measured it
-            (:meth:`~viability.mpc.build.CondensedQP.violation`; NaN where it did not), (k,).
+            (:meth:`~viability.mpc.qp.BatchQP.violation`; NaN where it did not), (k,).
         active: Whether each solution has an active constraint (a non-zero multiplier),
             where the backend knows, shape (k,); :class:`Screened` uses it.
     """
@@ -65,7 +67,7 @@ class QPBackend(Protocol):
 
     name: str
 
-    def __init__(self, qp: CondensedQP, settings: Mapping[str, Any]) -> None:
+    def __init__(self, qp: BatchQP, settings: Mapping[str, Any]) -> None:
         """Build: hand the fixed matrices to the solver, once."""
 
     def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
@@ -76,7 +78,7 @@ class QPBackend(Protocol):
 
 
 #: Anything that builds a backend from a QP and settings (a ``BACKEND`` class, or a wrapper).
-BackendFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
+BackendFactory = Callable[[BatchQP, Mapping[str, Any]], QPBackend]
 
 
 def load_backend(name: str) -> BackendFactory:
@@ -118,7 +120,7 @@ class Screened:
         qp: The QPs (for ``H`` and the rows).
     """
 
-    def __init__(self, inner: QPBackend, qp: CondensedQP) -> None:
+    def __init__(self, inner: QPBackend, qp: BatchQP) -> None:
         self.inner = inner
         if hasattr(inner, "report_active"):
             setattr(inner, "report_active", True)  # noqa: B010 - optional, not in the protocol

@@ -44,9 +44,7 @@ step is built for all joints at once: :meth:`CondensedQP.vectors`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from contextlib import nullcontext
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,16 +54,16 @@ from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.mpc.config import MPCConfig
+from viability.mpc.qp import FREE, BatchQP, QPVectors, Row, shift_map, stack_rows
 from viability.sets.geometry import ConvexPolygon
 from viability.sets.linear import linear_set
 from viability.sets.polygon import optimal_polygon
 
+# FREE, QPVectors and shift_map live in viability.mpc.qp (shared with the jerk MPC); they are
+# still importable from here.
 __all__ = [
     "FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "joint_sets", "shift_map",
 ]
-
-#: Magnitude of a bound that does not bind (padding rows, one-sided rows).
-FREE = 1e30
 
 
 def horizon_maps(period: float, horizon: int) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -85,130 +83,42 @@ def horizon_maps(period: float, horizon: int) -> tuple[NDArray[np.float64], NDAr
     return Gq, Gv, T * np.arange(1, N + 1, dtype=float)
 
 
-class QPVectors:
-    """The vectors of one step, for all joints.
-
-    Each joint's QP is ``min ½zᵀHz + f_iᵀz`` s.t. ``lb ≤ z ≤ ub`` and ``rl ≤ G_i z ≤ ru``;
-    the bounds are stored side by side, ``lower = [lb, rl]`` and ``upper = [ub, ru]``, as
-    solvers with simple bounds first (DAQP) take them.
-
-    Args:
-        f: Linear costs, shape (n, N).
-        lb: Lower simple bounds on ``z``, shape (n, N) (or give ``lower``).
-        ub: Upper simple bounds, shape (n, N) (or give ``upper``).
-        rl: Lower row bounds, shape (n, m) (``-FREE`` where a row has none).
-        ru: Upper row bounds, shape (n, m).
-        lower: ``[lb, rl]``, shape (n, N + m).
-        upper: ``[ub, ru]``, shape (n, N + m).
-    """
-
-    __slots__ = ("f", "lower", "upper")
-
-    def __init__(self, f: NDArray[np.float64], lb: NDArray[np.float64] | None = None,
-                 ub: NDArray[np.float64] | None = None, rl: NDArray[np.float64] | None = None,
-                 ru: NDArray[np.float64] | None = None, *,
-                 lower: NDArray[np.float64] | None = None,
-                 upper: NDArray[np.float64] | None = None) -> None:
-        self.f = f
-        self.lower = lower if lower is not None else np.concatenate([lb, rl], axis=1)
-        self.upper = upper if upper is not None else np.concatenate([ub, ru], axis=1)
-
-    @property
-    def lb(self) -> NDArray[np.float64]:
-        """Lower simple bounds, shape (n, N) (a view)."""
-        return self.lower[:, :self.f.shape[1]]
-
-    @property
-    def ub(self) -> NDArray[np.float64]:
-        """Upper simple bounds, shape (n, N) (a view)."""
-        return self.upper[:, :self.f.shape[1]]
-
-    @property
-    def rl(self) -> NDArray[np.float64]:
-        """Lower row bounds, shape (n, m) (a view)."""
-        return self.lower[:, self.f.shape[1]:]
-
-    @property
-    def ru(self) -> NDArray[np.float64]:
-        """Upper row bounds, shape (n, m) (a view)."""
-        return self.upper[:, self.f.shape[1]:]
-
-
 @dataclass(frozen=True, eq=False)
-class CondensedQP:
+class CondensedQP(BatchQP):
     """The condensed QPs of ``n`` joints over a horizon ``N`` (module docstring).
 
-    Rows of joint ``i``: ``rl ≤ G[i] z ≤ ru`` with ``ru = cu[i] - cq[i] q_0 - cv[i] q̇_0``
-    (likewise ``rl`` with ``cl``), so a step's bounds are one broadcast expression.
+    The arrays of :class:`~viability.mpc.qp.BatchQP` (``H``, ``F``, ``G``, ``cl``, ``cu``,
+    ``rows``, ``z_lo``, ``z_hi``, ``shift``; ``f = F[i] @ (q_0 + t q̇_0 - q_des)``), and the
+    state's coefficients: rows of joint ``i`` read ``rl ≤ G[i] z ≤ ru`` with
+    ``ru = cu[i] - cq[i] q_0 - cv[i] q̇_0`` (likewise ``rl`` with ``cl``).
 
     Attributes:
-        H: Cost Hessian per joint, shape (n, N, N) (positive definite).
-        F: ``f = F[i] @ (q_0 + t q̇_0 - q_des)``, shape (n, N, N).
-        G: Row matrices, unit rows, shape (n, m, N); padding rows are zero.
-        cl: Lower row offsets, shape (n, m) (``-FREE`` for a row without one).
-        cu: Upper row offsets, shape (n, m) (``FREE`` for a row without one).
         cq: Row coefficients of ``q_0``, shape (n, m).
         cv: Row coefficients of ``q̇_0``, shape (n, m).
-        rows: Real (non-padding) rows per joint, shape (n,).
         a_scale: ``a_s`` per joint [rad/s²], shape (n,) (``u = a_s z``).
-        z_lo: Acceleration limits in ``z``, lower, shape (n,).
-        z_hi: Upper, shape (n,).
         Gq: Position map, shape (N, N) [s²].
         Gv: Velocity map, shape (N, N) [s].
         t: Prediction times, shape (N,) [s].
         K: Unconstrained minimiser ``z* = -K[i] @ (q_0 + t q̇_0 - q_des)``, shape (n, N, N).
-        shift: Receding-horizon map of the constraints (the ``N`` simple bounds, then the
-            ``m`` rows): constraint ``c`` of this step is constraint ``shift[i, c]`` of the
-            previous step one stage later (itself at the end of the horizon), shape
-            (n, N + m); for hot-starting an active set.
     """
 
-    H: NDArray[np.float64]
-    F: NDArray[np.float64]
-    G: NDArray[np.float64]
-    cl: NDArray[np.float64]
-    cu: NDArray[np.float64]
     cq: NDArray[np.float64]
     cv: NDArray[np.float64]
-    rows: NDArray[np.intp]
     a_scale: NDArray[np.float64]
-    z_lo: NDArray[np.float64]
-    z_hi: NDArray[np.float64]
     Gq: NDArray[np.float64]
     Gv: NDArray[np.float64]
     t: NDArray[np.float64]
     K: NDArray[np.float64]
-    shift: NDArray[np.intp]
-    _lower: NDArray[np.float64] = field(init=False, repr=False)
-    _upper: NDArray[np.float64] = field(init=False, repr=False)
-    _Gb: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ("H", "F", "G", "cl", "cu", "cq", "cv", "rows", "a_scale", "z_lo", "z_hi",
-                     "Gq", "Gv", "t", "K", "shift"):
+        super().__post_init__()
+        for name in ("cq", "cv", "a_scale", "Gq", "Gv", "t", "K"):
             getattr(self, name).setflags(write=False)
-        N, n = self.horizon, self.n
-        object.__setattr__(self, "_lower", np.concatenate(
-            [np.repeat(self.z_lo[:, None], N, axis=1), self.cl], axis=1))
-        object.__setattr__(self, "_upper", np.concatenate(
-            [np.repeat(self.z_hi[:, None], N, axis=1), self.cu], axis=1))
-        object.__setattr__(self, "_Gb", np.concatenate(
-            [np.broadcast_to(np.eye(N), (n, N, N)), self.G], axis=1))
 
     @property
-    def n(self) -> int:
-        """Number of joints."""
-        return int(self.G.shape[0])
-
-    @property
-    def horizon(self) -> int:
-        """Horizon ``N`` [steps]."""
-        return int(self.G.shape[2])
-
-    @property
-    def m(self) -> int:
-        """Rows per joint (padded)."""
-        return int(self.G.shape[1])
+    def input_scale(self) -> NDArray[np.float64]:
+        """``a_s`` per joint [rad/s²]."""
+        return self.a_scale
 
     def error(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]) -> NDArray[np.float64]:
         """``q_0 + t q̇_0 - q_des`` per joint, shape (n, N); ``x0`` (2 n,), ``q_ref`` (N, n)."""
@@ -216,6 +126,13 @@ class CondensedQP:
         e: NDArray[np.float64] = x0[:n, None] + self.t * x0[n:, None]
         e -= q_ref.T
         return e
+
+    def offsets(self, x0: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``cq q_0 + cv q̇_0`` per joint and row, shape (n, m); ``x0`` (2 n,)."""
+        n = self.n
+        off: NDArray[np.float64] = self.cq * x0[:n, None]
+        off += self.cv * x0[n:, None]
+        return off
 
     def vectors(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64],
                 first: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
@@ -231,18 +148,7 @@ class CondensedQP:
         Returns:
             The :class:`QPVectors`.
         """
-        n, N = self.n, self.horizon
-        q0, v0 = x0[:n, None], x0[n:, None]
-        f = np.matmul(self.F, self.error(x0, q_ref)[:, :, None])[:, :, 0]
-        off = self.cq * q0
-        off += self.cv * v0
-        lower, upper = self._lower.copy(), self._upper.copy()
-        np.subtract(self.cl, off, out=lower[:, N:])
-        np.subtract(self.cu, off, out=upper[:, N:])
-        if first is not None:
-            np.divide(first[0], self.a_scale, out=lower[:, 0])
-            np.divide(first[1], self.a_scale, out=upper[:, 0])
-        return QPVectors(f=f, lower=lower, upper=upper)
+        return super().vectors(x0, q_ref, first)
 
     def unconstrained(self, x0: NDArray[np.float64], q_ref: NDArray[np.float64]
                       ) -> NDArray[np.float64]:
@@ -250,32 +156,12 @@ class CondensedQP:
         return np.asarray(-np.matmul(self.K, self.error(x0, q_ref)[:, :, None])[:, :, 0],
                           dtype=float)
 
-    def violation(self, z: NDArray[np.float64], vec: QPVectors) -> NDArray[np.float64]:
-        """Largest violation of any bound or row of each joint's plan ``z`` (n, N), shape (n,).
-
-        In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
-        plan.
-        """
-        return _violation(self._Gb, z, vec.lower, vec.upper)
-
     def predict(self, x0: NDArray[np.float64], u: NDArray[np.float64]
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Predicted ``(q, q̇)`` at steps ``1..N``, each (N, n), from inputs ``u`` (n, N)."""
         n = self.n
         q = x0[None, :n] + self.t[:, None] * x0[None, n:] + self.Gq @ u.T
         return np.asarray(q, dtype=float), np.asarray(x0[None, n:] + self.Gv @ u.T, dtype=float)
-
-
-def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
-               upper: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint (``inf`` for NaN)."""
-    finite = bool(np.isfinite(z).all())  # the usual case: no warnings to silence
-    with nullcontext() if finite else np.errstate(invalid="ignore", over="ignore"):
-        gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
-        worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
-    if not finite:  # a NaN or inf plan fails the check
-        worst[np.isnan(worst)] = np.inf
-    return worst
 
 
 def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | None, ...]:
@@ -315,16 +201,13 @@ def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | 
     return tuple(sets)
 
 
-_Row = tuple[NDArray[np.float64], float, float, float, float, tuple[int, int, int]]
-
-
 def _joint_rows(limits: RobotLimits, config: MPCConfig, i: int, s: ConvexPolygon | None,
                 Gq: NDArray[np.float64], Gv: NDArray[np.float64], t: NDArray[np.float64]
-                ) -> list[_Row]:
-    """Rows ``(g, lo, up, c_q, c_v, key)`` of one joint, in ``u`` (not yet scaled).
+                ) -> list[Row]:
+    """Rows of one joint, in ``u`` (not yet scaled): :class:`~viability.mpc.qp.Row`.
 
-    Each reads ``lo - c_q q_0 - c_v q̇_0 ≤ g u ≤ up - c_q q_0 - c_v q̇_0``;
-    ``key = (kind, stage, r)`` identifies it along the horizon.
+    Each reads ``lo - c_q q_0 - c_v q̇_0 ≤ g u ≤ up - c_q q_0 - c_v q̇_0`` with
+    ``c = (c_q, c_v)``; ``key = (kind, stage, r)`` identifies it along the horizon.
     """
     N, T = config.horizon, config.period
     j = limits.joint(i)
@@ -332,13 +215,13 @@ def _joint_rows(limits: RobotLimits, config: MPCConfig, i: int, s: ConvexPolygon
     eps = tolerance(j, T, config.tol) if viable else None
     kq = RUN_LIMIT * eps.q if eps is not None else 0.0
     kv = RUN_LIMIT * eps.v if eps is not None else 0.0
-    rows: list[_Row] = []
+    rows: list[Row] = []
     for k in range(N):  # velocity limits at every predicted state
-        rows.append((Gv[k], j.v_min + kv, j.v_max - kv, 0.0, 1.0, (0, k, 0)))
+        rows.append(Row(Gv[k], j.v_min + kv, j.v_max - kv, (0.0, 1.0), (0, k, 0)))
     box = config.position_mode == "box" or (viable and config.terminal_only)
     if box:
         for k in range(N):
-            rows.append((Gq[k], j.q_min + kq, j.q_max - kq, 1.0, float(t[k]), (1, k, 0)))
+            rows.append(Row(Gq[k], j.q_min + kq, j.q_max - kq, (1.0, float(t[k])), (1, k, 0)))
     if s is not None and eps is not None:
         A, b = np.asarray(s.A, dtype=float), np.asarray(s.b, dtype=float)
         beta = b + RUN_LAND * eps.rows(A)
@@ -346,38 +229,15 @@ def _joint_rows(limits: RobotLimits, config: MPCConfig, i: int, s: ConvexPolygon
         for k in stages:
             for r in range(len(b)):
                 g = A[r, 0] * Gq[k] + A[r, 1] * Gv[k]
-                rows.append((g, -FREE, float(beta[r]), float(A[r, 0]),
-                             float(A[r, 0] * t[k] + A[r, 1]), (2, k, r)))
+                rows.append(Row(g, -FREE, float(beta[r]),
+                                (float(A[r, 0]), float(A[r, 0] * t[k] + A[r, 1])), (2, k, r)))
         for k in range(1, N):  # mid-period positions of periods 1..N-1
             g = Gq[k - 1] + 0.5 * T * Gv[k - 1]
             g = g.copy()
             g[k] += T * T / 8.0
-            rows.append((g, j.q_min + kq, j.q_max - kq, 1.0, float(t[k - 1] + 0.5 * T),
-                         (3, k, 0)))
+            rows.append(Row(g, j.q_min + kq, j.q_max - kq, (1.0, float(t[k - 1] + 0.5 * T)),
+                            (3, k, 0)))
     return rows
-
-
-
-def shift_map(per: Sequence[Sequence[tuple[Any, ...]]], N: int, m: int) -> NDArray[np.intp]:
-    """Where each variable and row of a step's QP stands one step later (warm starts).
-
-    Args:
-        per: Per joint, its rows, each ending with a key ``(kind, k, e)``: row ``e`` of kind
-            ``kind`` at horizon step ``k``.
-        N: Horizon [steps].
-        m: Rows per joint (the longest joint's count).
-
-    Returns:
-        ``(n, N + m)`` indices: input ``k`` maps to ``k + 1``, a row keyed ``(kind, k, e)`` to
-        the row keyed ``(kind, k + 1, e)`` (itself where there is none).
-    """
-    shift = np.tile(np.arange(N + m), (len(per), 1))
-    for i, rows in enumerate(per):
-        where = {key: N + r for r, (*_, key) in enumerate(rows)}
-        for r, (*_, (kind, k, e)) in enumerate(rows):
-            shift[i, N + r] = where.get((kind, k + 1, e), N + r)
-        shift[i, :N - 1] = np.arange(1, N)
-    return shift
 
 
 def build_qp(limits: RobotLimits, config: MPCConfig,
@@ -399,33 +259,21 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
         (6, 20, 239)
     """
     sets = joint_sets(limits, config) if sets is None else tuple(sets)
-    n, N, T = limits.n, config.horizon, config.period
+    N, T = config.horizon, config.period
     Gq, Gv, t = horizon_maps(T, N)
     per = [_joint_rows(limits, config, i, s, Gq, Gv, t) for i, s in enumerate(sets)]
-    m = max(len(r) for r in per)
     a_s = np.maximum(-limits.a_min, limits.a_max)
-    G = np.zeros((n, m, N))
-    cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
-    cq, cv = np.zeros((n, m)), np.zeros((n, m))
-    shift = shift_map(per, N, m)
-    for i, rows in enumerate(per):
-        for r, (g, lo, up, c_q, c_v, _) in enumerate(rows):
-            gs = g * a_s[i]
-            nrm = float(np.linalg.norm(gs))
-            G[i, r] = gs / nrm
-            cl[i, r] = lo / nrm if lo > -FREE else -FREE
-            cu[i, r] = up / nrm if up < FREE else FREE
-            cq[i, r] = c_q / nrm if abs(lo) < FREE or abs(up) < FREE else 0.0
-            cv[i, r] = c_v / nrm if abs(lo) < FREE or abs(up) < FREE else 0.0
+    blk = stack_rows(per, a_s, N, 2)
     scale = 0.5 * T**4
     base = Gq.T @ Gq + config.lam * np.eye(N)
     H = np.stack([a * a * base / scale for a in a_s])
     F = np.stack([a * Gq.T / scale for a in a_s])
     K = np.stack([np.linalg.solve(Hi, Fi) for Hi, Fi in zip(H, F, strict=True)])
-    return CondensedQP(H=H, F=F, G=G, cl=cl, cu=cu, cq=cq, cv=cv,
-                       rows=np.array([len(r) for r in per], dtype=np.intp), a_scale=a_s,
+    return CondensedQP(H=H, F=F, G=blk.G, cl=blk.cl, cu=blk.cu,
+                       cq=np.ascontiguousarray(blk.C[:, :, 0]),
+                       cv=np.ascontiguousarray(blk.C[:, :, 1]), rows=blk.rows, a_scale=a_s,
                        z_lo=limits.a_min / a_s, z_hi=limits.a_max / a_s, Gq=Gq, Gv=Gv, t=t,
-                       K=K, shift=shift)
+                       K=K, shift=blk.shift)
 
 
 def first_bounds(step: StepBounds | None, limits: RobotLimits, x0: ArrayLike

@@ -28,7 +28,7 @@ as the paper did; the QP is still solved at every step, so the infeasible steps 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property, partial
 from typing import Any
@@ -39,12 +39,17 @@ from numpy.typing import ArrayLike, NDArray
 from viability.certify import StepBounds
 from viability.errors import LimitsError
 from viability.limits import RobotLimits
-from viability.mpc.backend import BackendFactory, BatchSolution, QPBackend, Screened, load_backend
+from viability.mpc.backend import BatchSolution, QPBackend, Screened, load_backend
 from viability.mpc.build import CondensedQP, QPVectors, build_qp, first_bounds, joint_sets
 from viability.mpc.config import MPCConfig, check_step_inputs
 from viability.sets.geometry import ConvexPolygon
 
-__all__ = ["PLAN_TOL", "JointSpaceMPC", "StepResult", "stop_braking"]
+__all__ = ["PLAN_TOL", "JointSpaceMPC", "SecondOrderFactory", "StepResult", "stop_braking"]
+
+#: A backend factory for this controller's QPs: any :data:`~viability.mpc.backend.BackendFactory`
+#: (typed on every :class:`~viability.mpc.qp.BatchQP`), or one that takes only a
+#: :class:`~viability.mpc.build.CondensedQP` (a wrapper that reads its second-order fields).
+SecondOrderFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
 
 #: A plan passes when no bound or row is violated by more than this (scaled input units).
 PLAN_TOL = 1e-9
@@ -180,7 +185,7 @@ class JointSpaceMPC:
     """
 
     def __init__(self, limits: RobotLimits, config: MPCConfig | None = None,
-                 backend: BackendFactory | None = None) -> None:
+                 backend: SecondOrderFactory | None = None) -> None:
         if not isinstance(limits, RobotLimits):
             raise LimitsError(f"limits must be a RobotLimits, got {type(limits).__name__}")
         self.limits = limits

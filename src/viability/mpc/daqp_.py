@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from viability._numeric import FREE
 from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
-from viability.mpc.build import CondensedQP, QPVectors
+from viability.mpc.qp import BatchQP, QPVectors
 
 __all__ = ["BACKEND", "DAQPBackend"]
 
@@ -57,7 +58,7 @@ class DAQPBackend:
     #: (``BatchSolution.active``; :class:`~viability.mpc.backend.Screened` turns it on).
     report_active = False
 
-    def __init__(self, qp: CondensedQP, settings: Mapping[str, Any]) -> None:
+    def __init__(self, qp: BatchQP, settings: Mapping[str, Any]) -> None:
         try:
             import daqp
         except ImportError as e:  # pragma: no cover - daqp is a declared extra
@@ -75,8 +76,8 @@ class DAQPBackend:
         self._sense = [np.zeros(N + r, dtype=np.int32) for r in self._rows]
         for i, r in enumerate(self._rows):
             model = daqp.Model()
-            bu = np.concatenate([qp.z_hi[i] * np.ones(N), np.full(r, 1e30)])
-            bl = np.concatenate([qp.z_lo[i] * np.ones(N), np.full(r, -1e30)])
+            bu = np.concatenate([qp.z_hi[i] * np.ones(N), np.full(r, FREE)])
+            bl = np.concatenate([qp.z_lo[i] * np.ones(N), np.full(r, -FREE)])
             flag, _ = model.setup(np.array(qp.H[i], order="C"), np.zeros(N),
                                   np.array(qp.G[i, :r], order="C"), bu, bl,
                                   self._sense[i].copy())

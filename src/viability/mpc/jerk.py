@@ -17,7 +17,7 @@ far below any position error that matters, since ``|j / j_s| ≤ 1``). Rows, eac
 unit norm: acceleration and velocity limits at every predicted state; then by ``mode``:
 
 * ``"polytope"``: the joint's certified polytope
-  (:func:`~viability.certify.jerk.sampled_polytope`) on every predicted state, or on the last
+  (:func:`~viability.jerk.sampled_polytope`) on every predicted state, or on the last
   one only (``terminal_only``, with the position box on every state). Bounds are the runtime
   column of the allowance (rows ``b + 1.5h``, limits ``⊖ ε/2``) and the first jerk is bounded by
   its exact admissible interval, so the braking law's rollout is a feasible point from every
@@ -27,9 +27,9 @@ unit norm: acceleration and velocity limits at every predicted state; then by ``
   jerk bounded by the jerk limits only. An infeasible QP latches a stop (the paper's
   behaviour): from then on the jerk that brings ``(q̇, q̈)`` to rest, ignoring position.
 
-The QP object has the fields :class:`~viability.mpc.daqp_.DAQPBackend` reads (``H``, ``G``,
-``rows``, ``z_lo``, ``z_hi``, ``shift``, ``horizon``, ``n``) and its vectors are
-:class:`~viability.mpc.build.QPVectors`, so the shipped backends solve it unchanged.
+:class:`JerkQP` is a :class:`~viability.mpc.qp.BatchQP`, as the second-order
+:class:`~viability.mpc.build.CondensedQP` is: the same vectors, plan check and row stacking
+(:func:`~viability.mpc.qp.stack_rows`), so the shipped backends solve it unchanged.
 """
 
 from __future__ import annotations
@@ -43,19 +43,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability._validate import check_int
-from viability.certify.jerk import (
+from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, check_period
+from viability.errors import LimitsError, SetError
+from viability.jerk import (
+    JerkPolytope,
     JerkStepBounds,
     braking_jerk,
     jerk_tolerance,
     sampled_polytope,
 )
-from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, check_period
-from viability.errors import LimitsError, SetError
 from viability.limits import JerkLimits
 from viability.mpc.backend import BatchSolution, QPBackend, load_backend
-from viability.mpc.build import FREE, QPVectors, shift_map
 from viability.mpc.config import check_step_inputs
-from viability.sets.jerk import JerkPolytope
+from viability.mpc.qp import FREE, BatchQP, QPVectors, Row, stack_rows
 
 __all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
            "jerk_maps"]
@@ -87,7 +87,7 @@ class JerkMPCConfig:
         lam: Weight ``λ`` [rad²] of the scaled jerk ``j / j_s`` in the cost.
         mode: ``"polytope"`` (certified) or ``"box"`` (baseline).
         terminal_only: Polytope on the last predicted state only (position box on all).
-        sides: ``sides`` of :func:`~viability.certify.jerk.sampled_polytope`.
+        sides: ``sides`` of :func:`~viability.jerk.sampled_polytope`.
         rings: ``rings`` of it.
         tol: Relative tolerance of the round-off allowance.
         solver: Backend module name (``"daqp"``, ``"osqp"``).
@@ -137,78 +137,47 @@ def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
 
 
 @dataclass(frozen=True, eq=False)
-class JerkQP:
+class JerkQP(BatchQP):
     """The condensed QPs of ``n`` jerk-limited joints (module docstring).
 
-    Rows of joint ``i``: ``rl ≤ G[i] z ≤ ru``, ``ru = cu[i] - C[i] @ x0_i`` (likewise ``rl``)
-    with ``x0_i = (q_0, q̇_0, q̈_0)``.
+    The arrays of :class:`~viability.mpc.qp.BatchQP` (``H``, ``F``, ``G``, ``cl``, ``cu``,
+    ``rows``, ``z_lo``, ``z_hi``, ``shift``; ``f = F[i] @ e`` with
+    ``e = q_0 + t q̇_0 + t² q̈_0/2 - q_des``), and the state's coefficients: rows of joint ``i``
+    read ``rl ≤ G[i] z ≤ ru``, ``ru = cu[i] - C[i] @ x0_i`` (likewise ``rl``) with
+    ``x0_i = (q_0, q̇_0, q̈_0)``.
 
     Attributes:
-        H: Hessians, shape (n, N, N).
-        F: ``f = F[i] @ e`` with ``e = q_0 + t q̇_0 + t² q̈_0/2 - q_des``, shape (n, N, N).
-        G: Unit rows, shape (n, m, N) (padding rows zero).
-        cl: Lower offsets, shape (n, m).
-        cu: Upper offsets, shape (n, m).
         C: Row coefficients of the state, shape (n, m, 3).
-        rows: Real rows per joint, shape (n,).
         j_scale: ``j_s`` per joint [rad/s³], shape (n,).
-        z_lo: Jerk limits in ``z``, lower, shape (n,).
-        z_hi: Upper, shape (n,).
         Gq: Position map (N, N). Gv: velocity map. Ga: acceleration map.
         t: Prediction times (N,) [s].
-        shift: Receding-horizon map of the constraints for hot starts, shape (n, N + m).
     """
 
-    H: Array
-    F: Array
-    G: Array
-    cl: Array
-    cu: Array
     C: Array
-    rows: NDArray[np.intp]
     j_scale: Array
-    z_lo: Array
-    z_hi: Array
     Gq: Array
     Gv: Array
     Ga: Array
     t: Array
-    shift: NDArray[np.intp]
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("C", "j_scale", "Gq", "Gv", "Ga", "t"):
+            getattr(self, name).setflags(write=False)
 
     @property
-    def n(self) -> int:
-        """Number of joints."""
-        return int(self.G.shape[0])
+    def input_scale(self) -> Array:
+        """``j_s`` per joint [rad/s³]."""
+        return self.j_scale
 
-    @property
-    def horizon(self) -> int:
-        """``N``."""
-        return int(self.G.shape[2])
+    def error(self, x0: Array, q_ref: Array) -> Array:
+        """``q_0 + t q̇_0 + t² q̈_0/2 - q_des`` per joint, shape (n, N); ``x0`` (n, 3)."""
+        return np.asarray(x0[:, 0:1] + self.t[None, :] * x0[:, 1:2] + 0.5 * self.t[None, :] ** 2
+                          * x0[:, 2:3] - q_ref.T, dtype=float)
 
-    def vectors(self, x0: Array, q_ref: Array, first: tuple[Array, Array]) -> QPVectors:
-        """The step's vectors.
-
-        Args:
-            x0: States, shape (n, 3).
-            q_ref: Desired positions at steps ``1..N`` [rad], shape (N, n).
-            first: Bounds of the first jerk [rad/s³], each (n,).
-        """
-        e = (x0[:, 0:1] + self.t[None, :] * x0[:, 1:2] + 0.5 * self.t[None, :] ** 2
-             * x0[:, 2:3] - q_ref.T)
-        f = np.matmul(self.F, e[:, :, None])[:, :, 0]
-        off = np.einsum("nmk,nk->nm", self.C, x0)
-        lb = np.repeat(self.z_lo[:, None], self.horizon, axis=1)
-        ub = np.repeat(self.z_hi[:, None], self.horizon, axis=1)
-        lb[:, 0] = first[0] / self.j_scale
-        ub[:, 0] = first[1] / self.j_scale
-        return QPVectors(f=f, lb=lb, ub=ub, rl=self.cl - off, ru=self.cu - off)
-
-    def violation(self, z: Array, vec: QPVectors) -> Array:
-        """Largest violation of each joint's bounds and rows (scaled units), shape (n,)."""
-        gz = np.matmul(self.G, np.nan_to_num(z)[:, :, None])[:, :, 0]
-        worst = np.maximum(np.maximum(gz - vec.ru, vec.rl - gz).max(axis=1),
-                           np.maximum(z - vec.ub, vec.lb - z).max(axis=1))
-        return np.asarray(np.where(np.isfinite(z).all(axis=1), worst, np.inf), dtype=float)
+    def offsets(self, x0: Array) -> Array:
+        """``C[i] @ x0_i`` per joint and row, shape (n, m); ``x0`` (n, 3)."""
+        return np.asarray(np.einsum("nmk,nk->nm", self.C, x0), dtype=float)
 
     def predict(self, x0: Array, j: Array) -> Array:
         """Predicted states at steps ``1..N`` from jerks ``j`` (n, N): shape (N, n, 3)."""
@@ -219,26 +188,28 @@ class JerkQP:
         return np.stack([q, v, a], axis=2)
 
 
-_Row = tuple[Array, float, float, Array, tuple[int, int, int]]
-
-
 def _joint_rows(lim: JerkLimits, cfg: JerkMPCConfig, P: JerkPolytope | None,
-                maps: tuple[Array, Array, Array, Array]) -> list[_Row]:
-    """Rows ``(g, lo, up, c, key)``: ``lo - c·x0 ≤ g j ≤ up - c·x0``."""
+                maps: tuple[Array, Array, Array, Array]) -> list[Row]:
+    """Rows of one joint, in ``j`` (not yet scaled): ``lo - c·x0 ≤ g j ≤ up - c·x0``.
+
+    Per stage the acceleration, velocity (and position) limits, then the polytope's rows; the
+    order and the arithmetic are the jerk model's own (the second-order rows, in
+    :mod:`viability.mpc.build`, have other kinds in another order).
+    """
     Gq, Gv, Ga, t = maps
     N = cfg.horizon
     eps = jerk_tolerance(lim, cfg.period, cfg.tol) if P is not None else None
     kq, kv, ka = ((RUN_LIMIT * eps.q, RUN_LIMIT * eps.v, RUN_LIMIT * eps.a)
                   if eps is not None else (0.0, 0.0, 0.0))
-    rows: list[_Row] = []
+    rows: list[Row] = []
     for k in range(N):
         tk = float(t[k])
         cq, cv, ca = (np.array([1.0, tk, 0.5 * tk * tk]), np.array([0.0, 1.0, tk]),
                       np.array([0.0, 0.0, 1.0]))
-        rows.append((Ga[k], lim.a_min + ka, lim.a_max - ka, ca, (0, k, 0)))
-        rows.append((Gv[k], lim.v_min + kv, lim.v_max - kv, cv, (1, k, 0)))
+        rows.append(Row(Ga[k], lim.a_min + ka, lim.a_max - ka, ca, (0, k, 0)))
+        rows.append(Row(Gv[k], lim.v_min + kv, lim.v_max - kv, cv, (1, k, 0)))
         if P is None or cfg.terminal_only:
-            rows.append((Gq[k], lim.q_min + kq, lim.q_max - kq, cq, (2, k, 0)))
+            rows.append(Row(Gq[k], lim.q_min + kq, lim.q_max - kq, cq, (2, k, 0)))
     if P is not None and eps is not None:
         beta = P.b + RUN_LAND * eps.rows(P.A)
         stages = [N - 1] if cfg.terminal_only else range(N)
@@ -248,40 +219,27 @@ def _joint_rows(lim: JerkLimits, cfg: JerkMPCConfig, P: JerkPolytope | None,
                 Aq, Av, Aa = (float(c) for c in P.A[r])
                 g = Aq * Gq[k] + Av * Gv[k] + Aa * Ga[k]
                 c = np.array([Aq, Aq * tk + Av, 0.5 * Aq * tk * tk + Av * tk + Aa])
-                rows.append((g, -FREE, float(beta[r]), c, (3, k, r)))
+                rows.append(Row(g, -FREE, float(beta[r]), c, (3, k, r)))
     return rows
 
 
 def build_jerk_qp(limits: Sequence[JerkLimits], cfg: JerkMPCConfig,
                   polytopes: Sequence[JerkPolytope | None]) -> JerkQP:
     """The condensed QPs (module docstring), built once (no solver here)."""
-    n, N = len(limits), cfg.horizon
+    N = cfg.horizon
     maps = jerk_maps(cfg.period, N)
     Gq = maps[0]
     per = [_joint_rows(li, cfg, P, maps) for li, P in zip(limits, polytopes, strict=True)]
-    m = max(len(r) for r in per)
     js = np.array([max(-li.j_min, li.j_max) for li in limits])
-    G = np.zeros((n, m, N))
-    cl, cu = np.full((n, m), -FREE), np.full((n, m), FREE)
-    C = np.zeros((n, m, 3))
-    shift = shift_map(per, N, m)
-    for i, rows in enumerate(per):
-        for r, (g, lo, up, c, _) in enumerate(rows):
-            gs = g * js[i]
-            nrm = float(np.linalg.norm(gs))
-            G[i, r] = gs / nrm
-            cl[i, r] = lo / nrm if lo > -FREE else -FREE
-            cu[i, r] = up / nrm if up < FREE else FREE
-            C[i, r] = c / nrm
+    blk = stack_rows(per, js, N, 3)
     base = Gq.T @ Gq
     H = np.stack([(s * s * base + cfg.lam * np.eye(N)) / (s * s * float(np.max(np.diag(base))))
                   for s in js])
     F = np.stack([s * Gq.T / (s * s * float(np.max(np.diag(base)))) for s in js])
-    return JerkQP(H=H, F=F, G=G, cl=cl, cu=cu, C=C,
-                  rows=np.array([len(r) for r in per], dtype=np.intp), j_scale=js,
+    return JerkQP(H=H, F=F, G=blk.G, cl=blk.cl, cu=blk.cu, C=blk.C, rows=blk.rows, j_scale=js,
                   z_lo=np.array([li.j_min for li in limits]) / js,
                   z_hi=np.array([li.j_max for li in limits]) / js,
-                  Gq=Gq, Gv=maps[1], Ga=maps[2], t=maps[3], shift=shift)
+                  Gq=Gq, Gv=maps[1], Ga=maps[2], t=maps[3], shift=blk.shift)
 
 
 @dataclass(frozen=True, eq=False)
@@ -354,7 +312,7 @@ class JerkMPC:
         self.qp = build_jerk_qp(self.limits, cfg, self.polytopes)
         settings = dict(cfg.solver_settings or {})
         settings.setdefault("max_iter", ITER_LIMIT)
-        self.backend: QPBackend = load_backend(cfg.solver)(self.qp, settings)  # type: ignore[arg-type]
+        self.backend: QPBackend = load_backend(cfg.solver)(self.qp, settings)
         t2 = time.perf_counter()
         self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1}
         self.braking = False
@@ -393,8 +351,33 @@ class JerkMPC:
         x, ref = self._check(x0, q_ref)
         first = self._first(x)
         vec = self.qp.vectors(x, ref, first)
-        ok = first[0] <= first[1]
-        joints = np.flatnonzero(ok)
+        z, status, iters, t_solve = self._solve(np.flatnonzero(first[0] <= first[1]), vec)
+        infeasible = any(s == "infeasible" for s in status)
+        if infeasible and self.bounds is None:
+            self.braking = True
+        j = np.clip(np.nan_to_num(z[:, 0]) * self.qp.j_scale, first[0],
+                    np.maximum(first[0], first[1]))
+        fb = np.array([s != "solved" for s in status]) | self.braking
+        if fb.any():
+            j = np.where(fb, self.braking_law(x), j)
+        if self.braking:
+            status = ["braking"] * self.n
+        zz = np.where(np.isfinite(z), z, 0.0) * self.qp.j_scale[:, None]
+        zz[:, 0] = j
+        top = ("braking" if self.braking else "outside" if "outside" in status
+               else "fallback" if fb.any() else "solved")
+        return JerkStep(j=np.asarray(j, dtype=float), status=top, joint_status=tuple(status),
+                        infeasible=infeasible, step_time_s=time.perf_counter() - t0,
+                        solver_time_s=t_solve, iterations=iters,
+                        predicted=self.qp.predict(x, zz))
+
+    def _solve(self, joints: NDArray[np.intp], vec: QPVectors
+               ) -> tuple[Array, list[str], int, float]:
+        """Checked plans ``z`` (n, N) of ``joints`` (NaN for the others and failed solves).
+
+        Returns ``(z, status, iterations, solver time)``; the joints not solved are
+        ``"outside"`` (their first jerk has no interval).
+        """
         z = np.full((self.n, self.config.horizon), np.nan)
         status = ["outside"] * self.n
         iters, t_solve = 0, 0.0
@@ -416,24 +399,7 @@ class JerkMPC:
         for i, st in enumerate(status):
             if st == "solved" and viol[i] > PLAN_TOL:
                 status[i] = "plan_check"
-        infeasible = any(s == "infeasible" for s in status)
-        if infeasible and self.bounds is None:
-            self.braking = True
-        j = np.clip(np.nan_to_num(z[:, 0]) * self.qp.j_scale, first[0],
-                    np.maximum(first[0], first[1]))
-        fb = np.array([s != "solved" for s in status]) | self.braking
-        if fb.any():
-            j = np.where(fb, self.braking_law(x), j)
-        if self.braking:
-            status = ["braking"] * self.n
-        zz = np.where(np.isfinite(z), z, 0.0) * self.qp.j_scale[:, None]
-        zz[:, 0] = j
-        top = ("braking" if self.braking else "outside" if "outside" in status
-               else "fallback" if fb.any() else "solved")
-        return JerkStep(j=np.asarray(j, dtype=float), status=top, joint_status=tuple(status),
-                        infeasible=infeasible, step_time_s=time.perf_counter() - t0,
-                        solver_time_s=t_solve, iterations=iters,
-                        predicted=self.qp.predict(x, zz))
+        return z, status, iters, t_solve
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[Array, Array]:
         n = self.n

@@ -35,9 +35,10 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from viability._numeric import FREE
 from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
-from viability.mpc.build import CondensedQP, QPVectors
+from viability.mpc.qp import BatchQP, QPVectors
 
 __all__ = ["BACKEND", "OSQPBackend"]
 
@@ -78,7 +79,7 @@ class OSQPBackend:
 
     name = "osqp"
 
-    def __init__(self, qp: CondensedQP, settings: Mapping[str, Any]) -> None:
+    def __init__(self, qp: BatchQP, settings: Mapping[str, Any]) -> None:
         try:
             import osqp
         except ImportError as e:  # pragma: no cover - osqp is a declared extra
@@ -96,7 +97,7 @@ class OSQPBackend:
                           format="csc")
             s = osqp.OSQP()
             try:
-                s.setup(P, np.zeros(N), A, np.full(N + r, -1e30), np.full(N + r, 1e30), **opts)
+                s.setup(P, np.zeros(N), A, np.full(N + r, -FREE), np.full(N + r, FREE), **opts)
             except (ValueError, TypeError) as e:
                 raise SolverError(f"OSQP rejected the QP of joint {i}: {e}") from e
             self._solvers.append(s)

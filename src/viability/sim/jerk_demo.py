@@ -11,7 +11,7 @@ the position limits of joints 1, 4 and 6, fast enough to arrive at near-full spe
 
 **Variants** (:func:`run_demo`):
 
-* ``jerk-viable``: :class:`~viability.mpc.jerk.JerkMPC` with the certified polytope on the
+* ``jerk-viable``: :class:`~viability.mpc.JerkMPC` with the certified polytope on the
   terminal state (jerk input, triple integrator);
 * ``second-order viable``: the library's :class:`~viability.mpc.JointSpaceMPC` (acceleration
   input held over each period, certified sampled polygons) — viable for ``q``, ``q̇``,
@@ -34,8 +34,7 @@ from numpy.typing import NDArray
 
 from viability.errors import SetError
 from viability.limits import JerkLimits, RobotLimits
-from viability.mpc import JointSpaceMPC, MPCConfig
-from viability.mpc.jerk import JerkMPC, JerkMPCConfig
+from viability.mpc import JerkMPC, JerkMPCConfig, JointSpaceMPC, MPCConfig
 from viability.sim.trajectory import LineReference
 
 __all__ = ["PANDA", "SCENARIOS", "VARIANTS", "DemoResult", "panda_jerk_limits", "panda_reference",
