@@ -15,10 +15,10 @@ from viability.certify import (
     Witness,
     admissible_interval,
     certify_polygon,
-    contained_in_maximal,
     inside,
     sampled_polygon,
 )
+from viability.certify.maximal import contained_in_maximal
 from viability.certify.scheme import INTEGRATIONS
 from viability.errors import LimitsError, SetError
 from viability.limits import JointLimits

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from tests.test_certify_reference import max_position, min_position
-from viability.certify import admissible_interval, braking_acceleration, sampled_peak
+from viability.certify import admissible_interval, braking_acceleration
 from viability.certify import sampled_polygon as sp
+from viability.certify.maximal import sampled_peak
 from viability.limits import JointLimits
 from viability.paper import ur10_joint1
 from viability.sets import ConvexPolygon, MaximalSet

@@ -13,14 +13,10 @@ from tests.test_certify_reference import (
     max_position,
     min_position,
 )
-from viability.certify import (
-    admissible_interval,
-    maximal_interval,
-    position_interval,
-    sampled_peak,
-    tolerance,
-    upper_position_bound,
-)
+from viability.certify import admissible_interval, joint_tolerance
+from viability.certify.intervals import position_interval
+from viability.certify.kernels import upper_position_bound
+from viability.certify.maximal import maximal_interval, sampled_peak
 from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits
 from viability.paper import ur10_joint1
@@ -250,6 +246,6 @@ def test_interval_next_to_a_limit_is_the_exact_stopping_bound() -> None:
     assert lo == pytest.approx(v**2 / (2 * d), rel=1e-9)
     assert lo <= hi
     # The runtime interval keeps the position ε_q / 2 inside the limit instead.
-    eps = tolerance(lim, 0.001)
+    eps = joint_tolerance(lim, 0.001)
     lo, hi = (float(a) for a in admissible_interval(poly, lim, [d, v], 0.001))
     assert lo == pytest.approx(v**2 / (2 * (d - 0.5 * eps.q)), rel=1e-9)

@@ -103,8 +103,8 @@ def test_an_uncertified_joint_exits_1_and_prints_the_witness(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # A reduced-speed joint with a strong drive: the continuous-time polygon is not viable
     # at T = 8 ms. Swap the sampled construction for it so the certificate must reject it.
-    monkeypatch.setattr(io_robot, "sampled_polygon",
-                        lambda lim, h, T, **_: optimal_polygon(lim, h))
+    monkeypatch.setattr(io_robot, "sampled_unchecked",
+                        lambda lim, h, T, *_: optimal_polygon(lim, h))
     urdf = write(tmp_path, "slow.urdf", "<robot name='s'>" + ARM.format(n="slow", v=0.05)
                  + "</robot>")
     code, out, _ = run("--urdf", urdf, "-H", "4", "--default-acceleration", "20")

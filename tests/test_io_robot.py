@@ -14,11 +14,11 @@ from viability.io import (
     JointProblems,
     describe_robot,
     example_path,
-    parse_defaults,
     parse_joint_limits_yaml,
     parse_urdf,
     robot_constraints,
 )
+from viability.io.describe import parse_defaults
 from viability.limits import JointLimits, RobotLimits
 from viability.paper import ur10_limits
 from viability.sets import MaximalSet, VelocityBand, optimal_polygon
@@ -187,8 +187,9 @@ def test_moved_names_are_still_reachable_from_viability_io() -> None:
     from viability.certify import BandCertificate
     from viability.errors import LimitsError
 
-    assert (vio.VelocityBand, vio.certify_band, vio.BandCertificate, vio.DescriptionError) == (
-        VelocityBand, certify_band, BandCertificate, DescriptionError)
+    with pytest.deprecated_call():  # re-exports of other floors: old paths, one release
+        moved = (vio.VelocityBand, vio.certify_band, vio.BandCertificate, vio.DescriptionError)
+    assert moved == (VelocityBand, certify_band, BandCertificate, DescriptionError)
     assert issubclass(DescriptionError, LimitsError)
 
 

@@ -8,11 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.strategies import wild_joint_limits, wild_periods
-from viability.certify import StepBounds, braking_acceleration, sampled_polygon, tolerance
+from viability.certify import StepBounds, braking_acceleration, joint_tolerance, sampled_polygon
 from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits
-from viability.mpc import MPCConfig, build_qp, horizon_maps, joint_sets
-from viability.mpc.build import first_bounds
+from viability.mpc import MPCConfig
+from viability.mpc.build import build_qp, first_bounds, horizon_maps, joint_sets
 from viability.paper import ur10_limits
 from viability.sets import optimal_polygon
 
@@ -74,7 +74,7 @@ def test_every_row_is_the_constraint_it_stands_for_on_a_rollout() -> None:
     for i, s in enumerate(sets):
         assert s is not None
         j = LIM.joint(i)
-        eps = tolerance(j, T)
+        eps = joint_tolerance(j, T)
         nrm_v = T * qp.a_scale[i] * np.sqrt(np.arange(1, 21))  # ‖Gv[k]‖ a_s
         # Rows 0..19: velocity at steps 1..20, tightened by ε_v / 2.
         np.testing.assert_allclose((gz[i, :20] - vec.ru[i, :20]) * nrm_v,

@@ -18,9 +18,9 @@ from viability.mpc import (
     MPCConfig,
     QPBackend,
     load_backend,
-    stop_braking,
 )
 from viability.mpc.build import CondensedQP, QPVectors
+from viability.mpc.controller import stop_braking
 from viability.paper import Q_END, Q_START, ur10_limits
 from viability.sim import LineReference
 from viability.sim.campaign import FaultyBackend, excursion
@@ -236,9 +236,9 @@ def test_bad_inputs_raise_with_the_expected_shape_and_unknown_solvers_by_name() 
         mpc.step(np.full(12, np.nan), np.zeros((N, 6)))
     with pytest.raises(LimitsError, match="limits must be a RobotLimits, got JointLimits"):
         JointSpaceMPC(LIM.joint(0))  # type: ignore[arg-type]
-    with pytest.raises(SolverError, match=r"^solver must name a backend module "
-                                          r"viability/mpc/<name>_.py \(shipped: daqp, osqp\), "
-                                          r"got 'gurobi'$"):
+    with pytest.raises(SolverError, match=r"^solver must name a registered backend \(daqp, "
+                                          r"(\w+, )*osqp(, \w+)*; add one with "
+                                          r"viability.mpc.register_backend\), got 'gurobi'$"):
         JointSpaceMPC(LIM, MPCConfig(solver="gurobi"))
     with pytest.raises(SetError, match=r"^solver must be a backend name"):
         MPCConfig(solver="not a name")

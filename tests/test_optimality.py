@@ -7,7 +7,8 @@ from hypothesis import strategies as st
 
 from tests.strategies import joint_limits, short_joint_limits
 from viability.limits import JointLimits
-from viability.sets import optimal_polygon, shoelace_area
+from viability.sets import optimal_polygon
+from viability.sets.geometry import shoelace_area
 
 
 def upper_half_area(lim: JointLimits, h: int) -> float:

@@ -67,7 +67,8 @@ def test_stack_rejects_an_empty_list():
 
 def test_vectorised_polygon_arrays_equal_the_per_joint_polygons():
     from viability.limits import RobotLimits
-    from viability.sets import optimal_polygon, polygon_arrays
+    from viability.sets import optimal_polygon
+    from viability.sets.polygon import polygon_arrays
 
     rng = np.random.default_rng(3)
     lo = rng.uniform(-3, 0, 50)

@@ -18,8 +18,8 @@ from viability.sets import (
     linear_set,
     optimal_polygon,
     quarter_area_ratio,
-    unit_shape,
 )
+from viability.sets.chain import unit_shape
 
 SETTINGS = settings(max_examples=60, deadline=None)
 

@@ -11,8 +11,6 @@ from numpy.typing import NDArray
 
 from viability.errors import SetError
 
-__all__ = ["check_int", "check_positive", "check_real", "check_states"]
-
 
 def check_real(name: str, value: Any, exc: type[Exception] = SetError) -> float:
     """Return ``value`` as a finite float, or raise ``exc`` naming ``name``."""

@@ -11,38 +11,36 @@
   :func:`safe_input` — the admissible input closest to any wish (the one-step recipe).
 * :func:`sampled_polygon` — the largest braking-chain polygon certified for a period ``T``.
 * :func:`certify_band`, :func:`sampled_band` — a continuous joint's velocity band.
-* :mod:`viability.certify.tolerance` — the round-off allowance all of them share;
+* :func:`joint_tolerance` — the round-off allowance all of them share (its module
+  :mod:`viability.certify.tolerance` has the nesting table and the proof);
   :mod:`viability.certify.scheme` — the integration schemes (``"acceleration"``,
   ``"velocity"``).
+
+The per-requirement intervals (:mod:`viability.certify.intervals`), the discrete-time maximal
+set (:mod:`viability.certify.maximal`) and the one-step kernels they share
+(:mod:`viability.certify.kernels`) live in their modules.
 
 Pure numpy (layer 3: imports only :mod:`viability.limits` and :mod:`viability.sets`).
 """
 
+import typing as _typing
+
+from viability._deprecation import moved_names
 from viability.certify.band import BandCertificate, certify_band, sampled_band
 from viability.certify.braking import braking_acceleration, safe_input
-from viability.certify.certificate import (
-    Certificate,
-    Witness,
-    certify_polygon,
-    contained_in_maximal,
-    greedy_peak,
-    worst_margin,
-)
-from viability.certify.intervals import (
-    admissible_interval,
-    constraint_intervals,
-    inside,
-    maximal_interval,
-    polygon_interval,
-    position_interval,
-    sampled_peak,
-    upper_position_bound,
-    velocity_interval,
-)
-from viability.certify.sampled import chain_polygon, sampled_polygon, sampling_cost
+from viability.certify.certificate import Certificate, certify_polygon
+from viability.certify.intervals import admissible_interval, inside
+from viability.certify.sampled import sampled_polygon, sampling_cost
 from viability.certify.scheme import INTEGRATIONS
 from viability.certify.step import StepBounds
-from viability.certify.tolerance import REL_TOL, Tolerance, tolerance
+from viability.certify.tolerance import REL_TOL, Tolerance, joint_tolerance
+from viability.certify.witness import Witness
+
+if _typing.TYPE_CHECKING:
+    # ``viability.certify.tolerance`` is the module; for one release calling it still runs the
+    # function it used to be (with a DeprecationWarning), and type checkers keep that call's
+    # signature (``from viability.certify import tolerance; tolerance(limits, T)``).
+    from viability.certify.tolerance import tolerance as tolerance
 
 __all__ = [
     "INTEGRATIONS",
@@ -56,21 +54,26 @@ __all__ = [
     "braking_acceleration",
     "certify_band",
     "certify_polygon",
-    "chain_polygon",
-    "constraint_intervals",
-    "contained_in_maximal",
-    "greedy_peak",
     "inside",
-    "maximal_interval",
-    "polygon_interval",
-    "position_interval",
+    "joint_tolerance",
     "safe_input",
     "sampled_band",
-    "sampled_peak",
     "sampled_polygon",
     "sampling_cost",
-    "tolerance",
-    "upper_position_bound",
-    "velocity_interval",
-    "worst_margin",
 ]
+
+#: Names that left the package's API: still importable from here for one release, with a
+#: DeprecationWarning naming their module.
+__getattr__ = moved_names(__name__, {
+    "chain_polygon": "viability.certify.sampled",
+    "constraint_intervals": "viability.certify.intervals",
+    "contained_in_maximal": "viability.certify.maximal",
+    "greedy_peak": "viability.certify.maximal",
+    "maximal_interval": "viability.certify.maximal",
+    "polygon_interval": "viability.certify.intervals",
+    "position_interval": "viability.certify.intervals",
+    "sampled_peak": "viability.certify.maximal",
+    "upper_position_bound": "viability.certify.kernels",
+    "velocity_interval": "viability.certify.intervals",
+    "worst_margin": "viability.certify.certificate",
+})

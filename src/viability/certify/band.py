@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.certificate import _verdict_dict
+from viability.certify.certificate import verdict_dict
 from viability.certify.tolerance import (
     CERT_LAND,
     CERT_LIMIT,
@@ -98,7 +98,7 @@ class BandCertificate:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict with the keys of ``Certificate.to_dict`` (witness a string)."""
         margins = self.margins
-        out = _verdict_dict(viable=self.viable, worst_margin=self.worst_margin,
+        out = verdict_dict(viable=self.viable, worst_margin=self.worst_margin,
                             vertices_checked=self.vertices_checked, witness=self.witness,
                             worst_vertex=int(np.argmin(margins)), period=self.period,
                             in_maximal=self.in_maximal, margins=[float(m) for m in margins])
@@ -110,13 +110,20 @@ def band_allowance(v_min: float, v_max: float, a_min: float, a_max: float, perio
                    tol: float = REL_TOL) -> float:
     """The velocity allowance ``ε_v`` [rad/s] of a continuous joint (no position limits).
 
-    As in :func:`~viability.certify.tolerance`: ``max(64 ulp(v̄), min(ρ V, a T / 32))``, with
+    As in :func:`~viability.certify.joint_tolerance`: ``max(64 ulp(v̄), min(ρ V, a T / 32))``, with
     ``V = q̇_max - q̇_min``, ``a = min(|q̈_min|, q̈_max)`` and ``v̄ = max(|q̇|, T |q̈|)``.
     """
     rho = check_tol(tol)
     if rho == 0.0:
         return 0.0
-    T = check_period(period)
+    return band_eps(v_min, v_max, a_min, a_max, check_period(period), rho)
+
+
+def band_eps(v_min: float, v_max: float, a_min: float, a_max: float, T: float,
+             rho: float) -> float:
+    """:func:`band_allowance` on validated values (internal): the period ``T``, ``ρ``."""
+    if rho == 0.0:
+        return 0.0
     a_abs, a_brake = max(-a_min, a_max), min(-a_min, a_max)
     v_bar = max(-v_min, v_max, T * a_abs)
     return max(ULPS * math.ulp(v_bar), min(rho * (v_max - v_min), a_brake * T / 32.0))

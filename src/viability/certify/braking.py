@@ -35,19 +35,27 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_states
 from viability.certify.intervals import (
     SetLike,
-    _position_bounds,
-    _states,
-    _velocity_bounds,
-    admissible_interval,
-    maximal_interval,
-    rows_interval,
+    StepCall,
+    call_interval,
+    runtime_interval,
     split_joints,
+    step_call,
 )
+from viability.certify.kernels import position_bounds, rows_interval, velocity_bounds
+from viability.certify.maximal import maximal_bounds
 from viability.certify.scheme import check_integration, position_gain
-from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, check_period, tolerance
-from viability.limits import JointLimits, RobotLimits, as_joint_limits
+from viability.certify.tolerance import (
+    REL_TOL,
+    RUN_LAND,
+    RUN_LIMIT,
+    allowance,
+    check_period,
+    check_tol,
+)
+from viability.limits import JointLimits, RobotLimits
 from viability.sets.maximal import MaximalSet
 
 __all__ = ["braking_acceleration", "safe_input"]
@@ -79,34 +87,39 @@ def _min_relaxation(feasible: Callable[[NDArray[np.float64]], NDArray[np.bool_]]
     return np.where(need, hi, 0.0)
 
 
-def _one(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, integration: str,
-         tol: float) -> NDArray[np.float64]:
-    xs = _states(x)
-    T = check_period(period)
+def brake_states(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
+                 integration: str, rho: float) -> NDArray[np.float64]:
+    """The braking law of one joint on validated values (internal), shape ``xs.shape[:-1]``."""
     flat = xs.reshape(-1, 2)
-    lo, hi = admissible_interval(set_, limits, flat, T, integration=integration, tol=tol)
+    lo, hi = runtime_interval(set_, lim, flat, T, integration, rho)
     finite = np.isfinite(flat).all(axis=-1)
     out = np.clip(-flat[:, 1] / T, lo, hi)
     bad = ~(lo <= hi) & finite
     if bad.any():
-        out[bad] = _recover(set_, limits, flat[bad], T, integration, tol)
+        out[bad] = _recover(set_, lim, flat[bad], T, integration, rho)
     return np.asarray(np.where(finite, out, np.nan), dtype=float).reshape(xs.shape[:-1])
+
+
+def _brake(call: StepCall) -> NDArray[np.float64]:
+    parts = [brake_states(s, j, xs, call.period, call.integration, call.tol)
+             for s, j, xs in call.joints]
+    return np.stack(parts, axis=-1) if call.stacked else parts[0]
 
 
 def _recover(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
              integration: str, tol: float) -> NDArray[np.float64]:
     """The least-violation input of the module docstring, for states with an empty interval."""
     maximal = isinstance(set_, MaximalSet)
-    eps = tolerance(lim, T, 0.0 if maximal else tol)
+    eps = allowance(lim, T, 0.0 if maximal else tol)
     q, v = xs[:, 0], xs[:, 1]
     L, V = lim.q_range, lim.v_max - lim.v_min
     a_abs = max(-lim.a_min, lim.a_max)
     kq, kv = RUN_LIMIT * eps.q, RUN_LIMIT * eps.v
 
     def physical(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        p_lo, p_hi = _position_bounds(q, v, lim.q_min + kq - lam * L, lim.q_max - kq + lam * L,
-                                      T, integration)
-        v_lo, v_hi = _velocity_bounds(v, lim.v_min + kv - lam * V, lim.v_max - kv + lam * V, T)
+        p_lo, p_hi = position_bounds(q, v, lim.q_min + kq - lam * L, lim.q_max - kq + lam * L,
+                                     T, integration)
+        v_lo, v_hi = velocity_bounds(v, lim.v_min + kv - lam * V, lim.v_max - kv + lam * V, T)
         return (np.maximum.reduce([p_lo, v_lo, np.full_like(q, lim.a_min)]),
                 np.minimum.reduce([p_hi, v_hi, np.full_like(q, lim.a_max)]))
 
@@ -115,7 +128,7 @@ def _recover(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
     lam1 = _min_relaxation(lambda lam: np.less_equal(*physical(lam)), up1)
     base_lo, base_hi = physical(lam1)
     if maximal:
-        s_lo, s_hi = maximal_interval(cast(MaximalSet, set_), xs, T)
+        s_lo, s_hi = maximal_bounds(cast(MaximalSet, set_).limits, xs, T)
         lo, hi = np.maximum(base_lo, s_lo), np.minimum(base_hi, s_hi)
         lo, hi = np.where(lo <= hi, lo, base_lo), np.where(lo <= hi, hi, base_hi)
         return np.asarray(np.clip(-v / T, lo, hi), dtype=float)
@@ -168,10 +181,10 @@ def braking_acceleration(set_: SetLike | Sequence[SetLike],
         [-5.0, -10.0]
     """
     scheme = check_integration(integration)
-    joints = split_joints(set_, limits, x)
-    if joints is None:
-        return _one(cast(SetLike, set_), as_joint_limits(limits), x, period, scheme, tol)
-    return np.stack([_one(s, j, xi, period, scheme, tol) for s, j, xi in joints], axis=-1)
+    pairs, xs = split_joints(set_, limits, x)
+    states = check_states(x) if xs is None else xs
+    return _brake(StepCall.of(pairs, states, xs is not None, check_period(period), scheme,
+                              check_tol(tol)))
 
 
 def safe_input(set_: SetLike | Sequence[SetLike],
@@ -206,11 +219,12 @@ def safe_input(set_: SetLike | Sequence[SetLike],
         >>> safe_input(p, lim, [[0.0, 0.0], [0.0, 0.5]], 0.008, [99.0, float("nan")]).tolist()
         [10.0, -10.0]
     """
-    lo, hi = admissible_interval(set_, limits, x, period, integration=integration, tol=tol)
+    call = step_call(set_, limits, x, period, integration, tol)
+    lo, hi = call_interval(call)
     want = np.broadcast_to(np.asarray(desired, dtype=float), lo.shape)
     ok = (lo <= hi) & np.isfinite(want)
     if bool(np.all(ok)):
         return np.asarray(np.clip(want, lo, hi), dtype=float)
-    brake = braking_acceleration(set_, limits, x, period, integration=integration, tol=tol)
+    brake = _brake(call)
     return np.asarray(np.where(ok, np.clip(np.where(ok, want, 0.0), lo, hi), brake),
                       dtype=float)

@@ -43,12 +43,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.intervals import (
-    GROUPS,
-    constraint_intervals,
-    offset_vertices,
-    sampled_peak,
-)
+from viability._deprecation import moved_names
+from viability.certify.intervals import step_groups
+from viability.certify.kernels import offset_vertices, outside, relaxed
+from viability.certify.maximal import polygon_in_maximal
 from viability.certify.scheme import check_integration
 from viability.certify.tolerance import (
     CERT_LAND,
@@ -56,38 +54,26 @@ from viability.certify.tolerance import (
     CERT_STATES,
     REL_TOL,
     Tolerance,
+    allowance,
     check_period,
     check_tol,
-    tolerance,
+)
+from viability.certify.witness import (
+    Witness,
+    discrete_reason,
+    fmt,
+    nagumo_reason,
+    outside_reason,
 )
 from viability.errors import SetError
 from viability.limits import JointLimits, as_joint_limits
 from viability.sets.geometry import ConvexPolygon
-from viability.sets.maximal import MaximalSet
 
-__all__ = ["Certificate", "Witness", "certify_polygon", "contained_in_maximal", "greedy_peak",
-           "worst_margin"]
+__all__ = ["Certificate", "Witness", "certify_polygon", "worst_margin"]
 
-
-@dataclass(frozen=True)
-class Witness:
-    """A state of the certified set from which no admissible input exists, and why.
-
-    Attributes:
-        state: The state checked ``(q, q̇)`` [rad, rad/s]: the polygon's vertex, moved out by
-            the round-off allowance unless ``tol=0``.
-        reason: Human-readable explanation naming the conflicting requirements.
-        vertex: Index of the vertex in ``polygon.vertices``.
-    """
-
-    state: tuple[float, float]
-    reason: str
-    vertex: int = -1
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready ``{"state": [q, qd], "reason": ..., "vertex": ...}``."""
-        return {"state": [float(self.state[0]), float(self.state[1])], "reason": self.reason,
-                "vertex": int(self.vertex)}
+#: Names that moved to :mod:`viability.certify.maximal` (old paths kept for one release).
+__getattr__ = moved_names(__name__, {"contained_in_maximal": "viability.certify.maximal",
+                                     "greedy_peak": "viability.certify.maximal"})
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,7 +151,7 @@ class Certificate:
         def fin(x: float) -> float | None:
             return float(x) if math.isfinite(x) else None
 
-        out = _verdict_dict(
+        out = verdict_dict(
             viable=self.viable, worst_margin=fin(self.worst_margin),
             vertices_checked=self.vertices_checked,
             witness=None if self.witness is None else self.witness.to_dict(),
@@ -187,7 +173,7 @@ class Certificate:
                         f"rad, {self.tolerance.v:.3g} rad/s)")
         margin = self.worst_margin
         lines = [head, checked,
-                 f"  worst margin: {_fmt(margin)} "
+                 f"  worst margin: {fmt(margin)} "
                  f"rad/s^2 at vertex {self.worst_vertex} (q = {q:.6g} rad, qd = {v:.6g} rad/s)",
                  f"  inside the {maximal}: {'yes' if self.in_maximal else 'no'}"]
         if self.witness is not None:
@@ -195,7 +181,7 @@ class Certificate:
         return "\n".join(lines)
 
 
-def _verdict_dict(*, viable: bool, worst_margin: float | None, vertices_checked: int,
+def verdict_dict(*, viable: bool, worst_margin: float | None, vertices_checked: int,
                   witness: Any, worst_vertex: int, period: float | None, in_maximal: bool,
                   margins: Sequence[float | None]) -> dict[str, Any]:
     """The JSON layout shared by every certificate's ``to_dict`` (keys in this order).
@@ -230,74 +216,6 @@ def _verdict_dict(*, viable: bool, worst_margin: float | None, vertices_checked:
     }
 
 
-def _relax(limits: JointLimits, tol: float) -> JointLimits:
-    """The position and velocity limits widened by ``tol`` (relative); accelerations kept."""
-    q_tol = tol * max(1.0, abs(limits.q_min), abs(limits.q_max))
-    v_tol = tol * max(1.0, -limits.v_min, limits.v_max)
-    return JointLimits(q_min=limits.q_min - q_tol, q_max=limits.q_max + q_tol,
-                       v_min=limits.v_min - v_tol, v_max=limits.v_max + v_tol,
-                       a_min=limits.a_min, a_max=limits.a_max, name=limits.name)
-
-
-def _outside(x: NDArray[np.float64], lim: JointLimits) -> NDArray[np.bool_]:
-    q, v = x[:, 0], x[:, 1]
-    return np.asarray((q < lim.q_min) | (q > lim.q_max) | (v < lim.v_min) | (v > lim.v_max)
-                      | ~np.isfinite(q) | ~np.isfinite(v))
-
-
-def _fmt(x: float) -> str:
-    return f"{x:.6g}"
-
-
-def _outside_reason(k: int, x: NDArray[np.float64], limits: JointLimits, moved: bool) -> str:
-    q, v = float(x[0]), float(x[1])
-    if not limits.q_min <= q <= limits.q_max:
-        what = f"position limits [{_fmt(limits.q_min)}, {_fmt(limits.q_max)}] rad"
-    else:
-        what = f"velocity limits [{_fmt(limits.v_min)}, {_fmt(limits.v_max)}] rad/s"
-    extra = (" once moved out by its round-off allowance (limits tightened by it too; "
-             "a certified polygon must keep a few allowances from the limits, as "
-             "sampled_polygon does, or certify with tol=0 for the exact check)" if moved else "")
-    return f"vertex {k} (q = {_fmt(q)}, qd = {_fmt(v)}) lies outside the {what}{extra}"
-
-
-def _discrete_reason(k: int, groups: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
-                     x: NDArray[np.float64], polygon: ConvexPolygon, limits: JointLimits,
-                     period: float, integration: str) -> str:
-    los = [float(groups[n][0][k]) for n in GROUPS]
-    his = [float(groups[n][1][k]) for n in GROUPS]
-    eps = 1e-9 * (1.0 + limits.a_max - limits.a_min)
-    # On ties name the physical limit first (groups are ordered: acceleration, velocity, ...).
-    i_lo = next(i for i, val in enumerate(los) if val >= max(los) - eps)
-    i_hi = next(i for i, val in enumerate(his) if val <= min(his) + eps)
-    names = list(GROUPS)
-    if integration == "velocity":
-        names[2] = "position limits at the next sample"
-    lo_name, hi_name = names[i_lo], names[i_hi]
-    if GROUPS[3] in (lo_name, hi_name):
-        rows = _binding_rows(polygon, x[k], period, integration)
-        lo_name = lo_name.replace("set constraints", f"constraints of edge {rows[0]}")
-        hi_name = hi_name.replace("set constraints", f"constraints of edge {rows[1]}")
-    return (f"no admissible acceleration at vertex {k} (q = {_fmt(float(x[k, 0]))}, "
-            f"qd = {_fmt(float(x[k, 1]))}): the {lo_name} require u >= {_fmt(los[i_lo])} but "
-            f"the {hi_name} require u <= {_fmt(his[i_hi])} rad/s^2")
-
-
-def _binding_rows(polygon: ConvexPolygon, x: NDArray[np.float64], period: float,
-                  integration: str) -> tuple[int, int]:
-    """Rows of ``A`` giving the polygon's lower and upper bounds on ``u`` at state ``x``."""
-    T = period
-    gq = 0.5 * T * T if integration == "acceleration" else T * T
-    A, b = np.asarray(polygon.A), np.asarray(polygon.b)
-    c = A[:, 0] * gq + A[:, 1] * T
-    r = b - A[:, 0] * (x[0] + T * x[1]) - A[:, 1] * x[1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = r / c
-    lo = np.where(c < 0, ratio, -np.inf)
-    hi = np.where(c > 0, ratio, np.inf)
-    return int(np.argmax(lo)), int(np.argmin(hi))
-
-
 def _nagumo(polygon: ConvexPolygon, limits: JointLimits, x: NDArray[np.float64],
             tol: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Per-vertex interval of ``u`` pointing into the tangent cone (both incident edges).
@@ -321,74 +239,6 @@ def _nagumo(polygon: ConvexPolygon, limits: JointLimits, x: NDArray[np.float64],
     return lo, hi
 
 
-def _nagumo_reason(k: int, x: NDArray[np.float64], polygon: ConvexPolygon,
-                   limits: JointLimits) -> str:
-    where = (f"no admissible acceleration points into the polygon at vertex {k} "
-             f"(q = {_fmt(float(x[0]))}, qd = {_fmt(float(x[1]))}): ")
-    lo, hi = -np.inf, np.inf
-    m = polygon.n_edges
-    for i in ((k - 1) % m, k):
-        nq, nv = float(polygon.A[i, 0]), float(polygon.A[i, 1])
-        if abs(nv) <= 1e-14:
-            if nq * float(x[1]) > 0:
-                return where + (f"the velocity carries the state out through edge {i} "
-                                "whatever the acceleration")
-        elif nv > 0:
-            hi = min(hi, -nq * float(x[1]) / nv)
-        else:
-            lo = max(lo, -nq * float(x[1]) / nv)
-    return where + (f"staying inside edges {(k - 1) % m} and {k} requires u in "
-                    f"[{_fmt(lo)}, {_fmt(hi)}] rad/s^2, which misses the acceleration limits "
-                    f"[{_fmt(limits.a_min)}, {_fmt(limits.a_max)}]")
-
-
-def greedy_peak(q: NDArray[np.float64], v: NDArray[np.float64], decel: float, v_back: float,
-                period: float, integration: str = "acceleration") -> NDArray[np.float64]:
-    """Lowest reachable peak position [rad] moving towards a bound (the bound's frame).
-
-    For the acceleration scheme this is :func:`~viability.certify.intervals.sampled_peak`.
-    For the velocity scheme the position moves by ``T v_k`` per step with the greedy speeds
-    ``v_k = v - k a T`` (``k ≥ 1``) while they are positive, so the peak is
-    ``q + T (K v - a T K (K + 1) / 2)`` with ``K = ⌊v / (a T)⌋`` (and ``q`` for ``v ≤ 0``).
-    """
-    if integration == "acceleration":
-        return sampled_peak(q, v, decel, v_back, period)
-    aT = decel * period
-    K = np.floor(np.maximum(v, 0.0) / aT)
-    return np.asarray(q + period * (K * v - aT * K * (K + 1) / 2.0), dtype=float)
-
-
-def contained_in_maximal(polygon: ConvexPolygon, limits: JointLimits, period: float | None = None,
-                         tol: float = 0.0, integration: str = "acceleration") -> bool:
-    """Whether the polygon lies inside the maximal viable set (a necessary condition).
-
-    For ``period=None`` the set is the paper's Eq. 7; otherwise the discrete-time maximal set
-    of the scheme (greedy-braking peaks within the position limits, :func:`greedy_peak`).
-    Both sets are convex, so the vertices decide.
-
-    Args:
-        polygon: Any convex polygon.
-        limits: Joint limits.
-        period: Sampling period [s] or None.
-        tol: Relative loosening of the limits (for rounding).
-        integration: ``"acceleration"`` or ``"velocity"``.
-
-    Returns:
-        True when every vertex is inside.
-    """
-    x = np.asarray(polygon.vertices, dtype=float)
-    lim = _relax(as_joint_limits(limits), tol)
-    if _outside(x, lim).any():
-        return False
-    if period is None:
-        return bool(np.all(MaximalSet(lim).margin(x) <= 0))
-    T = check_period(period)
-    q, v = x[:, 0], x[:, 1]
-    up = greedy_peak(q, v, -lim.a_min, -lim.v_min, T, integration)
-    down = -greedy_peak(-q, -v, lim.a_max, lim.v_max, T, integration)
-    return bool(np.all(up <= lim.q_max) and np.all(down >= lim.q_min))
-
-
 @dataclass(frozen=True)
 class _Check:
     """The raw outcome of the vertex check (shared by the certificate and the fast margin)."""
@@ -406,7 +256,7 @@ class _Check:
 
 def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: float,
                     integration: str) -> _Check:
-    eps = tolerance(limits, T, tol)
+    eps = allowance(limits, T, tol)
     tight = eps.inset(limits, CERT_LIMIT)  # fits: see viability.limits.SUPPORTED
     A = np.asarray(polygon.A, dtype=float)
     try:
@@ -418,11 +268,10 @@ def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: 
                       np.ones(n, bool), tight, eps, None,
                       note="the polygon is too thin for its edges, moved out by the round-off "
                            "allowance, to be intersected in double precision")
-    groups = constraint_intervals(polygon, limits, pts, T, integration=integration, eps=eps,
-                                  land=CERT_LAND, limit=CERT_LIMIT)
+    groups = step_groups(polygon, limits, pts, T, integration, eps, CERT_LAND, CERT_LIMIT)
     lo = np.maximum.reduce([g[0] for g in groups.values()])
     hi = np.minimum.reduce([g[1] for g in groups.values()])
-    out = _outside(pts, tight)
+    out = outside(pts, tight)
     with np.errstate(invalid="ignore"):
         margins = np.where(out, -np.inf, hi - lo)
     margins = np.where(np.isnan(margins), -np.inf, margins)
@@ -431,13 +280,13 @@ def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: 
 
 def _continuous_check(polygon: ConvexPolygon, limits: JointLimits, tol: float) -> _Check:
     x = np.asarray(polygon.vertices, dtype=float)
-    relaxed = _relax(limits, tol)
-    out = _outside(x, relaxed)
-    lo, hi = _nagumo(polygon, relaxed, x, tol)
+    loose = relaxed(limits, tol)
+    out = outside(x, loose)
+    lo, hi = _nagumo(polygon, loose, x, tol)
     with np.errstate(invalid="ignore"):
         margins = np.where(out, -np.inf, hi - lo)
     margins = np.where(np.isnan(margins), -np.inf, margins)
-    return _Check(x, margins, lo, hi, out, relaxed, Tolerance(0.0, 0.0), None)
+    return _Check(x, margins, lo, hi, out, loose, Tolerance(0.0, 0.0), None)
 
 
 def worst_margin(polygon: ConvexPolygon, limits: JointLimits, period: float | None,
@@ -457,8 +306,14 @@ def worst_margin(polygon: ConvexPolygon, limits: JointLimits, period: float | No
     lim = as_joint_limits(limits)
     if period is None:
         return float(np.min(_continuous_check(polygon, lim, check_tol(tol)).margins))
-    return float(np.min(_discrete_check(polygon, lim, check_period(period), check_tol(tol),
-                                        check_integration(integration)).margins))
+    return discrete_margin(polygon, lim, check_period(period), check_tol(tol),
+                           check_integration(integration))
+
+
+def discrete_margin(polygon: ConvexPolygon, lim: JointLimits, T: float, rho: float,
+                    integration: str) -> float:
+    """:func:`worst_margin` for a period, on validated values (internal)."""
+    return float(np.min(_discrete_check(polygon, lim, T, rho, integration).margins))
 
 
 def certify_polygon(polygon: ConvexPolygon, limits: JointLimits, period: float | None = 0.008,
@@ -500,28 +355,36 @@ def certify_polygon(polygon: ConvexPolygon, limits: JointLimits, period: float |
     rho = check_tol(tol)
     scheme = check_integration(integration)
     T = None if period is None else check_period(period)
+    return certify_unchecked(polygon, lim, T, rho, scheme)
+
+
+def certify_unchecked(polygon: ConvexPolygon, lim: JointLimits, T: float | None, rho: float,
+                      integration: str) -> Certificate:
+    """:func:`certify_polygon` on validated values (internal): polygon, limits, ``T``, ``ρ``."""
     chk = (_continuous_check(polygon, lim, rho) if T is None
-           else _discrete_check(polygon, lim, T, rho, scheme))
+           else _discrete_check(polygon, lim, T, rho, integration))
     worst = int(np.argmin(chk.margins))
     if T is None:
         viable = bool(chk.margins[worst] >= -rho * (lim.a_max - lim.a_min))
     else:
         viable = bool(chk.margins[worst] >= 0.0)
-    witness = None
-    if not viable:
-        x = chk.points
-        if chk.note is not None:
-            reason = chk.note
-        elif chk.out[worst]:
-            reason = _outside_reason(worst, x[worst], chk.limits, not chk.eps.is_zero)
-        elif T is None:
-            reason = _nagumo_reason(worst, x[worst], polygon, lim)
-        else:
-            assert chk.groups is not None
-            reason = _discrete_reason(worst, chk.groups, x, polygon, lim, T, scheme)
-        witness = Witness(state=(float(x[worst, 0]), float(x[worst, 1])), reason=reason,
-                          vertex=worst)
-    in_max = contained_in_maximal(polygon, lim, T, rho if T is None else 0.0, scheme)
+    witness = None if viable else _witness(chk, worst, polygon, lim, T, integration)
+    in_max = polygon_in_maximal(polygon, lim, T, rho if T is None else 0.0, integration)
     return Certificate(viable=viable, margins=chk.margins, lo=chk.lo, hi=chk.hi,
                        vertices=chk.points, worst_vertex=worst, witness=witness, period=T,
-                       in_maximal=in_max, tol=rho, integration=scheme, tolerance=chk.eps)
+                       in_maximal=in_max, tol=rho, integration=integration, tolerance=chk.eps)
+
+
+def _witness(chk: _Check, worst: int, polygon: ConvexPolygon, lim: JointLimits,
+             T: float | None, integration: str) -> Witness:
+    x = chk.points
+    if chk.note is not None:
+        reason = chk.note
+    elif chk.out[worst]:
+        reason = outside_reason(worst, x[worst], chk.limits, not chk.eps.is_zero)
+    elif T is None:
+        reason = nagumo_reason(worst, x[worst], polygon, lim)
+    else:
+        assert chk.groups is not None
+        reason = discrete_reason(worst, chk.groups, x, polygon, lim, T, integration)
+    return Witness(state=(float(x[worst, 0]), float(x[worst, 1])), reason=reason, vertex=worst)

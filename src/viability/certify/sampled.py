@@ -66,9 +66,9 @@ from functools import lru_cache
 import numpy as np
 
 from viability._validate import check_int, check_positive
-from viability.certify.certificate import certify_polygon, worst_margin
+from viability.certify.certificate import certify_unchecked, discrete_margin
 from viability.certify.scheme import check_integration
-from viability.certify.tolerance import REL_TOL, SHRINK, check_period, check_tol, tolerance
+from viability.certify.tolerance import REL_TOL, SHRINK, allowance, check_period, check_tol
 from viability.errors import SetError
 from viability.limits import JointLimits, as_joint_limits
 from viability.sets.chain import BrakingChain, optimal_chain
@@ -159,15 +159,17 @@ def sampled_polygon(limits: JointLimits, sides: int, period: float, *,
     """
     lim = as_joint_limits(limits)
     h = check_int("sides", sides, 2, MAX_SIDES)
-    return _sampled(lim, h, check_period(period), check_integration(integration),
-                    check_tol(tol))
+    return sampled_unchecked(lim, h, check_period(period), check_integration(integration),
+                             check_tol(tol))
 
 
 @lru_cache(maxsize=1024)
-def _sampled(lim: JointLimits, h: int, T: float, scheme: str, rho: float) -> ViablePolygon:
+def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
+                      rho: float) -> ViablePolygon:
+    """:func:`sampled_polygon` on validated values (internal), cached (limits are frozen)."""
     # Within the supported range (viability.limits.SUPPORTED) the range spans at least 2^20
     # ulps and the allowance at most max(64 ulps, 1e-3 of the range): the inset always fits.
-    inner = tolerance(lim, T, rho).inset(lim, SHRINK)
+    inner = allowance(lim, T, rho).inset(lim, SHRINK)
     ok = _Judge(lim, T, scheme, rho)
     best: ViablePolygon | None = None
     for hh in range(h, 1, -1):
@@ -181,9 +183,8 @@ def _sampled(lim: JointLimits, h: int, T: float, scheme: str, rho: float) -> Via
         if cand is not None and (best is None or cand.area > best.area):
             best = cand
     if best is None:
-        eps = tolerance(lim, T, rho)
-        witness = certify_polygon(optimal_polygon(inner, 2), lim, T, rho,
-                                  integration=scheme).witness
+        eps = allowance(lim, T, rho)
+        witness = certify_unchecked(optimal_polygon(inner, 2), lim, T, rho, scheme).witness
         why = f" (Eq. 8: {witness.reason})" if witness is not None else ""
         raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "
                        f"period {T:g} s with {scheme} integration: in one period its "
@@ -200,7 +201,7 @@ class _Judge:
 
     def __call__(self, poly: ConvexPolygon | None) -> bool:
         lim, T, rho, scheme = self.args
-        return poly is not None and worst_margin(poly, lim, T, rho, scheme) >= 0.0
+        return poly is not None and discrete_margin(poly, lim, T, rho, scheme) >= 0.0
 
 
 def _reduced_decel(limits: JointLimits, h: int, T: float,

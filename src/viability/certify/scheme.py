@@ -31,7 +31,7 @@ from typing import Any
 
 from viability.errors import SetError
 
-__all__ = ["INTEGRATIONS", "check_integration", "position_gain"]
+__all__ = ["INTEGRATIONS", "position_gain"]
 
 #: The supported integration schemes (module docstring).
 INTEGRATIONS: tuple[str, ...] = ("acceleration", "velocity")

@@ -25,9 +25,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.certify.band import band_allowance
-from viability.certify.braking import braking_acceleration
-from viability.certify.intervals import Interval, _position_bounds, _row_limits
+from viability.certify.band import band_eps
+from viability.certify.braking import brake_states
+from viability.certify.kernels import Interval, input_gain, position_bounds, row_limits
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
     INSIDE,
@@ -35,9 +35,9 @@ from viability.certify.tolerance import (
     RUN_LAND,
     RUN_LIMIT,
     Tolerance,
+    allowance,
     check_period,
     check_tol,
-    tolerance,
 )
 from viability.errors import SetError
 from viability.limits import RobotLimits
@@ -88,9 +88,9 @@ class StepBounds:
         self.period = T = check_period(period)
         self.integration = scheme = check_integration(integration)
         self.tol = rho = check_tol(tol)
-        n = limits.n
-        eps = [Tolerance(0.0, band_allowance(j.v_min, j.v_max, j.a_min, j.a_max, T, rho))
-               if isinstance(s, VelocityBand) else tolerance(j, T, rho)
+        self._n = n = limits.n
+        eps = [Tolerance(0.0, band_eps(j.v_min, j.v_max, j.a_min, j.a_max, T, rho))
+               if isinstance(s, VelocityBand) else allowance(j, T, rho)
                for s, j in zip(sets, limits, strict=True)]
         eq = np.array([e.q for e in eps])
         ev = np.array([e.v for e in eps])
@@ -100,21 +100,31 @@ class StepBounds:
         self._v_lo = limits.v_min + RUN_LIMIT * ev
         self._v_hi = limits.v_max - RUN_LIMIT * ev
         self._a_lo, self._a_hi = limits.a_min.copy(), limits.a_max.copy()
-        A = np.vstack([np.asarray(s.A, dtype=float) for s in sets])
-        b = np.concatenate([np.asarray(s.b, dtype=float) for s in sets])
-        counts = np.array([len(s.b) for s in sets])
+        self._rows(eq, ev, position_gain(T, scheme))
+        # Position over the period, both sides at once: distance d and speed w towards each
+        # bound, for the upper bounds (first n) and the lower ones (last n).
+        ar = np.arange(n)
+        self._twice = np.concatenate([ar, ar])
+        self._sign = np.concatenate([np.ones(n), -np.ones(n)])
+        self._bound = np.concatenate([self._q_hi, -self._q_lo])
+        self._T2 = T * T
+
+    def _rows(self, eq: NDArray[np.float64], ev: NDArray[np.float64], gq: float) -> None:
+        """The set rows of every joint, stacked, and both sides' rows in ``u`` (``__init__``)."""
+        T, n, limits = self.period, self._n, self.limits
+        A = np.vstack([np.asarray(s.A, dtype=float) for s in self.sets])
+        b = np.concatenate([np.asarray(s.b, dtype=float) for s in self.sets])
+        counts = np.array([len(s.b) for s in self.sets])
         joint = np.repeat(np.arange(n), counts)
         h = eq[joint] * np.abs(A[:, 0]) + ev[joint] * np.abs(A[:, 1])
-        gq = position_gain(T, scheme)
-        c = A[:, 0] * gq + A[:, 1] * T
-        pos, neg = _row_limits(c, np.linalg.norm(A, axis=1), T)
+        c = input_gain(A[:, 0], A[:, 1], T, gq)
+        pos, neg = row_limits(c, np.linalg.norm(A, axis=1), T)
         if not (pos | neg).all():
             raise SetError("a set row does not act on the input (normal along the input "
                            "direction); use admissible_interval for such a set")
         self._Aq, self._Av, self._joint = A[:, 0], A[:, 1], joint
         self._inside_b = b + INSIDE * h
         self._starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
-        self._n = n
         # Every row reads u <= a0 - a1 q - a2 q̇ (upper side) or u >= ... (lower side), grouped
         # by side and joint: the set's rows, the velocity limits at the next sample and the
         # acceleration limits (which also keep every joint's group non-empty).
@@ -132,12 +142,6 @@ class StepBounds:
             j = j[order]
             starts = np.searchsorted(j, ar).astype(np.intp)
             self._sides.append((j, a0[order], a1[order], a2[order], starts))
-        # Position over the period, both sides at once: distance d and speed w towards each
-        # bound, for the upper bounds (first n) and the lower ones (last n).
-        self._twice = np.concatenate([ar, ar])
-        self._sign = np.concatenate([np.ones(n), -np.ones(n)])
-        self._bound = np.concatenate([self._q_hi, -self._q_lo])
-        self._T2 = T * T
 
     @property
     def n(self) -> int:
@@ -167,14 +171,14 @@ class StepBounds:
             np.minimum(hi, U[:n], out=hi)
             np.maximum(lo, -U[n:], out=lo)
         else:
-            p_lo, p_hi = _position_bounds(q, v, self._q_lo, self._q_hi, self.period,
-                                          self.integration)
+            p_lo, p_hi = position_bounds(q, v, self._q_lo, self._q_hi, self.period,
+                                         self.integration)
             np.minimum(hi, p_hi, out=hi)
             np.maximum(lo, p_lo, out=lo)
         return lo, hi
 
     def _between(self, d: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``U(d, v)`` of :func:`~viability.certify.upper_position_bound`, without warnings."""
+        """``U(d, v)`` of :func:`~viability.certify.kernels.upper_position_bound`, no warnings."""
         tv = self.period * v
         out = (d - tv) * (2.0 / self._T2)
         peak = tv > 2.0 * d
@@ -212,7 +216,7 @@ class StepBounds:
         u = np.clip(-v / self.period, lo, hi)
         bad = ~(lo <= hi)
         for i in np.flatnonzero(bad).tolist():
-            u[i] = float(braking_acceleration(self.sets[i], self.limits.joint(i),
-                                              [q[i], v[i]], self.period,
-                                              integration=self.integration, tol=self.tol))
+            u[i] = float(brake_states(self.sets[i], self.limits.joint(i),
+                                      np.array([q[i], v[i]]), self.period, self.integration,
+                                      self.tol))
         return np.asarray(u, dtype=float)

@@ -54,6 +54,9 @@ that ``S`` fits in the limits. ``tol=0`` gives ``ε = 0``: the exact, mathematic
 from __future__ import annotations
 
 import math
+import sys
+import types
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -62,25 +65,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability._validate import check_positive
 from viability.errors import SetError
-from viability.limits import JointLimits
+from viability.limits import JointLimits, as_joint_limits
 
-__all__ = [
-    "CERT_LAND",
-    "CERT_LIMIT",
-    "CERT_STATES",
-    "INSIDE",
-    "MAX_PERIOD",
-    "MIN_PERIOD",
-    "REL_TOL",
-    "RUN_LAND",
-    "RUN_LIMIT",
-    "SHRINK",
-    "ULPS",
-    "Tolerance",
-    "check_period",
-    "check_tol",
-    "tolerance",
-]
+__all__ = ["MAX_PERIOD", "MIN_PERIOD", "REL_TOL", "Tolerance", "joint_tolerance", "tolerance"]
 
 #: Default relative tolerance ``ρ``.
 REL_TOL = 1e-9
@@ -119,7 +106,7 @@ class Tolerance:
         v: Velocity allowance ``ε_v`` [rad/s].
 
     Examples:
-        >>> from viability.limits import JointLimits
+        >>> from viability.limits import JointLimits, as_joint_limits
         >>> eps = tolerance(JointLimits.symmetric(3.0, 2.0, 3.0), 0.008)
         >>> f"{eps.q:.3g} rad, {eps.v:.3g} rad/s"
         '6e-09 rad, 4e-09 rad/s'
@@ -152,8 +139,11 @@ class Tolerance:
         return self.q == 0.0 and self.v == 0.0
 
 
-def tolerance(limits: JointLimits, period: float | None, tol: float = REL_TOL) -> Tolerance:
+def joint_tolerance(limits: JointLimits, period: float | None,
+                    tol: float = REL_TOL) -> Tolerance:
     """The allowance ``ε`` of a joint sampled at ``period`` (module docstring).
+
+    Also reachable as :func:`tolerance`, its name in this module.
 
     Args:
         limits: The joint's limits.
@@ -162,8 +152,23 @@ def tolerance(limits: JointLimits, period: float | None, tol: float = REL_TOL) -
 
     Returns:
         The :class:`Tolerance`.
+
+    Examples:
+        >>> from viability.limits import JointLimits
+        >>> joint_tolerance(JointLimits.symmetric(3.0, 2.0, 3.0), 0.008, tol=0)
+        Tolerance(q=0.0, v=0.0)
     """
     rho = check_tol(tol)
+    lim = as_joint_limits(limits)
+    return allowance(lim, None if period is None else check_period(period), rho)
+
+
+#: :func:`joint_tolerance` under this module's name (``viability.certify.tolerance.tolerance``).
+tolerance = joint_tolerance
+
+
+def allowance(limits: JointLimits, period: float | None, rho: float) -> Tolerance:
+    """:func:`joint_tolerance` on validated values (internal): limits, ``T`` or None, ``ρ``."""
     if rho == 0.0:
         return Tolerance(0.0, 0.0)
     T = 0.0 if period is None else float(period)
@@ -185,3 +190,22 @@ def tolerance(limits: JointLimits, period: float | None, tol: float = REL_TOL) -
         eps_q = max(eps_q, rho * L)
         eps_v = max(eps_v, min(rho * (up + down), math.sqrt(a_brake * eps_q) / 8.0))
     return Tolerance(q=eps_q, v=eps_v)
+
+
+class _CallableModule(types.ModuleType):
+    """This module, which ``viability.certify.tolerance`` names; callable for one release.
+
+    Until 0.2 the package attribute ``viability.certify.tolerance`` was the function (it
+    shadowed this module); calling the module still works, with a :class:`DeprecationWarning`.
+    """
+
+    def __call__(self, limits: JointLimits, period: float | None,
+                 tol: float = REL_TOL) -> Tolerance:
+        warnings.warn("calling viability.certify.tolerance is deprecated: it is the module "
+                      "now; call viability.certify.joint_tolerance (also "
+                      "viability.certify.tolerance.tolerance)", DeprecationWarning,
+                      stacklevel=2)
+        return joint_tolerance(limits, period, tol)
+
+
+sys.modules[__name__].__class__ = _CallableModule

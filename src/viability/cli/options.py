@@ -1,9 +1,11 @@
-"""Shared pieces of the commands: joint-limit options, one-line errors, strict JSON, out paths.
+"""Shared pieces of the commands: joint-limit and period options, one-line errors, strict JSON.
 
 Every bad input a command meets ends as one line ``Error: …`` on stderr and exit status 2:
 :class:`InputError` is that error; :func:`joint_limit_options` also turns a float overflow or
 division by zero inside the command into one (naming the limits given), and :func:`emit_json`
-refuses to print a non-finite number (strict JSON has none).
+refuses to print a non-finite number (strict JSON has none). Every command that takes a
+sampling period takes it from :func:`period_option` and checks it with :func:`check_period`
+(one message for a bad ``--period`` everywhere).
 """
 
 from __future__ import annotations
@@ -21,25 +23,35 @@ import click
 from viability.errors import LimitsError
 from viability.limits import FIELDS, JointLimits
 
-__all__ = [
-    "OPTION",
-    "InputError",
-    "check_finite",
-    "emit_json",
-    "joint_limit_options",
-    "limits_from_options",
-    "optional_joint_limit_options",
-    "override_limits",
-    "prepare_out_dir",
-    "prepare_out_file",
-]
-
 _F = Callable[..., Any]
 
 #: Limit field -> its command-line option.
 OPTION: dict[str, str] = {f: "--" + f.replace("_", "-") for f in FIELDS}
 
 _HELP = {"q": ("position", "rad"), "v": ("velocity", "rad/s"), "a": ("acceleration", "rad/s^2")}
+
+
+def period_option(default: float | None, help: str) -> Callable[[_F], _F]:
+    """The ``--period T`` option of every command (a float; check it with :func:`check_period`).
+
+    Args:
+        default: The default period [s] (shown in the help), or None.
+        help: The option's help text.
+    """
+    return click.option("--period", type=float, default=default,
+                        show_default=default is not None, help=help)
+
+
+def check_period(period: float | None) -> float | None:
+    """``period`` [s] if it is a finite number > 0 (or None), else a usage error (exit 2).
+
+    The library checks the supported range when it builds the sets; the command line checks
+    that the option is a period at all, naming the option.
+    """
+    if period is not None and not (math.isfinite(period) and period > 0):
+        raise click.BadParameter(f"period must be a finite number > 0, got {period!r}",
+                                 param_hint="'--period'")
+    return period
 
 
 class InputError(click.ClickException):

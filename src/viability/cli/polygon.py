@@ -9,9 +9,11 @@ import click
 from viability.certify.scheme import INTEGRATIONS
 from viability.cli.options import (
     check_finite,
+    check_period,
     emit_json,
     joint_limit_options,
     limits_from_options,
+    period_option,
 )
 from viability.sets import optimal_polygon
 from viability.sets.polygon import MAX_SIDES
@@ -23,8 +25,7 @@ __all__ = ["polygon"]
 @joint_limit_options
 @click.option("--sides", "-H", type=click.IntRange(2, MAX_SIDES), required=True,
               help="Edges per bound h (h = 2 is Eq. 8).")
-@click.option("--period", type=click.FloatRange(min=0, min_open=True), default=None,
-              help="Sampling period T [s]: return a polygon certified for that T.")
+@period_option(None, "Sampling period T [s]: return a polygon certified for that T.")
 @click.option("--integration", type=click.Choice(INTEGRATIONS), default=None,
               help="With --period: how the controller integrates, acceleration (constant per "
                    "period: MPC, acceleration-level QP) or velocity (q+ = q + T v+: pink, "
@@ -39,6 +40,7 @@ def polygon(q_max: float, q_min: float | None, v_max: float, v_min: float | None
     largest polygon of its family certified for the sampled joint (with --integration,
     for that integration scheme).
     """
+    period = check_period(period)
     if integration is not None and period is None:
         raise click.UsageError("--integration needs --period (it says how a sampled "
                                "controller integrates)")

@@ -17,7 +17,6 @@ Exit status: 0 every joint certified, 1 some joint not certified (the table says
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -26,18 +25,14 @@ from typing import Any
 import click
 
 from viability.certify import INTEGRATIONS
+from viability.cli.options import check_period, period_option
 from viability.errors import DescriptionError
-from viability.io import (
-    EXAMPLES,
-    RobotConstraints,
-    example_path,
-    parse_defaults,
-    robot_constraints,
-)
+from viability.io import EXAMPLES, RobotConstraints, example_path, robot_constraints
+from viability.io.describe import parse_defaults
 from viability.io.export import save_json, save_npz
 from viability.sets import MAX_SIDES
 
-__all__ = ["format_summary", "invoke", "robot", "survey_main"]
+__all__ = ["robot"]
 
 _F = Callable[..., Any]
 
@@ -144,8 +139,7 @@ def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
               help="MoveIt joint_limits.yaml: accelerations and overrides (!degrees allowed).")
 @click.option("--sides", "-H", type=click.IntRange(2, MAX_SIDES), required=True,
               help="Edges per bound h of each joint's polygon (h = 2 is Eq. 8).")
-@click.option("--period", type=float, default=0.008, show_default=True,
-              help="Sampling period T [s] to certify for.")
+@period_option(0.008, "Sampling period T [s] to certify for.")
 @click.option("--continuous", is_flag=True,
               help="Certify in continuous time (Nagumo) instead of for a period.")
 @click.option("--integration", type=click.Choice(INTEGRATIONS), default=None,
@@ -197,9 +191,8 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
         raise click.UsageError("give exactly one of --urdf FILE or --example NAME")
     if as_json and npz is not None:
         raise click.UsageError("--json and --npz cannot be used together")
-    if not continuous and not (math.isfinite(period) and period > 0):
-        raise click.BadParameter(f"period must be a finite number > 0, got {period!r}",
-                                 param_hint="'--period'")
+    if not continuous:
+        check_period(period)
     if continuous and integration is not None:
         raise click.UsageError("--integration applies to a sampling period; it cannot be used "
                                "with --continuous")

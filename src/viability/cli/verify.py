@@ -34,17 +34,19 @@ from numpy.typing import NDArray
 from viability.certify.scheme import INTEGRATIONS
 from viability.cli.options import (
     OPTION,
+    check_period,
     emit_json,
     limits_from_options,
     optional_joint_limit_options,
     override_limits,
+    period_option,
 )
 from viability.errors import SetError, ViabilityError
 from viability.limits import FIELDS, JointLimits
 from viability.sets import ConvexPolygon, optimal_polygon
 from viability.sets.polygon import MAX_SIDES
 
-__all__ = ["MAX_FILE_BYTES", "PolygonFile", "load_polygon", "verify"]
+__all__ = ["verify"]
 
 #: Largest ``--from`` file read [bytes] (a polygon of MAX_SIDES edges per bound is ~0.5 MB).
 MAX_FILE_BYTES = 16 * 2**20
@@ -220,14 +222,14 @@ def load_polygon(path: str) -> PolygonFile:
 def _build(lim: JointLimits, sides: int, sampled: bool, period: float | None, tol: float,
            integration: str = "acceleration") -> tuple[ConvexPolygon, str]:
     """Our polygon: the paper's (4 allowances inside the limits), or the sampled one."""
-    from viability.certify import sampled_polygon, tolerance
+    from viability.certify import joint_tolerance, sampled_polygon
     from viability.certify.tolerance import SHRINK
 
     if not sampled:
         what = f"continuous-time optimal polygon, h = {sides}"
         if period is None or tol == 0:
             return optimal_polygon(lim, sides), what
-        inner = tolerance(lim, period, tol).inset(lim, SHRINK)
+        inner = joint_tolerance(lim, period, tol).inset(lim, SHRINK)
         return optimal_polygon(inner, sides), what + " (4 round-off allowances inside)"
     if period is None:
         raise click.UsageError("--sampled needs a period; it cannot be used with --continuous")
@@ -253,10 +255,7 @@ def _resolve_period(period: float | None, continuous: bool, loaded: PolygonFile 
         return None
     if period is None:
         return loaded.period if loaded is not None and loaded.period else DEFAULT_PERIOD
-    if not (math.isfinite(period) and period > 0):
-        raise click.BadParameter(f"period must be a finite number > 0, got {period!r}",
-                                 param_hint="'--period'")
-    return period
+    return check_period(period)
 
 
 @click.command()
@@ -266,8 +265,7 @@ def _resolve_period(period: float | None, continuous: bool, loaded: PolygonFile 
 @click.option("--from", "source", type=str, default=None, metavar="FILE.json",
               help="Verify the polygon A [q, qd] <= b read from 'viability polygon --json' "
                    "(its limits and period are used unless flags override them).")
-@click.option("--period", type=float, default=None,
-              help="Sampling period T [s]  [default: the file's, else 0.008].")
+@period_option(None, "Sampling period T [s]  [default: the file's, else 0.008].")
 @click.option("--continuous", is_flag=True,
               help="Check continuous-time viability (Nagumo) instead of a period.")
 @click.option("--sampled", is_flag=True,

@@ -1,7 +1,7 @@
 """Certified constraints for a velocity-level IK: from files, or from a model's own limits.
 
 Both build every joint's set for the *velocity* scheme (``q⁺ = q + dt v⁺``, what pink and mink
-integrate) and the stack's ``dt``, and certify it (:func:`~viability.io.build_constraints`).
+integrate) and the stack's ``dt``, and certify it (:func:`~viability.io.robot.build_constraints`).
 """
 
 from __future__ import annotations
@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from viability.integrations.errors import IntegrationError
-from viability.io import RobotConstraints, build_constraints, robot_constraints
+from viability.io import RobotConstraints, robot_constraints
 from viability.io.describe import Defaults, JointSpec, RobotDescription
+from viability.io.robot import build_constraints
 
 __all__ = ["constraints_from_specs", "joint_spec", "velocity_constraints"]
 

@@ -13,10 +13,10 @@
 * :mod:`viability.io.export` — numpy, JSON and NPZ (documented schema, loads back), and
   hand-offs to qpsolvers, cvxpy and CasADi (each imported only when its helper is called).
 
-This layer sits beside :mod:`viability.certify`: it uses limits, sets and certify only.
-:class:`~viability.sets.VelocityBand`, :class:`~viability.certify.BandCertificate`,
-:func:`~viability.certify.certify_band` and :class:`~viability.errors.DescriptionError` live
-on those floors and are re-exported here for convenience.
+This layer sits beside :mod:`viability.certify`: it uses limits, sets and certify only. A
+continuous joint's :class:`~viability.sets.VelocityBand` and its
+:class:`~viability.certify.BandCertificate`, and the :class:`~viability.errors.DescriptionError`
+every reader raises, live on those floors.
 
 Examples:
     >>> from viability.io import example_path, robot_constraints, to_qpsolvers
@@ -31,14 +31,13 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from viability.certify import BandCertificate, certify_band
-from viability.errors import DescriptionError
+from viability._deprecation import moved_names
+from viability.errors import DescriptionError as _DescriptionError
 from viability.io.describe import (
     JointProblems,
     JointSpec,
     RobotDescription,
     describe_robot,
-    parse_defaults,
     read_description,
 )
 from viability.io.export import (
@@ -53,19 +52,11 @@ from viability.io.export import (
     to_qpsolvers,
 )
 from viability.io.moveit import LimitOverride, parse_joint_limits_yaml, read_joint_limits_yaml
-from viability.io.robot import (
-    JointConstraints,
-    RobotConstraints,
-    build_constraints,
-    robot_constraints,
-)
+from viability.io.robot import JointConstraints, RobotConstraints, robot_constraints
 from viability.io.urdf import URDFJoint, URDFModel, parse_urdf, read_urdf
-from viability.sets import VelocityBand
 
 __all__ = [
     "EXAMPLES",
-    "BandCertificate",
-    "DescriptionError",
     "ExportedConstraints",
     "JointConstraints",
     "JointProblems",
@@ -75,15 +66,11 @@ __all__ = [
     "RobotDescription",
     "URDFJoint",
     "URDFModel",
-    "VelocityBand",
     "as_arrays",
-    "build_constraints",
-    "certify_band",
     "describe_robot",
     "example_path",
     "load_json",
     "load_npz",
-    "parse_defaults",
     "parse_joint_limits_yaml",
     "parse_urdf",
     "read_description",
@@ -96,6 +83,17 @@ __all__ = [
     "to_cvxpy",
     "to_qpsolvers",
 ]
+
+#: Names that left the package's API (re-exports of other floors, internal steps): still
+#: importable from here for one release, with a DeprecationWarning naming their home.
+__getattr__ = moved_names(__name__, {
+    "BandCertificate": "viability.certify",
+    "DescriptionError": "viability.errors",
+    "VelocityBand": "viability.sets",
+    "build_constraints": "viability.io.robot",
+    "certify_band": "viability.certify",
+    "parse_defaults": "viability.io.describe",
+})
 
 #: Example robots shipped in ``viability/data``: name -> (URDF file, joint_limits.yaml file).
 EXAMPLES: dict[str, tuple[str, str]] = {"ur10": ("ur10.urdf", "ur10_joint_limits.yaml")}
@@ -117,8 +115,8 @@ def example_path(name: str = "ur10", kind: str = "urdf") -> Path:
         ('ur10.urdf', 'ur10_joint_limits.yaml')
     """
     if name not in EXAMPLES:
-        raise DescriptionError(f"example must be one of {', '.join(EXAMPLES)}, got {name!r}")
+        raise _DescriptionError(f"example must be one of {', '.join(EXAMPLES)}, got {name!r}")
     if kind not in ("urdf", "limits"):
-        raise DescriptionError(f"kind must be 'urdf' or 'limits', got {kind!r}")
+        raise _DescriptionError(f"kind must be 'urdf' or 'limits', got {kind!r}")
     fname = EXAMPLES[name][0 if kind == "urdf" else 1]
     return Path(str(resources.files("viability").joinpath("data", fname)))

@@ -47,7 +47,6 @@ __all__ = [
     "JointSpec",
     "RobotDescription",
     "describe_robot",
-    "match_names",
     "parse_defaults",
     "read_description",
 ]

@@ -59,14 +59,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability.errors import DescriptionError, SetError
 from viability.limits import FIELDS
-from viability.sets import halfplane_margin
+from viability.sets.robot import halfplane_margin
 
 __all__ = [
     "SCHEMA",
     "Constraints",
     "ExportedConstraints",
     "as_arrays",
-    "check_names",
     "load_json",
     "load_npz",
     "save_json",

@@ -42,16 +42,12 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from viability._validate import check_int, check_positive
-from viability.certify import (
-    BandCertificate,
-    Certificate,
-    certify_band,
-    certify_polygon,
-    sampled_band,
-    sampled_polygon,
-)
+from viability._validate import check_int
+from viability.certify import BandCertificate, Certificate, certify_band, sampled_band
+from viability.certify.certificate import certify_unchecked
+from viability.certify.sampled import sampled_unchecked
 from viability.certify.scheme import check_integration
+from viability.certify.tolerance import REL_TOL, check_period
 from viability.io.describe import (
     Defaults,
     JointSpec,
@@ -75,11 +71,8 @@ from viability.sets.polygon import quarter_area_ratio
 __all__ = [
     "SCHEMA",
     "JointConstraints",
-    "JointSpec",
     "RobotConstraints",
-    "RobotDescription",
     "build_constraints",
-    "describe_robot",
     "robot_constraints",
 ]
 
@@ -280,6 +273,7 @@ class RobotConstraints:
 
 def _joint_constraints(spec: JointSpec, sides: int, period: float | None,
                        integration: str = "acceleration") -> JointConstraints:
+    """One joint's set and certificate; takes the values :func:`build_constraints` validated."""
     if not spec.bounded:  # the band's verdict holds for both schemes (same velocity update)
         if period is None:
             band = VelocityBand(spec.v_min, spec.v_max)
@@ -289,9 +283,9 @@ def _joint_constraints(spec: JointSpec, sides: int, period: float | None,
                                                          v_limits=(spec.v_min, spec.v_max)))
     lim = spec.limits()
     poly = (optimal_polygon(lim, sides) if period is None
-            else sampled_polygon(lim, sides, period, integration=integration))
-    return JointConstraints(spec, poly, certify_polygon(poly, lim, period,
-                                                        integration=integration))
+            else sampled_unchecked(lim, sides, period, integration, REL_TOL))
+    return JointConstraints(spec, poly, certify_unchecked(poly, lim, period, REL_TOL,
+                                                          integration))
 
 
 def build_constraints(description: RobotDescription, sides: int = 4,
@@ -312,7 +306,7 @@ def build_constraints(description: RobotDescription, sides: int = 4,
         The stacked constraints; ``.certified`` tells whether every joint passed.
     """
     h = check_int("sides", sides, 2, MAX_SIDES)
-    T = None if period is None else check_positive("period", period)
+    T = None if period is None else check_period(period)
     scheme = check_integration(integration)
     joints = tuple(_joint_constraints(s, h, T, scheme) for s in description.joints)
     return _stacked(joints, h, T, description)

@@ -1,8 +1,9 @@
 """Joint-space MPC of the paper's Eq. 34: pure condensed QP build, QP backends, the controller.
 
 * :mod:`viability.mpc.build` — the condensed per-joint QPs, built once (no solver).
-* :mod:`viability.mpc.backend` — the backend protocol; :mod:`viability.mpc.daqp_` (default)
-  and :mod:`viability.mpc.osqp_`, one file each.
+* :mod:`viability.mpc.backend` — the backend protocol and registry
+  (:func:`register_backend`); :mod:`viability.mpc.daqp_` (default) and
+  :mod:`viability.mpc.osqp_`, one file each.
 * :mod:`viability.mpc.controller` — :class:`JointSpaceMPC`: build vectors → solve → check →
   fall back.
 
@@ -16,27 +17,46 @@ Examples:
     ('solved', (20, 6))
 """
 
-from viability.mpc.backend import STATUSES, BatchSolution, QPBackend, Screened, load_backend
-from viability.mpc.build import CondensedQP, QPVectors, build_qp, horizon_maps, joint_sets
-from viability.mpc.config import POLYGON_KINDS, POSITION_MODES, MPCConfig
-from viability.mpc.controller import PLAN_TOL, JointSpaceMPC, StepResult, stop_braking
+from viability._deprecation import moved_names
+from viability.mpc.backend import (
+    STATUSES,
+    BackendFactory,
+    BatchSolution,
+    QPBackend,
+    ReportsActive,
+    load_backend,
+    register_backend,
+    registered_backends,
+)
+from viability.mpc.build import CondensedQP, QPVectors
+from viability.mpc.config import MPCConfig
+from viability.mpc.controller import JointSpaceMPC, StepResult
 
 __all__ = [
-    "PLAN_TOL",
-    "POLYGON_KINDS",
-    "POSITION_MODES",
     "STATUSES",
+    "BackendFactory",
     "BatchSolution",
     "CondensedQP",
     "JointSpaceMPC",
     "MPCConfig",
     "QPBackend",
     "QPVectors",
-    "Screened",
+    "ReportsActive",
     "StepResult",
-    "build_qp",
-    "horizon_maps",
-    "joint_sets",
     "load_backend",
-    "stop_braking",
+    "register_backend",
+    "registered_backends",
 ]
+
+#: Names that left the package's API: still importable from here for one release, with a
+#: DeprecationWarning naming their module.
+__getattr__ = moved_names(__name__, {
+    "PLAN_TOL": "viability.mpc.controller",
+    "POLYGON_KINDS": "viability.mpc.config",
+    "POSITION_MODES": "viability.mpc.config",
+    "Screened": "viability.mpc.backend",
+    "build_qp": "viability.mpc.build",
+    "horizon_maps": "viability.mpc.build",
+    "joint_sets": "viability.mpc.build",
+    "stop_braking": "viability.mpc.controller",
+})

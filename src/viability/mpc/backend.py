@@ -7,10 +7,15 @@ a :class:`BatchSolution`: one plan and one solver-neutral status per joint. A fa
 is a status, never an exception (an exception that escapes a backend anyway is turned into
 the status ``"error"`` by the controller).
 
-Adding a backend is one file: a module ``viability/mpc/<name>_.py`` that defines ``BACKEND``,
-a class with this constructor and these methods (:class:`QPBackend`); then
-``MPCConfig(solver="<name>")`` finds it (:func:`load_backend`). Shipped: ``daqp_`` (DAQP,
-dual active set, the default) and ``osqp_`` (OSQP, ADMM).
+Backends are found by name in an explicit registry: :func:`register_backend` maps a name to a
+factory (a class with this constructor and these methods, :class:`QPBackend`, or any callable
+building one), or to ``"module:attribute"`` imported on first use; then
+``MPCConfig(solver="<name>")`` uses it (:func:`load_backend`). Shipped: ``"daqp"``
+(:mod:`viability.mpc.daqp_`, DAQP, dual active set, the default) and ``"osqp"``
+(:mod:`viability.mpc.osqp_`, OSQP, ADMM).
+
+:class:`Screened` needs no more than that protocol, the optional :class:`ReportsActive` part of
+it, and the QP's public ``H`` and :meth:`~viability.mpc.build.CondensedQP.violation`.
 """
 
 from __future__ import annotations
@@ -18,15 +23,16 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.errors import SolverError
-from viability.mpc.build import CondensedQP, QPVectors, _violation
+from viability.errors import SetError, SolverError
+from viability.mpc.build import CondensedQP, QPVectors
 
-__all__ = ["STATUSES", "BackendFactory", "BatchSolution", "QPBackend", "Screened", "load_backend"]
+__all__ = ["STATUSES", "BackendFactory", "BatchSolution", "QPBackend", "ReportsActive",
+           "Screened", "load_backend", "register_backend", "registered_backends"]
 
 #: Solver-neutral statuses of one joint's solve.
 STATUSES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "error")
@@ -79,26 +85,91 @@ class QPBackend(Protocol):
 BackendFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
 
 
-def load_backend(name: str) -> BackendFactory:
-    """The ``BACKEND`` of module ``viability.mpc.<name>_``.
+@runtime_checkable
+class ReportsActive(Protocol):
+    """The optional part of :class:`QPBackend`: reporting active constraints when asked.
+
+    A backend with it says which solutions have an active constraint (``BatchSolution.active``)
+    once ``report_active`` is set True, as :class:`Screened` does. A backend without the
+    attribute either fills ``active`` anyway or leaves it None (every solution then counts as
+    constrained).
+    """
+
+    report_active: bool
+
+
+#: The registry: backend name -> factory, or ``"module:attribute"`` of one (imported on use).
+_REGISTRY: dict[str, BackendFactory | str] = {
+    "daqp": "viability.mpc.daqp_:DAQPBackend",
+    "osqp": "viability.mpc.osqp_:OSQPBackend",
+}
+
+
+def register_backend(name: str, factory: BackendFactory | str) -> None:
+    """Make ``MPCConfig(solver=name)`` use ``factory`` (a new name, or one to replace).
+
+    Args:
+        name: The backend's name, an identifier (``MPCConfig.solver`` accepts no other).
+        factory: A callable ``(qp, settings) -> backend`` (a :class:`QPBackend` class, or a
+            wrapper), or ``"module:attribute"`` naming one, imported on first use.
 
     Raises:
-        SolverError: No such module, or its solver package is not installed (naming the
-            extra to install).
+        SetError: ``name`` not an identifier, or ``factory`` neither callable nor a
+            ``"module:attribute"`` string.
+
+    Examples:
+        >>> from viability.mpc.daqp_ import DAQPBackend
+        >>> register_backend("daqp_again", DAQPBackend)
+        >>> load_backend("daqp_again") is DAQPBackend
+        True
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise SetError(f"name must be a backend name such as 'daqp' (an identifier), got "
+                       f"{name!r}")
+    path_like = isinstance(factory, str) and factory.count(":") == 1 and all(
+        factory.split(":"))
+    if not (path_like or (callable(factory) and not isinstance(factory, str))):
+        raise SetError(f"factory must be a callable (qp, settings) -> backend or a "
+                       f"'module:attribute' string, got {factory!r}")
+    _REGISTRY[name] = factory
+
+
+def registered_backends() -> tuple[str, ...]:
+    """The names :func:`load_backend` knows, sorted.
+
+    Examples:
+        >>> {"daqp", "osqp"} <= set(registered_backends())
+        True
+    """
+    return tuple(sorted(_REGISTRY))
+
+
+def load_backend(name: str) -> BackendFactory:
+    """The factory registered as ``name`` (:func:`register_backend`).
+
+    Raises:
+        SolverError: No such backend, or its module or solver package cannot be imported
+            (naming the package to install).
 
     Examples:
         >>> load_backend("daqp").name
         'daqp'
     """
+    entry = _REGISTRY.get(name)
+    if entry is None:
+        raise SolverError(f"solver must name a registered backend "
+                          f"({', '.join(registered_backends())}; add one with "
+                          f"viability.mpc.register_backend), got {name!r}")
+    if not isinstance(entry, str):
+        return entry
+    module, _, attr = entry.partition(":")
     try:
-        module = importlib.import_module(f"viability.mpc.{name}_")
+        factory: BackendFactory = getattr(importlib.import_module(module), attr)
     except ModuleNotFoundError as e:
-        if e.name is not None and e.name.startswith("viability"):
-            raise SolverError(f"solver must name a backend module viability/mpc/<name>_.py "
-                              f"(shipped: daqp, osqp), got {name!r}") from e
-        raise SolverError(f"solver {name!r} needs the {e.name} package: pip install "
-                          f"'viability[mpc]'") from e
-    factory: BackendFactory = module.BACKEND
+        hint = ": pip install 'viability[mpc]'" if module.startswith("viability.") else ""
+        raise SolverError(f"solver {name!r} needs the {e.name} package{hint}") from e
+    except AttributeError as e:
+        raise SolverError(f"solver {name!r}: {module} has no {attr}") from e
     return factory
 
 
@@ -120,8 +191,8 @@ class Screened:
 
     def __init__(self, inner: QPBackend, qp: CondensedQP) -> None:
         self.inner = inner
-        if hasattr(inner, "report_active"):
-            setattr(inner, "report_active", True)  # noqa: B010 - optional, not in the protocol
+        if isinstance(inner, ReportsActive):
+            inner.report_active = True
         self.name = f"{inner.name}+screen"
         self.qp = qp
         self._Hinv = np.linalg.inv(qp.H)
@@ -146,7 +217,7 @@ class Screened:
         if np.count_nonzero(try_):
             sel = joints[try_]
             zs = -np.matmul(self._Hinv[sel], vec.f[sel][:, :, None])[:, :, 0]
-            vs = _violation(qp._Gb[sel], zs, vec.lower[sel], vec.upper[sel])
+            vs = qp.violation(zs, vec, joints=sel)
             idx = np.flatnonzero(try_)
             z[idx], viol[idx], ok[idx] = zs, vs, vs <= 0.0
         status = ["solved"] * k

@@ -51,8 +51,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.certify import StepBounds, certify_polygon, sampled_polygon, tolerance
-from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK
+from viability.certify import StepBounds, certify_polygon, sampled_polygon
+from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK, tolerance
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.mpc.config import MPCConfig
@@ -250,13 +250,16 @@ class CondensedQP:
         return np.asarray(-np.matmul(self.K, self.error(x0, q_ref)[:, :, None])[:, :, 0],
                           dtype=float)
 
-    def violation(self, z: NDArray[np.float64], vec: QPVectors) -> NDArray[np.float64]:
+    def violation(self, z: NDArray[np.float64], vec: QPVectors,
+                  joints: NDArray[np.intp] | None = None) -> NDArray[np.float64]:
         """Largest violation of any bound or row of each joint's plan ``z`` (n, N), shape (n,).
 
         In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
-        plan.
+        plan. With ``joints`` (k,), ``z`` (k, N) holds the plans of those joints only.
         """
-        return _violation(self._Gb, z, vec.lower, vec.upper)
+        if joints is None:
+            return _violation(self._Gb, z, vec.lower, vec.upper)
+        return _violation(self._Gb[joints], z, vec.lower[joints], vec.upper[joints])
 
     def predict(self, x0: NDArray[np.float64], u: NDArray[np.float64]
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -48,7 +48,7 @@ class MPCConfig:
             certified for ``period`` at construction.
         polygon_kind: One of :data:`POLYGON_KINDS` (ignored when ``polygons`` is given).
         solver: The QP backend: ``"daqp"`` (default, dual active set) or ``"osqp"`` (ADMM),
-            or any module ``viability/mpc/<name>_.py`` (:mod:`viability.mpc.backend`).
+            or any name given to :func:`~viability.mpc.register_backend`.
         solver_settings: Settings passed to the backend as they are (e.g.
             ``{"primal_tol": 1e-10}`` for DAQP, ``{"eps_abs": 1e-9}`` for OSQP).
         max_iter: Iteration cap of each joint's solve (``None``: the backend's own, chosen

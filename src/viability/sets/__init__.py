@@ -6,25 +6,14 @@ stacking of per-joint sets (:func:`stack`).
 Pure numpy/scipy: no QP solver, no plotting.
 """
 
+from viability._deprecation import moved_names
 from viability.sets.band import VelocityBand
-from viability.sets.chain import BrakingChain, optimal_chain, optimal_chains, unit_shape
-from viability.sets.geometry import ConvexPolygon, shoelace_area
-from viability.sets.linear import box_halfplanes, linear_set
+from viability.sets.chain import BrakingChain, optimal_chain
+from viability.sets.geometry import ConvexPolygon
+from viability.sets.linear import linear_set
 from viability.sets.maximal import MaximalSet
-from viability.sets.polygon import (
-    MAX_SIDES,
-    ViablePolygon,
-    optimal_polygon,
-    polygon_arrays,
-    quarter_area_ratio,
-)
-from viability.sets.robot import (
-    HalfPlaneSet,
-    StackedConstraints,
-    halfplane_margin,
-    robot_polygons,
-    stack,
-)
+from viability.sets.polygon import MAX_SIDES, ViablePolygon, optimal_polygon, quarter_area_ratio
+from viability.sets.robot import HalfPlaneSet, StackedConstraints, robot_polygons, stack
 
 __all__ = [
     "MAX_SIDES",
@@ -35,16 +24,21 @@ __all__ = [
     "StackedConstraints",
     "VelocityBand",
     "ViablePolygon",
-    "box_halfplanes",
-    "halfplane_margin",
     "linear_set",
     "optimal_chain",
-    "optimal_chains",
     "optimal_polygon",
-    "polygon_arrays",
     "quarter_area_ratio",
     "robot_polygons",
-    "shoelace_area",
     "stack",
-    "unit_shape",
 ]
+
+#: Helpers that left the package's API: still importable from here for one release, with a
+#: DeprecationWarning naming their module.
+__getattr__ = moved_names(__name__, {
+    "box_halfplanes": "viability.sets.linear",
+    "halfplane_margin": "viability.sets.robot",
+    "optimal_chains": "viability.sets.chain",
+    "polygon_arrays": "viability.sets.polygon",
+    "shoelace_area": "viability.sets.geometry",
+    "unit_shape": "viability.sets.chain",
+})
