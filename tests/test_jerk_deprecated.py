@@ -67,7 +67,7 @@ def test_old_all_is_covered_and_from_import_statements_work() -> None:
         assert module.__doc__ is not None and module.__doc__.startswith("Deprecated alias")
     with pytest.warns(DeprecationWarning, match=r"^viability\.certify\.jerk\.sampled_polytope "
                                                 r"is deprecated; use viability\.jerk\."
-                                                r"sampled_polytope$"):
+                                                r"sampled_polytope \(the old path goes"):
         from viability.certify.jerk import sampled_polytope
     from viability.jerk import sampled_polytope as new
     assert sampled_polytope is new

@@ -11,9 +11,8 @@ functions in :mod:`viability.certify.intervals`: ``offset_vertices`` is
 """
 
 # ruff: noqa: F822 - the names of __all__ are forwarded by __getattr__, not defined here
-from typing import Any
 
-from viability._deprecated import forwarder
+from viability._deprecation import moved_names
 
 __all__ = [
     "FAMILY",
@@ -38,7 +37,7 @@ __all__ = [
 _JERK = "viability.jerk"
 _TOL = "viability.certify.tolerance"
 
-_forward = forwarder(__name__, {
+__getattr__ = moved_names(__name__, {
     **dict.fromkeys(("FAMILY", "MIN_FACETS", "JerkCertificate", "JerkStepBounds",
                      "JerkTolerance", "JerkWitness", "braking_jerk", "certify_polytope",
                      "inside_polytope", "jerk_interval", "jerk_tolerance",
@@ -54,6 +53,3 @@ _forward = forwarder(__name__, {
     "sampled_polygon": "viability.certify.sampled",
 })
 
-
-def __getattr__(name: str) -> Any:
-    return _forward(name)

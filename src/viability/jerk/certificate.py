@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.intervals import intersect
+from viability.certify.kernels import intersect
 from viability.certify.tolerance import CERT_LAND, CERT_LIMIT, CERT_STATES, REL_TOL, check_tol
 from viability.errors import SetError
 from viability.jerk.intervals import (

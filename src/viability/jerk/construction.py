@@ -48,7 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from viability._validate import check_int
-from viability.certify.intervals import intersect
+from viability.certify.kernels import intersect
 from viability.certify.sampled import sampled_polygon
 from viability.certify.tolerance import REL_TOL, SHRINK, check_period, check_tol
 from viability.errors import SetError

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.certify.intervals import intersect
+from viability.certify.kernels import intersect
 from viability.certify.tolerance import INSIDE, REL_TOL, RUN_LAND, RUN_LIMIT, check_period
 from viability.errors import SetError
 from viability.jerk.polytope import JerkPolytope

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability._numeric import FREE
-from viability.certify.intervals import intersect
+from viability.certify.kernels import intersect
 from viability.certify.tolerance import (
     INSIDE,
     REL_TOL,

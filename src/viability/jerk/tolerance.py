@@ -2,7 +2,7 @@ r"""The round-off allowance of a jerk-limited joint: the second-order discipline
 
 The discipline is that of :mod:`viability.certify.tolerance`, with its constants: the
 allowance ``ε = (ε_q, ε_v, ε_a)`` (:func:`jerk_tolerance`) is relative to the spans, floored at
-``ULPS`` units in the last place (:func:`~viability.certify.tolerance.allowance`), and below
+``ULPS`` units in the last place (:func:`~viability.certify.tolerance.ulp_allowance`), and below
 ``1/CORRECTABLE`` of what one period of jerk can correct; per row ``i`` of a polytope
 ``A x ≤ b``, ``h_i = ε·|A_i|`` (:meth:`JerkTolerance.rows`), nested as in the second-order
 table (``INSIDE``, ``CERT_STATES``, ``CERT_LAND``, ``CERT_LIMIT``, ``RUN_LAND``,
@@ -32,9 +32,9 @@ from numpy.typing import ArrayLike, NDArray
 from viability.certify.tolerance import (
     CORRECTABLE,
     REL_TOL,
-    allowance,
     check_period,
     check_tol,
+    ulp_allowance,
 )
 from viability.errors import SetError
 from viability.limits import JerkLimits
@@ -109,7 +109,7 @@ def jerk_tolerance(limits: JerkLimits, period: float, tol: float = REL_TOL) -> J
     q_bar = max(abs(limits.q_min), abs(limits.q_max))
     v_bar = max(-limits.v_min, limits.v_max)
     a_bar = max(-limits.a_min, limits.a_max)
-    return JerkTolerance(q=allowance(q_bar, rho * L, J * T**3 / (6.0 * CORRECTABLE)),
-                         v=allowance(v_bar, rho * V, J * T**2 / (2.0 * CORRECTABLE)),
-                         a=allowance(a_bar, rho * A, J * T / CORRECTABLE))
+    return JerkTolerance(q=ulp_allowance(q_bar, rho * L, J * T**3 / (6.0 * CORRECTABLE)),
+                         v=ulp_allowance(v_bar, rho * V, J * T**2 / (2.0 * CORRECTABLE)),
+                         a=ulp_allowance(a_bar, rho * A, J * T / CORRECTABLE))
 

@@ -49,8 +49,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.certify import StepBounds, certify_polygon, sampled_polygon, tolerance
-from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK
+from viability.certify import StepBounds, certify_polygon, sampled_polygon
+from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK, tolerance
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.mpc.config import MPCConfig

@@ -189,13 +189,16 @@ class BatchQP(ABC):
             np.divide(first[1], self.input_scale, out=upper[:, 0])
         return QPVectors(f=f, lower=lower, upper=upper)
 
-    def violation(self, z: Array, vec: QPVectors) -> Array:
+    def violation(self, z: Array, vec: QPVectors,
+                  joints: NDArray[np.intp] | None = None) -> Array:
         """Largest violation of any bound or row of each joint's plan ``z`` (n, N), shape (n,).
 
         In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
-        plan.
+        plan. With ``joints`` (k,), ``z`` (k, N) holds the plans of those joints only.
         """
-        return _violation(self._Gb, z, vec.lower, vec.upper)
+        if joints is None:
+            return _violation(self._Gb, z, vec.lower, vec.upper)
+        return _violation(self._Gb[joints], z, vec.lower[joints], vec.upper[joints])
 
 
 def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],

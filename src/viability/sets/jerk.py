@@ -7,18 +7,14 @@ modules :mod:`~viability.jerk.profile`, :mod:`~viability.jerk.maximal`,
 """
 
 # ruff: noqa: F822 - the names of __all__ are forwarded by __getattr__, not defined here
-from typing import Any
 
-from viability._deprecated import forwarder
+from viability._deprecation import moved_names
 
 __all__ = ["JerkMaximalSet", "JerkPolytope", "dip_gain", "peak_gain", "profile_segments",
            "rest_profile", "stack_polytopes", "va_boundary"]
 
-_forward = forwarder(__name__, {
+__getattr__ = moved_names(__name__, {
     **dict.fromkeys((*__all__, "JerkLimits"), "viability.jerk"),
     "SetError": "viability.errors",
 })
 
-
-def __getattr__(name: str) -> Any:
-    return _forward(name)
