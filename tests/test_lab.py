@@ -27,10 +27,11 @@ OLD = [
     ("viability.sim.loop", "LowLevelLoop", "viability.lab.paper.loop"),
     ("viability.sim.tables", "compute_tables", "viability.lab.paper.tables"),
     ("viability.sim.campaign", "run_campaign", "viability.lab.campaign"),
+    ("viability.sim.campaign", "HUGE_WISH", "viability.lab.campaign"),
     ("viability.sim.ik_demo", "run_demo", "viability.lab.demos.ik"),
     ("viability.sim.jerk_demo", "run_variant", "viability.lab.demos.jerk"),
     ("viability.bench", "run_benchmarks", "viability.lab.bench"),
-    ("viability.bench", "markdown", "viability.lab.bench"),
+    ("viability.bench", "runner", "viability.lab.bench"),
     ("viability.report", "build_report", "viability.lab.paper.report"),
     ("viability.io.survey", "survey", "viability.lab.survey"),
     ("viability.io.survey", "example_robots", "viability.io"),
@@ -107,8 +108,8 @@ def test_every_name_of_an_old_module_warns_and_is_the_object_at_its_new_path(old
     for name in mod.__all__:
         with pytest.warns(DeprecationWarning) as record:
             value = getattr(mod, name)
-        new = re.fullmatch(rf"{re.escape(old)}\.{name} is deprecated; use (\S+)\.{name}",
-                           str(record[0].message))
+        new = re.match(rf"{re.escape(old)}\.{name} is deprecated; use (\S+)\.{name} ",
+                       str(record[0].message))
         assert new is not None, str(record[0].message)
         assert value is getattr(importlib.import_module(new[1]), name)
 
@@ -136,7 +137,7 @@ def test_the_repository_itself_uses_no_old_path() -> None:
     files = [*sorted((ROOT / "src").rglob("*.py")), *sorted((ROOT / "tests").rglob("*.py")),
              *sorted((ROOT / "benchmarks").rglob("*.py")), ROOT / "README.md",
              *sorted((ROOT / "docs").rglob("*.md"))]
-    aliases = {Path(__file__), PACKAGE / "_deprecated.py"} | {
+    aliases = {Path(__file__)} | {
         p for p in files if p.suffix == ".py" and _is_shim(ast.parse(p.read_text("utf-8")))}
     hits = [f"{p.relative_to(ROOT)}:{i}: {line.strip()}" for p in files if p not in aliases
             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)

@@ -6,14 +6,8 @@ exported is forwarded there with a :class:`DeprecationWarning` naming the new pa
 """
 
 # ruff: noqa: F822 - the names of __all__ are forwarded by __getattr__, not defined here
-from typing import Any
-
-from viability._deprecated import forwarder
+from viability._deprecation import moved_names
 
 __all__ = ["FIGURES", "SENSITIVITY_F", "SENSITIVITY_LAG", "build_report", "report_steps"]
 
-_forward = forwarder(__name__, dict.fromkeys(__all__, "viability.lab.paper.report"))
-
-
-def __getattr__(name: str) -> Any:
-    return _forward(name)
+__getattr__ = moved_names(__name__, dict.fromkeys(__all__, "viability.lab.paper.report"))

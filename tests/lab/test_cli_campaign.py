@@ -98,6 +98,7 @@ def test_the_library_takes_a_kind() -> None:
         run_campaign(1, 1, kind="nmpc")
 
 
+@pytest.mark.slow  # two Python processes; the command itself is tested above in-process
 def test_python_m_runs_the_same_command() -> None:
     args = ["--runs", "2", "--mpc", "--steps", "10", "--seed", "4", "--workers", "1"]
     module = subprocess.run([sys.executable, "-m", "viability.lab.campaign", *args, "--json"],

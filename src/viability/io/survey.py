@@ -7,19 +7,13 @@ the new path.
 """
 
 # ruff: noqa: F822 - the names of __all__ are forwarded by __getattr__, not defined here
-from typing import Any
-
-from viability._deprecated import forwarder
+from viability._deprecation import moved_names
 
 __all__ = ["COMMAND", "Runner", "SurveyRow", "example_robot_urdfs", "example_robots",
            "format_table", "run_one", "survey"]
 
-_forward = forwarder(__name__, {
+__getattr__ = moved_names(__name__, {
     **dict.fromkeys(("COMMAND", "Runner", "SurveyRow", "format_table", "run_one", "survey"),
                     "viability.lab.survey"),
     **dict.fromkeys(("example_robot_urdfs", "example_robots"), "viability.io"),
 })
-
-
-def __getattr__(name: str) -> Any:
-    return _forward(name)

@@ -11,9 +11,8 @@ the same kind (no file: their old files moved), so ``import viability.sim.campai
 
 import sys
 import types
-from typing import Any
 
-from viability._deprecated import forwarder
+from viability._deprecation import moved_names
 
 __all__ = ["DEFAULT_ACCEL_FRACTION", "EXCEED_TOL", "EXPERIMENTS", "NEVER_TOL", "LineReference",
            "LowLevelLoop", "RunResult", "accel_fraction_scan", "mode_config",
@@ -31,7 +30,7 @@ _MOVED: dict[str, tuple[str, tuple[str, ...]]] = {
     "tables": ("viability.lab.paper.tables", ("compute_tables",)),
     "campaign": ("viability.lab.campaign", (
         "FAULTS", "MPC_VARIANTS", "REFERENCES", "SOLVER_FAULTS", "Case", "FaultyBackend",
-        "Outcome", "draw_case", "draw_limits", "excursion", "mpc_campaign", "mpc_run",
+        "HUGE_WISH", "Outcome", "draw_case", "draw_limits", "excursion", "mpc_campaign", "mpc_run",
         "one_step_run", "plant_step", "reference", "run_campaign", "violation")),
     "ik_demo": ("viability.lab.demos.ik", (
         "JOINTS", "LIMITED", "PANDA_ACCELERATIONS", "PANDA_LIMITS_YAML", "PERIOD", "QUICK_STEPS",
@@ -48,19 +47,11 @@ def _alias(name: str) -> types.ModuleType:
     """``viability.sim.NAME``: a deprecated alias of its new home, like this package."""
     new, names = _MOVED[name]
     old = f"{__name__}.{name}"
-    forward = forwarder(old, dict.fromkeys(names, new))
     module = types.ModuleType(old, f"Deprecated alias of :mod:`{new}`, kept for one release.")
-
-    def __getattr__(attr: str) -> Any:
-        return forward(attr)
-
-    vars(module).update(__getattr__=__getattr__, __all__=list(names))
+    vars(module).update(__all__=list(names),
+                        __getattr__=moved_names(old, dict.fromkeys(names, new)))
     return sys.modules.setdefault(old, module)
 
 
 globals().update({name: _alias(name) for name in _MOVED})
-_forward = forwarder(__name__, dict.fromkeys(__all__, "viability.lab.paper"))
-
-
-def __getattr__(name: str) -> Any:
-    return _forward(name)
+__getattr__ = moved_names(__name__, dict.fromkeys(__all__, "viability.lab.paper"))

@@ -38,6 +38,7 @@ the same command) runs the long campaign.
 
 from viability.lab.campaign.cases import (
     FAULTS,
+    HUGE_WISH,
     REFERENCES,
     Case,
     draw_case,
@@ -62,6 +63,7 @@ from viability.lab.campaign.summary import campaign_report
 
 __all__ = [
     "FAULTS",
+    "HUGE_WISH",
     "KINDS",
     "MPC_VARIANTS",
     "REFERENCES",

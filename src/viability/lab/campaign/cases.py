@@ -15,13 +15,16 @@ from numpy.typing import NDArray
 
 from viability.limits import JointLimits
 
-__all__ = ["FAULTS", "REFERENCES", "Case", "draw_case", "draw_limits", "inject", "reference",
-           "start_state"]
+__all__ = ["FAULTS", "HUGE_WISH", "REFERENCES", "Case", "draw_case", "draw_limits", "inject",
+           "reference", "start_state"]
 
 #: Reference kinds of :func:`reference`.
 REFERENCES: tuple[str, ...] = ("steps", "sine", "ramp", "bang")
 #: Faults injected into the controller's wish (one-step runs).
 FAULTS: tuple[str, ...] = ("none", "nan", "inf", "huge", "garbage")
+#: The magnitude of the ``"huge"`` fault: a finite wish near the top of double precision, far
+#: beyond :data:`viability._numeric.FREE` on purpose (a fault, not a "no bound" sentinel).
+HUGE_WISH = 1e300
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,7 @@ def inject(fault: str, wish: float, lim: JointLimits, rng: np.random.Generator) 
     if fault == "inf":
         return math.inf * float(rng.choice([-1.0, 1.0]))
     if fault == "huge":
-        return 1e300 * float(rng.choice([-1.0, 1.0]))
+        return HUGE_WISH * float(rng.choice([-1.0, 1.0]))
     return float(rng.uniform(lim.a_min, lim.a_max)) * 3.0  # plausible, wrong
 
 
