@@ -1,7 +1,7 @@
 r"""The MPC's QP as a competent cvxpy user writes it: sparse state-space form, Parameters.
 
 :class:`CvxpyMPC` is written from the paper and the library's *public* pieces (the certified
-sets, :func:`~viability.certify.tolerance` and :class:`~viability.certify.StepBounds`), not
+sets, :func:`~viability.certify.joint_tolerance` and :class:`~viability.certify.StepBounds`), not
 from :mod:`viability.mpc.build`, so that agreeing first inputs check our condensed
 formulation too. States ``q_j, q̇_j`` (``j = 0 … N``) and inputs ``u_j`` are variables tied by
 the double-integrator dynamics; the problem is compiled **once** with ``cvxpy.Parameter``
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability.certify import StepBounds, tolerance
+from viability.certify import StepBounds, joint_tolerance
 from viability.certify.tolerance import RUN_LAND, RUN_LIMIT
 
 __all__ = ["CvxpyMPC", "CvxpyStep"]
@@ -98,7 +98,7 @@ class CvxpyMPC:
         lim, cfg, n, N = self.limits, self.config, self.n, self.N
         T = cfg.period
         q, v, u = cp.Variable((N + 1, n)), cp.Variable((N + 1, n)), cp.Variable((N, n))
-        eps = [tolerance(j, T, cfg.tol) for j in lim] if cfg.viable else None
+        eps = [joint_tolerance(j, T, cfg.tol) for j in lim] if cfg.viable else None
         kq = np.array([RUN_LIMIT * e.q for e in eps]) if eps else np.zeros(n)
         kv = np.array([RUN_LIMIT * e.v for e in eps]) if eps else np.zeros(n)
         cons = [q[0] == self.p_q0, v[0] == self.p_v0,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from viability.certify import tolerance
+from viability.certify import joint_tolerance
 from viability.lab.bench.machine import cpu_model
 from viability.lab.paper import EXCEED_TOL, EXPERIMENTS, NEVER_TOL, RunResult, run_all
 from viability.lab.paper.experiments import (
@@ -183,7 +183,7 @@ def _run_settings(results: _Results, f: float, lag: float
             "solver": ", ".join(sorted({r.config.solver for r in runs})),
             "screen": any(r.config.screen for r in runs), "polygon_kind": ", ".join(kinds),
             "tol": cfg.tol, "plan_tol": PLAN_TOL,
-            "allowance_q": tolerance(lim.joint(0), cfg.period, cfg.tol).q,
+            "allowance_q": joint_tolerance(lim.joint(0), cfg.period, cfg.tol).q,
             "exceed_tol": EXCEED_TOL, "never_tol": NEVER_TOL, "limits": _limits_dict(lim),
             "q_start": [float(x) for x in Q_START], "q_end": [float(x) for x in Q_END]}
 
