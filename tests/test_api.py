@@ -30,7 +30,7 @@ def test_every_exported_name_resolves(name: str) -> None:
 def test_core_never_imports_optional_extras() -> None:
     root = Path(viability.__file__).parent
     optional = {"matplotlib", "osqp", "click", "tqdm", "cvxpy", "casadi", "qpsolvers", "yaml"}
-    for sub in ("limits.py", "errors.py", "sets", "certify", "jerk"):
+    for sub in ("limits", "errors.py", "sets", "certify", "jerk"):
         for path in (root / sub).rglob("*.py") if (root / sub).is_dir() else [root / sub]:
             tree = ast.parse(path.read_text())
             names = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import)

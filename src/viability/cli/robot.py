@@ -58,9 +58,16 @@ def format_summary(rc: RobotConstraints, label: str | None = None) -> str:
     src = label or (d.urdf + (f" + {d.limits_file}" if d.limits_file else ""))
     lines = [f"robot {d.name or '?'} ({src})",
              f"{rc.n} joints, h = {rc.sides} edges per bound, certified for {what}", ""]
+    lines += _joint_table(rc)
+    lines += _notes(rc)
+    return "\n".join(lines)
+
+
+def _joint_table(rc: RobotConstraints) -> list[str]:
+    """The table's header and one row per joint (with its witness, if any)."""
     head = (f"{'joint':<20} {'type':<10} {'q':>10} {'qd':>10} {'qdd':>10} {'rows':>4} "
             f"{'area/max':>8} {'certified':>9} {'margin':>8}")
-    lines += [head, "-" * len(head)]
+    lines = [head, "-" * len(head)]
     for j in rc.joints:
         s = j.spec
         ratio = f"{j.area_ratio:8.4f}" if s.bounded else f"{'band':>8}"
@@ -71,9 +78,15 @@ def format_summary(rc: RobotConstraints, label: str | None = None) -> str:
         witness = j.certificate.witness
         if witness is not None:
             lines.append(f"    witness: {getattr(witness, 'reason', witness)}")
-    lines += ["", "units: rad, rad/s, rad/s^2 (m for prismatic); area/max: area over the "
-              "maximal set's (Eq. 7);", "margin: worst admissible-acceleration interval "
-              "width over the checked vertices [rad/s^2]"]
+    return lines
+
+
+def _notes(rc: RobotConstraints) -> list[str]:
+    """What follows the table: units, torque, skipped joints, the stack and the verdict."""
+    d = rc.description
+    lines = ["", "units: rad, rad/s, rad/s^2 (m for prismatic); area/max: area over the "
+             "maximal set's (Eq. 7);", "margin: worst admissible-acceleration interval "
+             "width over the checked vertices [rad/s^2]"]
     if any(not j.spec.bounded for j in rc.joints):
         lines.append("band: a continuous joint's viable set is its velocity band "
                      "(rows on qd only), which is its maximal viable set")
@@ -94,7 +107,7 @@ def format_summary(rc: RobotConstraints, label: str | None = None) -> str:
     n_ok = sum(j.certified for j in rc.joints)
     lines.append(f"{n_ok} of {rc.n} joints certified viable" +
                  ("" if rc.certified else " -- NOT all certified"))
-    return "\n".join(lines)
+    return lines
 
 
 class _Greedy(click.Option):
@@ -187,28 +200,8 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
     be constrained (passive, no range, zero velocity) are skipped with the reason. Exit
     status: 0 every joint certified, 1 some joint not certified, 2 bad input.
     """
-    if (urdf is None) == (example is None):
-        raise click.UsageError("give exactly one of --urdf FILE or --example NAME")
-    if as_json and npz is not None:
-        raise click.UsageError("--json and --npz cannot be used together")
-    if not continuous:
-        check_period(period)
-    if continuous and integration is not None:
-        raise click.UsageError("--integration applies to a sampling period; it cannot be used "
-                               "with --continuous")
-    label = None
-    if example is not None:
-        urdf = str(example_path(example))
-        label = f"example {example}: {EXAMPLES[example][0]}"
-        if limits is None:
-            limits = str(example_path(example, "limits"))
-            label += f" + {EXAMPLES[example][1]}"
-        else:
-            label += f" + {limits}"
-    assert urdf is not None
-    if urdf in EXAMPLES and not Path(urdf).exists():
-        raise DescriptionError(f"URDF file not found: {urdf} (for the shipped example, use "
-                               f"--example {urdf})")
+    _check_usage(urdf, example, as_json, npz, period, continuous, integration)
+    urdf, limits, label = _inputs(urdf, example, limits)
     rc = robot_constraints(
         urdf, limits, sides=sides, period=None if continuous else period,
         integration=integration or "acceleration",
@@ -223,6 +216,45 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
 
         assert rc.description.model is not None
         rc = rc.reorder(pinocchio_order(rc.names, build_model(rc.description.model)))
+    _report(rc, as_json, npz, label)
+    ctx.exit(0 if rc.certified else 1)
+
+
+def _check_usage(urdf: str | None, example: str | None, as_json: bool, npz: str | None,
+                 period: float, continuous: bool, integration: str | None) -> None:
+    """Raise a usage error for options that cannot go together, or a bad period."""
+    if (urdf is None) == (example is None):
+        raise click.UsageError("give exactly one of --urdf FILE or --example NAME")
+    if as_json and npz is not None:
+        raise click.UsageError("--json and --npz cannot be used together")
+    if not continuous:
+        check_period(period)
+    if continuous and integration is not None:
+        raise click.UsageError("--integration applies to a sampling period; it cannot be used "
+                               "with --continuous")
+
+
+def _inputs(urdf: str | None, example: str | None,
+            limits: str | None) -> tuple[str, str | None, str | None]:
+    """``(urdf, limits, label)``: the shipped example's files, or the given ones."""
+    label = None
+    if example is not None:
+        urdf = str(example_path(example))
+        label = f"example {example}: {EXAMPLES[example][0]}"
+        if limits is None:
+            limits = str(example_path(example, "limits"))
+            label += f" + {EXAMPLES[example][1]}"
+        else:
+            label += f" + {limits}"
+    assert urdf is not None
+    if urdf in EXAMPLES and not Path(urdf).exists():
+        raise DescriptionError(f"URDF file not found: {urdf} (for the shipped example, use "
+                               f"--example {urdf})")
+    return urdf, limits, label
+
+
+def _report(rc: RobotConstraints, as_json: bool, npz: str | None, label: str | None) -> None:
+    """Print the JSON, or write the NPZ (if asked) and print the table."""
     if as_json:
         click.echo(save_json(rc))
     else:
@@ -234,7 +266,6 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
         click.echo(format_summary(rc, label))
         if npz is not None:
             click.echo(f"wrote {npz}")
-    ctx.exit(0 if rc.certified else 1)
 
 
 def _defaults(option: str, items: tuple[str, ...]) -> tuple[tuple[str, float], ...] | None:

@@ -224,41 +224,19 @@ def torque_accelerations(model: URDFModel, names: Sequence[str],
         DescriptionError: pinocchio missing, a joint without an effort limit (all listed),
             a joint pinocchio does not know, or efforts too small for any acceleration.
     """
-    no_effort = [n for n, e in zip(names, efforts, strict=True) if e is None]
-    if no_effort:
-        raise DescriptionError(f"{model.source}: accelerations from torque limits need an "
-                               f"effort limit on every constrained joint; none for "
-                               f"{', '.join(map(repr, no_effort))} (give max_effort in a "
-                               f"joint_limits.yaml, or exclude them)")
-    if samples < 2 or margin < 0:
-        raise DescriptionError(f"samples must be >= 2 and margin >= 0, got {samples!r} and "
-                               f"{margin!r}")
+    _check_inputs(model, names, efforts, samples, margin)
     dyn = _Dynamics(model, names)
     box = np.array([(-np.pi, np.pi) if lo is None or hi is None else (lo, hi)
                     for lo, hi in positions], dtype=float)
     vmax = np.asarray(velocities, dtype=float)
     tau = np.array(efforts, dtype=float)
     pts = _configurations(box, samples, seed)
-    evals = [dyn.bounds(p, vmax) for p in pts]
-    Ms, bs = np.stack([e[0] for e in evals]), np.stack([e[1] for e in evals])
-    half = max(1, samples // 2)
-    M_env, b_env = Ms.max(axis=0), bs.max(axis=0)
-    growth = max(float(np.max((M_env - Ms[:half].max(axis=0)) / np.maximum(M_env, 1e-300))),
-                 float(np.max((b_env - bs[:half].max(axis=0)) / np.maximum(b_env, 1e-300))))
+    M_env, b_env, growth = _envelopes(dyn, pts, vmax, samples)
     M_bar, b_bar = (1 + margin) * M_env, (1 + margin) * b_env
     fix = np.array([(fixed or {}).get(n, np.nan) for n in names], dtype=float)
-    massless = [n for n, m, f in zip(names, np.diag(M_bar), fix, strict=True)
-                if not m > 0 and np.isnan(f)]
-    if massless:
-        raise DescriptionError(f"{model.source}: {', '.join(map(repr, massless))} move no "
-                               f"inertia (no <inertial> on the links they carry), so torque "
-                               f"limits bound no acceleration; give max_acceleration in a "
-                               f"joint_limits.yaml or a default instead")
+    _check_massless(model, names, M_bar, fix)
     a = _choose(M_bar, b_bar, tau, fix, names)
-    rng = np.random.default_rng(seed)
-    fresh = box[:, 0] + rng.random((check, len(names))) * (box[:, 1] - box[:, 0])
-    ratio = max(float(np.max((Mq @ a + bq) / tau)) for Mq, bq in
-                (dyn.bounds(p, vmax) for p in fresh)) if check > 0 else float("nan")
+    ratio = _check_ratio(dyn, box, vmax, a, tau, check, seed)
     text = (f"sampled, not guaranteed: every acceleration of the box is realisable at the "
             f"{len(pts)} sampled configurations with {margin:.0%} torque to spare and at "
             f"every velocity of the box (exact bound); between samples only while the "
@@ -268,3 +246,51 @@ def torque_accelerations(model: URDFModel, names: Sequence[str],
     return TorqueBound(names=tuple(names), a_max=a, M_bar=M_bar, b_bar=b_bar, effort=tau,
                        samples=len(pts), margin=float(margin), convergence=growth,
                        check_ratio=ratio, guarantee=text)
+
+
+def _check_inputs(model: URDFModel, names: Sequence[str], efforts: Sequence[float | None],
+                  samples: int, margin: float) -> None:
+    """Raise for a joint without an effort limit (all listed), or bad samples / margin."""
+    no_effort = [n for n, e in zip(names, efforts, strict=True) if e is None]
+    if no_effort:
+        raise DescriptionError(f"{model.source}: accelerations from torque limits need an "
+                               f"effort limit on every constrained joint; none for "
+                               f"{', '.join(map(repr, no_effort))} (give max_effort in a "
+                               f"joint_limits.yaml, or exclude them)")
+    if samples < 2 or margin < 0:
+        raise DescriptionError(f"samples must be >= 2 and margin >= 0, got {samples!r} and "
+                               f"{margin!r}")
+
+
+def _envelopes(dyn: _Dynamics, pts: NDArray[np.float64], vmax: NDArray[np.float64],
+               samples: int) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The envelopes ``M_env``, ``b_env`` over ``pts``, and their growth over the second half."""
+    evals = [dyn.bounds(p, vmax) for p in pts]
+    Ms, bs = np.stack([e[0] for e in evals]), np.stack([e[1] for e in evals])
+    half = max(1, samples // 2)
+    M_env, b_env = Ms.max(axis=0), bs.max(axis=0)
+    growth = max(float(np.max((M_env - Ms[:half].max(axis=0)) / np.maximum(M_env, 1e-300))),
+                 float(np.max((b_env - bs[:half].max(axis=0)) / np.maximum(b_env, 1e-300))))
+    return M_env, b_env, growth
+
+
+def _check_massless(model: URDFModel, names: Sequence[str], M_bar: NDArray[np.float64],
+                    fix: NDArray[np.float64]) -> None:
+    """Raise for joints that move no inertia and have no acceleration bound already."""
+    massless = [n for n, m, f in zip(names, np.diag(M_bar), fix, strict=True)
+                if not m > 0 and np.isnan(f)]
+    if massless:
+        raise DescriptionError(f"{model.source}: {', '.join(map(repr, massless))} move no "
+                               f"inertia (no <inertial> on the links they carry), so torque "
+                               f"limits bound no acceleration; give max_acceleration in a "
+                               f"joint_limits.yaml or a default instead")
+
+
+def _check_ratio(dyn: _Dynamics, box: NDArray[np.float64], vmax: NDArray[np.float64],
+                 a: NDArray[np.float64], tau: NDArray[np.float64], check: int,
+                 seed: int) -> float:
+    """The worst torque ratio at ``check`` fresh random configurations (NaN for none)."""
+    rng = np.random.default_rng(seed)
+    fresh = box[:, 0] + rng.random((check, len(a))) * (box[:, 1] - box[:, 0])
+    return max(float(np.max((Mq @ a + bq) / tau)) for Mq, bq in
+               (dyn.bounds(p, vmax) for p in fresh)) if check > 0 else float("nan")

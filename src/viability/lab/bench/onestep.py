@@ -112,6 +112,31 @@ def _adapters(rc_v: Any) -> dict[str, Callable[[_Arr], Any]]:
     return out
 
 
+def _per_joint_loop(sets: Any, joints: list[Any], n: int,
+                    period: float) -> Callable[[_Arr], list[Any]]:
+    """The baseline: ``admissible_interval`` called once per joint of a stacked state."""
+    def loop(x: _Arr) -> list[Any]:
+        return [admissible_interval(sets[i], joints[i], (x[i], x[n + i]), period)
+                for i in range(n)]
+
+    return loop
+
+
+def _box(parts: list[Any]) -> tuple[_Arr, _Arr]:
+    """The per-joint intervals as a box: (lower ends, upper ends)."""
+    return (np.array([float(p[0]) for p in parts]), np.array([float(p[1]) for p in parts]))
+
+
+def _one_thread(candidates: dict[str, Callable[[_Arr], Any]], states: list[_Arr],
+                number: int, repeat: int) -> dict[str, float]:
+    """:func:`_interleaved` with the BLAS limited to one thread (restored after)."""
+    saved = limit_blas_threads(1)
+    try:
+        return _interleaved(candidates, states, number, repeat)
+    finally:
+        set_blas_threads(saved)
+
+
 def run_onestep(quick: bool = False, seed: int = 0) -> dict[str, Any]:
     """Run the benchmark (module docstring); JSON-ready result.
 
@@ -132,16 +157,8 @@ def run_onestep(quick: bool = False, seed: int = 0) -> dict[str, Any]:
     sb_v = StepBounds(rc_v.polygons, lim, PERIOD, integration="velocity")
     states = _states(sb_a, 64 if quick else 256, seed)
     sets, joints, n = rc_a.polygons, list(lim), lim.n
-
-    def loop(x: _Arr) -> list[Any]:
-        return [admissible_interval(sets[i], joints[i], (x[i], x[n + i]), PERIOD)
-                for i in range(n)]
-
-    def looped(x: _Arr) -> tuple[_Arr, _Arr]:
-        parts = loop(x)
-        return (np.array([float(p[0]) for p in parts]), np.array([float(p[1]) for p in parts]))
-
-    checked = sum(_same_box(sb_a.acceleration_box(x), looped(x)) for x in states)
+    loop = _per_joint_loop(sets, joints, n, PERIOD)
+    checked = sum(_same_box(sb_a.acceleration_box(x), _box(loop(x))) for x in states)
 
     candidates: dict[str, Callable[[_Arr], Any]] = {
         "acceleration_box": sb_a.acceleration_box,
@@ -152,11 +169,7 @@ def run_onestep(quick: bool = False, seed: int = 0) -> dict[str, Any]:
         **_adapters(rc_v),
     }
     number, repeat = (200, 9) if quick else (1000, 31)
-    saved = limit_blas_threads(1)
-    try:
-        med = _interleaved(candidates, states, number, repeat)
-    finally:
-        set_blas_threads(saved)
+    med = _one_thread(candidates, states, number, repeat)
     base = med["loop_admissible_interval"]
     return {"machine": machine_info(), "robot": "panda (example-robot-data)", "joints": n,
             "sides": rc_a.sides, "period": PERIOD, "states": len(states),

@@ -92,6 +92,32 @@ def _hits(lim: JointLimits, h: int, starts: int, target: float) -> int:
     return n
 
 
+def _polygon_row(lim: JointLimits, a: float, h: int, starts: int, repeats: int, *,
+                 paper_variant: bool, count_hits: bool, number: int) -> dict[str, Any]:
+    """One row of :func:`bench_polygon`: ours, multistart and one-start SLSQP, their ratios."""
+    ours = time_ours(lim, h, number=number)
+    ratio = quarter_area_ratio(optimal_polygon(lim, h))
+    base = _slsqp_row(lim, h, starts, repeats, paper_variant=False)
+    fair = _slsqp_row(lim, h, 1, max(3, repeats), parabola=True)
+    row: dict[str, Any] = {"a_max": a, "h": h, **ours, "ours_ratio": ratio,
+                           "slsqp_s": base["s"], "slsqp_ratio": base["ratio"],
+                           "slsqp_violation": base["violation"],
+                           "slsqp_feasible_starts": base["feasible_starts"],
+                           "slsqp_nfev": base["nfev"], "fair_s": fair["s"],
+                           "fair_ratio": fair["ratio"], "fair_nfev": fair["nfev"],
+                           "fair_optimal": bool(fair["ratio"] >= ratio - 1e-6)}
+    if paper_variant:
+        pv = _slsqp_row(lim, h, starts, 1, paper_variant=True)
+        row.update(slsqp_paper_s=pv["s"], slsqp_paper_ratio=pv["ratio"])
+    if count_hits:
+        row["slsqp_hits"] = _hits(lim, h, starts, ratio)
+    row["speedup"] = base["s"] / ours["chain_s"]
+    row["speedup_fair"] = fair["s"] / ours["chain_s"]
+    row["speedup_polygon"] = base["s"] / ours["polygon_s"]
+    row["area_ok"] = bool(ratio >= base["ratio"] - AREA_TOL)
+    return row
+
+
 def bench_polygon(sides: Sequence[int] = tuple(range(3, 12)),
                   accels: Sequence[float] = (6.0, 3.0), starts: int = 20, repeats: int = 3,
                   paper_variant: bool = True, count_hits: bool = True,
@@ -119,27 +145,8 @@ def bench_polygon(sides: Sequence[int] = tuple(range(3, 12)),
     for a in accels:
         lim = ur10_joint1(a)
         for h in sides:
-            ours = time_ours(lim, h, number=number)
-            ratio = quarter_area_ratio(optimal_polygon(lim, h))
-            base = _slsqp_row(lim, h, starts, repeats, paper_variant=False)
-            fair = _slsqp_row(lim, h, 1, max(3, repeats), parabola=True)
-            row: dict[str, Any] = {"a_max": a, "h": h, **ours, "ours_ratio": ratio,
-                                   "slsqp_s": base["s"], "slsqp_ratio": base["ratio"],
-                                   "slsqp_violation": base["violation"],
-                                   "slsqp_feasible_starts": base["feasible_starts"],
-                                   "slsqp_nfev": base["nfev"], "fair_s": fair["s"],
-                                   "fair_ratio": fair["ratio"], "fair_nfev": fair["nfev"],
-                                   "fair_optimal": bool(fair["ratio"] >= ratio - 1e-6)}
-            if paper_variant:
-                pv = _slsqp_row(lim, h, starts, 1, paper_variant=True)
-                row.update(slsqp_paper_s=pv["s"], slsqp_paper_ratio=pv["ratio"])
-            if count_hits:
-                row["slsqp_hits"] = _hits(lim, h, starts, ratio)
-            row["speedup"] = base["s"] / ours["chain_s"]
-            row["speedup_fair"] = fair["s"] / ours["chain_s"]
-            row["speedup_polygon"] = base["s"] / ours["polygon_s"]
-            row["area_ok"] = bool(ratio >= base["ratio"] - AREA_TOL)
-            rows.append(row)
+            rows.append(_polygon_row(lim, a, h, starts, repeats, paper_variant=paper_variant,
+                                     count_hits=count_hits, number=number))
     return {
         "case": "UR10 joint 1: q ±3.14 rad, q̇ ±2.16 rad/s, q̈ ±a_max",
         "baseline": {"method": "scipy SLSQP, exact gradients, best of random starts",

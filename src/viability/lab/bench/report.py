@@ -54,7 +54,11 @@ def _stress_row(name: str, d: dict[str, Any]) -> str:
 
 
 def _fmt_mpc(m: dict[str, Any]) -> list[str]:
-    st = m["stress"]
+    return [*_fmt_stress(m["stress"]), *_fmt_cvxpy(m), *_fmt_daqp(m["daqp"]),
+            *_fmt_profile(m["profile"])]
+
+
+def _fmt_stress(st: dict[str, Any]) -> list[str]:
     sc = st["scenario"]
     lines = [f"2. MPC stress: {sc['robot']}, h = {sc['sides']}, N = {sc['horizon']}, "
              f"T = {sc['period_s'] * 1e3:g} ms, jumps every {sc['jump_s']} s ({sc['targets']}), "
@@ -73,7 +77,12 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
                      f"has p99 {_us(j['p99_s'])} µs (p99/median "
                      f"{st['p99_over_median']['fixed_work']:.2f}; the step's: "
                      f"{st['p99_over_median']['ours']:.2f})")
+    return lines
+
+
+def _fmt_cvxpy(m: dict[str, Any]) -> list[str]:
     cv = m["cvxpy"]
+    lines = []
     for scen in ("stress", "exp2"):
         c = cv[scen]
         lines.append(f"   vs cvxpy + Parameters ({scen}, {c['compared_steps']} steps): ours "
@@ -89,8 +98,12 @@ def _fmt_mpc(m: dict[str, Any]) -> list[str]:
                  f"{m['speedup_vs_cvxpy_param_screened']:.1f}x (vs cvxpy+"
                  f"{cv['stress']['baseline']}, the fastest that agrees to "
                  f"{cv['agree_tol']:g} rad/s^2; fastest of all: {fa['name']}, x{fa['ratio']:.1f})")
-    lines += _fmt_daqp(m["daqp"])
-    for key, prof in m["profile"].items():
+    return lines
+
+
+def _fmt_profile(profile: dict[str, Any]) -> list[str]:
+    lines = []
+    for key, prof in profile.items():
         stages = ", ".join(f"{k} {_us(v['median_s'])} ({100 * v['share']:.0f}%)"
                            for k, v in prof["stages"].items())
         lines.append(f"   profile ({key}): step {_us(prof['step_median_s'])} µs: {stages}")

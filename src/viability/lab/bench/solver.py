@@ -228,24 +228,14 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     cap = daqp_.ITER_LIMIT if cap is None else cap
     timed, _ = scenario_runs(stress_steps, paper)
     _, logs = scenario_runs(stress_steps, paper, record=True)
-    pooled = [log.arrays() for by in logs.values() for log in by.values()]
-    its = np.concatenate([p[0] for p in pooled])
-    ts = np.concatenate([p[1] for p in pooled])
-    fit = iteration_fit(its, ts)
-    adapter = np.concatenate([log.adapter_s() for by in logs.values() for log in by.values()])
-    fit["adapter_median_s"] = float(np.median(adapter))
-    fit["adapter_p99_s"] = float(np.percentile(adapter, 99))
+    fit, its = _pooled_fit(logs)
     a_p99 = fit["adapter_p99_s"]
     stress = timed["stress"]["default"]
     ref = stress_reference(ur10_limits(), stress_steps)
     fb = fallback_step_times(stress.states[:-1], ref)
     n = ur10_limits().n
     c_iter = fit["per_iteration_p99_s"]
-    bound = fb["p99_s"] + n * (a_p99 + cap * c_iter)
-    check_bound = fb["p99_s"] + n * (a_p99 + CHECK_CAP * c_iter)
-    check = scenario_runs(stress_steps, (), variants={"cap": {"max_iter": CHECK_CAP}})[0]
-    chk = check["stress"]["cap"].summary()
-    chk["p99_s"], chk["max_s"] = chk["cpu_p99_s"], chk["cpu_max_s"]
+    check = _cap_check(stress_steps, fb, n, a_p99, c_iter)
     worst = int(its.max()) if its.size else 0
     timing = _timing_table(timed)
     screen_gain = {s: timing[s]["default"]["median_s"] / timing[s]["screen"]["median_s"]
@@ -255,15 +245,11 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
         "timing": timing, "iterations": _iteration_table(logs), "fit": fit,
         "iterations_max": worst,
         "worst_case": {"cap": cap, "joints": n, "per_iteration_s": c_iter,
-                       "fallback_step": fb, "bound_s": bound,
+                       "fallback_step": fb, "bound_s": fb["p99_s"] + n * (a_p99 + cap * c_iter),
                        "adapter_s": a_p99,
                        "bound_typical_s": fb["median_s"] + n * (fit["adapter_median_s"]
                                                                 + cap * fit["per_iteration_s"]),
-                       "check": {"cap": CHECK_CAP, "bound_s": check_bound,
-                                 "max_s": chk["max_s"], "p99_s": chk["p99_s"],
-                                 "fallback_steps": chk["fallback_steps"],
-                                 "holds_p99": bool(chk["p99_s"] <= check_bound),
-                                 "holds_max": bool(chk["max_s"] <= check_bound)}},
+                       "check": check},
         "screen_speedup": screen_gain,
         "bounds_by_cap": {str(c): fb["p99_s"] + n * (a_p99 + c * c_iter)
                           for c in (50, 100, 150, 200, 300, 500)},
@@ -273,3 +259,30 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
                            "screen_beats_solver_everywhere":
                                bool(min(screen_gain.values()) > 1.05)},
     }
+
+
+def _pooled_fit(logs: dict[str, dict[str, SolveLog]]
+                ) -> tuple[dict[str, float], NDArray[np.int_]]:
+    """(cost-per-iteration fit with the adapter's median and p99, every solve's iterations)."""
+    pooled = [log.arrays() for by in logs.values() for log in by.values()]
+    its = np.concatenate([p[0] for p in pooled])
+    ts = np.concatenate([p[1] for p in pooled])
+    fit = iteration_fit(its, ts)
+    adapter = np.concatenate([log.adapter_s() for by in logs.values() for log in by.values()])
+    fit["adapter_median_s"] = float(np.median(adapter))
+    fit["adapter_p99_s"] = float(np.percentile(adapter, 99))
+    return fit, its
+
+
+def _cap_check(stress_steps: int, fb: dict[str, float], n: int, a_p99: float,
+               c_iter: float) -> dict[str, Any]:
+    """The stress run at a cap of :data:`CHECK_CAP`: its CPU p99 and max against its bound."""
+    check_bound = fb["p99_s"] + n * (a_p99 + CHECK_CAP * c_iter)
+    check = scenario_runs(stress_steps, (), variants={"cap": {"max_iter": CHECK_CAP}})[0]
+    chk = check["stress"]["cap"].summary()
+    chk["p99_s"], chk["max_s"] = chk["cpu_p99_s"], chk["cpu_max_s"]
+    return {"cap": CHECK_CAP, "bound_s": check_bound,
+            "max_s": chk["max_s"], "p99_s": chk["p99_s"],
+            "fallback_steps": chk["fallback_steps"],
+            "holds_p99": bool(chk["p99_s"] <= check_bound),
+            "holds_max": bool(chk["max_s"] <= check_bound)}

@@ -18,12 +18,13 @@ first-input interval it is given.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.lab.bench.closed_loop import mpc_step_fn, run_loop
+from viability.lab.bench.closed_loop import LoopRecord, mpc_step_fn, run_loop
 from viability.lab.bench.cvxpy_mpc import CvxpyMPC
 from viability.lab.bench.scenario import experiment_reference, stress_reference
 from viability.lab.bench.stress import our_mpc
@@ -76,21 +77,43 @@ def compare(ref: NDArray[np.float64], every: int = 1, mode: dict[str, Any] | Non
                    MPC_HORIZON)
     ours = {"ours": our_mpc(lim, screen=False, **mode),
             "ours_screened": our_mpc(lim, screen=True, **mode)}
+    base, compile_s = _compile(ours["ours"], solvers, rec.states[0], ref[1:1 + MPC_HORIZON])
+    times, du, statuses = _interleave(rec, ref, ours, base, solvers, every)
+    out: dict[str, Any] = {"steps": rec.u.shape[0], "compared_steps": len(times["ours"]),
+                           "every": every, "ours": summarize(times["ours"]),
+                           "ours_screened": summarize(times["ours_screened"]),
+                           "compile_s": compile_s, "cvxpy": {}}
+    for name in base:
+        out["cvxpy"][name] = _cvxpy_entry(out, solvers[name], every, times[name], du[name],
+                                          statuses[name])
+    out.update(_baseline(out["cvxpy"]))
+    return out
+
+
+def _compile(ours: Any, solvers: dict[str, tuple[str, dict[str, Any], int]],
+             x0: NDArray[np.float64], window: NDArray[np.float64]
+             ) -> tuple[dict[str, CvxpyMPC], dict[str, float]]:
+    """Every cvxpy configuration, built and compiled by a first step; (them, compile times)."""
     base = {}
     compile_s = {}
     for name, (solver, opts, _) in solvers.items():
-        import time
-
-        base[name] = CvxpyMPC(ours["ours"], solver, opts)
+        base[name] = CvxpyMPC(ours, solver, opts)
         t0 = time.perf_counter()
-        base[name].step(rec.states[0], ref[1:1 + MPC_HORIZON])  # compiles the problem
+        base[name].step(x0, window)  # compiles the problem
         compile_s[name] = time.perf_counter() - t0
-    K = rec.u.shape[0]
+    return base, compile_s
+
+
+def _interleave(rec: LoopRecord, ref: NDArray[np.float64], ours: dict[str, Any],
+                base: dict[str, CvxpyMPC], solvers: dict[str, tuple[str, dict[str, Any], int]],
+                every: int
+                ) -> tuple[dict[str, list[float]], dict[str, list[float]], dict[str, list[str]]]:
+    """Every controller on the closed loop's states, in rotating order: (times, |Δu|, statuses)."""
     times: dict[str, list[float]] = {k: [] for k in (*ours, *base)}
     du: dict[str, list[float]] = {k: [] for k in base}
     statuses: dict[str, list[str]] = {k: [] for k in base}
     names = [*ours, *base]
-    for k in range(K):
+    for k in range(rec.u.shape[0]):
         x, window = rec.states[k], ref[k + 1:k + 1 + MPC_HORIZON]
         timed = k % every == 0
         shift = k % len(names)
@@ -104,33 +127,32 @@ def compare(ref: NDArray[np.float64], every: int = 1, mode: dict[str, Any] | Non
                 times[name].append(r.wall_s)
                 du[name].append(float(np.max(np.abs(r.u - rec.u[k]))))
                 statuses[name].append(r.status)
-    out: dict[str, Any] = {"steps": K, "compared_steps": len(times["ours"]), "every": every,
-                           "ours": summarize(times["ours"]),
-                           "ours_screened": summarize(times["ours_screened"]),
-                           "compile_s": compile_s, "cvxpy": {}}
-    for name in base:
-        d = np.nan_to_num(np.array(du[name]), nan=np.inf)
-        out["cvxpy"][name] = {
-            "solver": solvers[name][0], "settings": dict(solvers[name][1]),
-            "every": every * solvers[name][2],
-            **summarize(times[name]), "max_abs_du": float(d.max()),
-            "median_abs_du": float(np.median(d)),
-            "statuses": {s: statuses[name].count(s) for s in sorted(set(statuses[name]))},
+    return times, du, statuses
+
+
+def _cvxpy_entry(out: dict[str, Any], config: tuple[str, dict[str, Any], int], every: int,
+                 times: list[float], du: list[float], statuses: list[str]) -> dict[str, Any]:
+    """One configuration's timing summary, its agreement with ours and its ratios to ours."""
+    d = np.nan_to_num(np.array(du), nan=np.inf)
+    s = summarize(times)
+    return {"solver": config[0], "settings": dict(config[1]), "every": every * config[2],
+            **s, "max_abs_du": float(d.max()), "median_abs_du": float(np.median(d)),
+            "statuses": {st: statuses.count(st) for st in sorted(set(statuses))},
             "agrees": bool(d.max() <= AGREE_TOL),
-            "ratio": summarize(times[name])["median_s"] / out["ours"]["median_s"],
-            "ratio_screened": summarize(times[name])["median_s"]
-            / out["ours_screened"]["median_s"],
-            "p99_ratio": summarize(times[name])["p99_s"] / out["ours"]["p99_s"]}
-    agree = [n for n in base if out["cvxpy"][n]["agrees"]]
-    fastest = min(agree or list(base), key=lambda n: out["cvxpy"][n]["median_s"])
-    out["baseline"] = fastest
-    out["baseline_agrees"] = fastest in agree
-    quickest = min(base, key=lambda n: out["cvxpy"][n]["median_s"])
-    out["fastest_any"] = {"name": quickest, "ratio": out["cvxpy"][quickest]["ratio"],
-                          "agrees": quickest in agree}
-    out["speedup"] = out["cvxpy"][fastest]["ratio"]
-    out["speedup_screened"] = out["cvxpy"][fastest]["ratio_screened"]
-    return out
+            "ratio": s["median_s"] / out["ours"]["median_s"],
+            "ratio_screened": s["median_s"] / out["ours_screened"]["median_s"],
+            "p99_ratio": s["p99_s"] / out["ours"]["p99_s"]}
+
+
+def _baseline(cv: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The fastest agreeing configuration (the fastest of all if none agrees) and its ratios."""
+    agree = [n for n in cv if cv[n]["agrees"]]
+    fastest = min(agree or list(cv), key=lambda n: cv[n]["median_s"])
+    quickest = min(cv, key=lambda n: cv[n]["median_s"])
+    return {"baseline": fastest, "baseline_agrees": fastest in agree,
+            "fastest_any": {"name": quickest, "ratio": cv[quickest]["ratio"],
+                            "agrees": quickest in agree},
+            "speedup": cv[fastest]["ratio"], "speedup_screened": cv[fastest]["ratio_screened"]}
 
 
 def bench_vs_cvxpy(stress_steps: int = 1500, every: int = 3) -> dict[str, Any]:

@@ -40,7 +40,6 @@ each period, with the velocity scheme at the samples (the position is affine bet
 
 from __future__ import annotations
 
-import logging
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -339,152 +338,13 @@ def _run_qp(variant: str, steps: int) -> IKRun:
 # pink and mink: the box limit (Eqs. 4–6, velocity scheme) in each stack's Limit form.
 
 
-class _HeldBox:
-    """Eqs. 4–6 with ``q⁺ = q + T v⁺`` as rows on ``Δq`` (nv,); holds the last velocity."""
-
-    def __init__(self, lim: RobotLimits, q_index: NDArray[np.intp], v_index: NDArray[np.intp],
-                 nv: int) -> None:
-        self.lim, self.qi, self.vi = lim, q_index, v_index
-        P = np.zeros((7, nv))
-        P[np.arange(7), v_index] = 1.0
-        self.G = np.vstack([P, -P])
-        self.v = np.zeros(nv)
-
-    def rows(self, q: _Arr, dt: float) -> tuple[_Arr, _Arr]:
-        v = self.v[self.vi]
-        lo, hi = _box(self.lim, q[self.qi], v, PERIOD**2)
-        return self.G, np.r_[dt * (v + dt * hi), -dt * (v + dt * lo)]
-
-
-def _pink_limits(variant: str, model: Any, lim: RobotLimits) -> tuple[list[Any], list[Any]]:
-    """The limits passed to ``pink.solve_ik`` and those that hold the last velocity."""
-    from pink.limits import AccelerationLimit, ConfigurationLimit, Limit, VelocityLimit
-
-    from viability.integrations.pink import ViabilityLimit
-
-    if variant == "viability":
-        ours = ViabilityLimit(model, panda_constraints("velocity"))
-        return [ours], [ours]
-    if variant == "own":
-        acc = np.zeros(model.nv)
-        acc[:7] = lim.a_max
-        held = AccelerationLimit(model, acc)
-        return [ConfigurationLimit(model), VelocityLimit(model), held], [held]
-
-    class PinkBox(Limit):  # type: ignore[misc]
-        def __init__(self) -> None:
-            self.box = _HeldBox(lim, np.arange(7), np.arange(7), model.nv)
-
-        def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
-            return self.box.rows(configuration.q, dt)
-
-        def set_last_integration(self, v: _Arr, dt: float) -> None:
-            self.box.v = np.array(v, dtype=float)
-
-    box = PinkBox()
-    return [box], [box]
-
-
-def _mink_limits(variant: str, model: Any, lim: RobotLimits) -> tuple[list[Any], list[Any]]:
-    import mink
-
-    from viability.integrations.mink import ViabilityLimit
-
-    if variant == "viability":
-        ours = ViabilityLimit(model, panda_constraints("velocity"))
-        return [ours], [ours]
-    if variant == "own":
-        vel = {n: float(x) for n, x in zip(JOINTS, lim.v_max, strict=True)}
-        return [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vel)], []
-
-    class MinkBox(mink.Limit):  # type: ignore[misc]
-        def __init__(self) -> None:
-            self.box = _HeldBox(lim, np.asarray(model.jnt_qposadr[:7]),
-                                np.asarray(model.jnt_dofadr[:7]), model.nv)
-
-        def compute_qp_inequalities(self, configuration: Any, dt: float) -> Any:
-            return mink.Constraint(*self.box.rows(configuration.data.qpos, dt))
-
-        def set_last_integration(self, v: _Arr, dt: float) -> None:
-            self.box.v = np.array(v, dtype=float)
-
-    box = MinkBox()
-    return [box], [box]
-
-
-@contextmanager
-def _quiet() -> Iterator[None]:
-    """Silence pink's per-step "out of limits" warnings (the run measures them itself)."""
-    previous = logging.root.manager.disable
-    logging.disable(logging.WARNING)
-    try:
-        yield
-    finally:
-        logging.disable(previous)
-
-
-def _run_velocity_stack(stack: str, variant: str, steps: int) -> IKRun:
-    """Run pink or mink with a ``PostureTask`` on all joints, integrated ``q⁺ = q + T v⁺``."""
-    lim = panda_constraints("velocity").description.robot_limits()
-    T = PERIOD
-    t = _times(steps)
-    q_ref = reference(t)[0]
-    q, v = np.zeros((steps + 1, 7)), np.zeros((steps + 1, 7))
-    q[0] = Q0
-    clock = _Clock()
-    with _quiet(), np.errstate(invalid="ignore"):
-        conf, task, solve, limits, held, no_solution = _setup(stack, variant, lim)
-        for k in range(steps):
-            task.set_target(np.r_[q_ref[k + 1], FINGERS, FINGERS])
-            with clock.step():
-                try:
-                    vel = solve(conf, [task], T, solver=SOLVER, limits=limits,
-                                **SOLVER_OPTIONS)
-                    failed = False
-                except no_solution:
-                    failed = True
-            clock.failed.append(failed)
-            if failed:
-                vel = np.zeros(conf.model.nv)
-                vel[:7] = v[k] + T * _brake(lim, v[k])
-            conf.integrate_inplace(vel, T)
-            for h in held:
-                h.set_last_integration(vel, T)
-            q[k + 1], v[k + 1] = np.asarray(conf.q)[:7], vel[:7]
-    return _run(stack, variant, lim, t, q, v, clock)
-
-
-def _setup(stack: str, variant: str, lim: RobotLimits) -> tuple[Any, ...]:
-    """Configuration, posture task, solve function, limits, held limits, failure exception."""
-    q0 = np.r_[Q0, FINGERS, FINGERS]
-    if stack == "pink":
-        import pink
-        import pinocchio as pin
-        from pink.exceptions import NoSolutionFound as PinkFailure
-        from pink.tasks import PostureTask
-
-        model = pin.buildModelFromUrdf(str(panda_urdf()))
-        conf = pink.Configuration(model, model.createData(), q0)
-        limits, held = _pink_limits(variant, model, lim)
-
-        def solve(*args: Any, **kw: Any) -> Any:
-            return pink.solve_ik(*args, safety_break=False, **kw)
-
-        return conf, PostureTask(cost=1.0), solve, limits, held, PinkFailure
-    import mink
-
-    model = panda_mujoco_model()
-    conf = mink.Configuration(model, q0)
-    limits, held = _mink_limits(variant, model, lim)
-    return (conf, mink.PostureTask(model, cost=1.0), mink.solve_ik, limits, held,
-            mink.NoSolutionFound)
-
-
 def run_stack(stack: str, variant: str, steps: int = STEPS) -> IKRun:
     """One run of ``stack`` with ``variant`` limits for ``steps`` periods."""
     if stack == "qp":
         return _run_qp(variant, steps)
-    return _run_velocity_stack(stack, variant, steps)
+    from viability.lab.demos.ik_velocity import run_velocity_stack  # it imports this module
+
+    return run_velocity_stack(stack, variant, steps)
 
 
 # ---------------------------------------------------------------------------------------------

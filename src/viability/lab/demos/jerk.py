@@ -196,67 +196,95 @@ def run_variant(variant: str, t_end: float = 2.0, duration: float = 2.6, period:
         raise SetError(f"scenario must be one of {', '.join(SCENARIOS)}, got {scenario!r}")
     lim = panda_jerk_limits()
     ref = panda_reference(t_end)
-    T_ = period
-    des = _desired(ref, T_ * np.arange(1, round(duration / T_) + horizon + 1, dtype=float),
-                   scenario)
-
-    def _ref_window(_: LineReference, k: int, N: int, __: float) -> Array:
-        return des[k:k + N]
-
-    T, N, n = period, horizon, len(lim)
-    K = round(duration / T)
-    x = np.zeros((n, 3))
-    x[:, 0] = ref.q_start
-    xs = np.zeros((K + 1, n, 3))
-    xs[0] = x
-    inputs = np.zeros((K, n))
-    times = np.zeros(K)
-    infeasible = fallback = 0
-    t0 = time.perf_counter()
+    des = _desired(ref, period * np.arange(1, round(duration / period) + horizon + 1,
+                                           dtype=float), scenario)
+    K = round(duration / period)
+    tr = _Trace.start(ref.q_start, K, len(lim))
     if variant == "second-order viable":
-        rl = RobotLimits.from_joints([li.joint for li in lim])
-        mpc2 = JointSpaceMPC(rl, MPCConfig(period=T, horizon=N, position_mode="polygon",
-                                           sides=4))
-        setup = time.perf_counter() - t0
-        for k in range(K):
-            res = mpc2.step(np.concatenate([x[:, 0], x[:, 1]]), _ref_window(ref, k, N, T))
-            u = res.u
-            times[k] = res.step_time_s
-            infeasible += int(res.infeasible)
-            fallback += int(res.fallback)
-            inputs[k] = u
-            x = np.stack([x[:, 0] + T * x[:, 1] + 0.5 * T * T * u, x[:, 1] + T * u, u], axis=1)
-            xs[k + 1] = x
+        _run_second_order(lim, des, tr, period, horizon)
         order = 2
     else:
         mode = "polytope" if variant == "jerk-viable" else "box"
-        mpc3 = JerkMPC(lim, JerkMPCConfig(period=T, horizon=N, mode=mode, sides=sides,
-                                          rings=rings))
-        setup = time.perf_counter() - t0
-        for k in range(K):
-            res3 = mpc3.step(x, _ref_window(ref, k, N, T))
-            j = res3.j
-            times[k] = res3.step_time_s
-            infeasible += int(res3.infeasible)
-            fallback += int(res3.status != "solved")
-            inputs[k] = j
-            q, v, a = x[:, 0], x[:, 1], x[:, 2]
-            x = np.stack([q + T * v + 0.5 * T * T * a + T**3 / 6.0 * j,
-                          v + T * a + 0.5 * T * T * j, a + T * j], axis=1)
-            xs[k + 1] = x
+        _run_jerk(lim, des, tr, period, horizon, mode, sides, rings)
         order = 3
-    viol = violations(lim, xs, inputs, T, order)
+    return _result(variant, lim, des, tr, period, order)
+
+
+@dataclass
+class _Trace:
+    """A run's states (K + 1, n, 3), inputs (K, n), step times (K,) and counts."""
+
+    xs: Array
+    inputs: Array
+    times: Array
+    infeasible: int = 0
+    fallback: int = 0
+    setup: float = 0.0
+
+    @classmethod
+    def start(cls, q0: Array, K: int, n: int) -> _Trace:
+        """At rest at ``q0``, for ``K`` steps of ``n`` joints."""
+        xs = np.zeros((K + 1, n, 3))
+        xs[0, :, 0] = q0
+        return cls(xs=xs, inputs=np.zeros((K, n)), times=np.zeros(K))
+
+
+def _run_second_order(lim: tuple[JerkLimits, ...], des: Array, tr: _Trace, T: float,
+                      N: int) -> None:
+    """The acceleration-input MPC with ``h = 4`` polygons, on the jerk limits' first six."""
+    t0 = time.perf_counter()
+    rl = RobotLimits.from_joints([li.joint for li in lim])
+    mpc2 = JointSpaceMPC(rl, MPCConfig(period=T, horizon=N, position_mode="polygon", sides=4))
+    tr.setup = time.perf_counter() - t0
+    x = tr.xs[0].copy()
+    for k in range(len(tr.times)):
+        res = mpc2.step(np.concatenate([x[:, 0], x[:, 1]]), des[k:k + N])
+        u = res.u
+        tr.times[k] = res.step_time_s
+        tr.infeasible += int(res.infeasible)
+        tr.fallback += int(res.fallback)
+        tr.inputs[k] = u
+        x = np.stack([x[:, 0] + T * x[:, 1] + 0.5 * T * T * u, x[:, 1] + T * u, u], axis=1)
+        tr.xs[k + 1] = x
+
+
+def _run_jerk(lim: tuple[JerkLimits, ...], des: Array, tr: _Trace, T: float, N: int,
+              mode: str, sides: int, rings: int) -> None:
+    """The jerk-input MPC in ``mode`` (``polytope`` or ``box``)."""
+    t0 = time.perf_counter()
+    mpc3 = JerkMPC(lim, JerkMPCConfig(period=T, horizon=N, mode=mode, sides=sides, rings=rings))
+    tr.setup = time.perf_counter() - t0
+    x = tr.xs[0].copy()
+    for k in range(len(tr.times)):
+        res3 = mpc3.step(x, des[k:k + N])
+        j = res3.j
+        tr.times[k] = res3.step_time_s
+        tr.infeasible += int(res3.infeasible)
+        tr.fallback += int(res3.status != "solved")
+        tr.inputs[k] = j
+        q, v, a = x[:, 0], x[:, 1], x[:, 2]
+        x = np.stack([q + T * v + 0.5 * T * T * a + T**3 / 6.0 * j,
+                      v + T * a + 0.5 * T * T * j, a + T * j], axis=1)
+        tr.xs[k + 1] = x
+
+
+def _result(variant: str, lim: tuple[JerkLimits, ...], des: Array, tr: _Trace, T: float,
+            order: int) -> DemoResult:
+    """Violations, tracking error and jerk ratio of a finished run."""
+    K, n = tr.inputs.shape
+    viol = violations(lim, tr.xs, tr.inputs, T, order)
     q_des = des[:K]
-    rms = float(np.sqrt(np.mean((xs[1:, :, 0] - q_des) ** 2)))
+    rms = float(np.sqrt(np.mean((tr.xs[1:, :, 0] - q_des) ** 2)))
     jmax = np.array([li.j_max for li in lim])
     if order == 3:
-        jerk = inputs
+        jerk = tr.inputs
     else:
-        jerk = np.diff(np.vstack([np.zeros((1, n)), inputs]), axis=0) / T
-    return DemoResult(variant=variant, violations=viol, infeasible_steps=infeasible,
-                      fallback_steps=fallback, rms_error=rms,
-                      max_jerk_ratio=float(np.max(np.abs(jerk) / jmax)), setup_s=setup,
-                      step_mean_s=float(times.mean()), step_max_s=float(times.max()), steps=K)
+        jerk = np.diff(np.vstack([np.zeros((1, n)), tr.inputs]), axis=0) / T
+    return DemoResult(variant=variant, violations=viol, infeasible_steps=tr.infeasible,
+                      fallback_steps=tr.fallback, rms_error=rms,
+                      max_jerk_ratio=float(np.max(np.abs(jerk) / jmax)), setup_s=tr.setup,
+                      step_mean_s=float(tr.times.mean()), step_max_s=float(tr.times.max()),
+                      steps=K)
 
 
 def run_demo(**kwargs: Any) -> list[DemoResult]:
