@@ -6,8 +6,8 @@ iterations/shift/screening and the worst-case step, the step profile), ``scaling
 every joint constrained, both backends), ``quality`` (tracking vs the full-preview optimum and
 the exact NMPC), and ``onestep``, the one-step robot bounds: its module
 ``viability.lab.bench.onestep`` provides ``run_onestep(quick: bool) -> dict`` and
-``format_onestep(result) -> str``; where it is missing the part is left out of the default
-run (:func:`available_parts`).
+``format_onestep(result) -> str``; :func:`available_parts` lists the parts a default run
+runs.
 
 Sizes (:class:`Sizes`): :data:`FULL` (the run behind ``docs/performance.md``), :data:`QUICK`
 (``--quick``: every part but ``jerk``, fewer steps and repeats, OSQP on a short prefix of the

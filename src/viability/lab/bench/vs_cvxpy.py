@@ -37,7 +37,8 @@ __all__ = ["AGREE_TOL", "CVXPY_SOLVERS", "bench_vs_cvxpy", "compare"]
 #: every ``every * sparsity``-th step. ``osqp`` and ``clarabel`` at cvxpy's defaults (OSQP:
 #: eps 1e-5 and polishing, 10,000 iterations; Clarabel: 1e-8); ``clarabel_tight`` at 1e-12,
 #: the tolerance at which its first inputs match ours (the state-space QP's cost is flat in
-#: the inputs, λ = 1e-6: looser tolerances leave errors up to 0.1 rad/s² on the stress run);
+#: the inputs, λ = 1e-6: looser tolerances leave first-input errors of the order of
+#: 0.1 rad/s² on the stress run; the performance page gives the measured figure);
 #: DAQP through cvxpy (no hot start) checks that the two formulations are the same QP. OSQP
 #: and DAQP, the slowest through cvxpy, run on fewer steps.
 CVXPY_SOLVERS: dict[str, tuple[str, dict[str, Any], int]] = {
