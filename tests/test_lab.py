@@ -143,3 +143,11 @@ def test_the_repository_itself_uses_no_old_path() -> None:
             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
             if old.search(line)]
     assert hits == []
+
+
+def test_the_old_campaign_module_still_runs_with_a_warning() -> None:
+    run = subprocess.run([sys.executable, "-m", "viability.sim.campaign", "--help"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "Usage: viability campaign" in run.stdout
+    assert "python -m viability.sim.campaign is deprecated; run viability campaign" in run.stderr

@@ -46,6 +46,7 @@ MOVED = [
     ("viability.certify.intervals", "maximal_interval", "viability.certify.maximal"),
     ("viability.certify.intervals", "sampled_peak", "viability.certify.maximal"),
     ("viability.certify.intervals", "upper_position_bound", "viability.certify.kernels"),
+    ("viability.certify.intervals", "offset_vertices", "viability.certify.kernels"),
     ("viability.certify.certificate", "contained_in_maximal", "viability.certify.maximal"),
     ("viability.certify.certificate", "greedy_peak", "viability.certify.maximal"),
     ("viability.sets", "box_halfplanes", "viability.sets.linear"),

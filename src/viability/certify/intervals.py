@@ -108,6 +108,7 @@ GROUPS: tuple[str, ...] = ("acceleration limits", "velocity limits at the next s
 #: Names that moved to their own modules (old paths kept for one release).
 __getattr__ = moved_names(__name__, {
     "maximal_interval": "viability.certify.maximal",
+    "offset_vertices": "viability.certify.kernels",
     "sampled_peak": "viability.certify.maximal",
     "upper_position_bound": "viability.certify.kernels",
 })

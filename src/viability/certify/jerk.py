@@ -5,7 +5,7 @@ Kept for one release. Every name this module had is forwarded to its new home wi
 API) or its modules (:mod:`~viability.jerk.tolerance`, :mod:`~viability.jerk.intervals`,
 :mod:`~viability.jerk.certificate`, :mod:`~viability.jerk.construction`,
 :mod:`~viability.jerk.step`) instead. Two functions were renamed, as their names meant other
-functions in :mod:`viability.certify.intervals`: ``offset_vertices`` is
+functions in the second-order stack (:mod:`viability.certify.kernels`): ``offset_vertices`` is
 :func:`viability.jerk.certificate.expanded_vertices` and ``rows_interval`` is
 :func:`viability.jerk.intervals.landing_interval`.
 """

@@ -109,7 +109,7 @@ def expanded_vertices(polytope: JerkPolytope, offset: Array) -> Array:
     """Vertices of ``{A x ≤ b + offset}`` (shape (k, 3)), by half-space intersection.
 
     The polytope expanded by ``offset`` (shape (m,)), vertices in no particular order (the
-    polygon counterpart, :func:`viability.certify.intervals.offset_vertices`, keeps the
+    polygon counterpart, :func:`viability.certify.kernels.offset_vertices`, keeps the
     polygon's order, which a 3-D polytope has not).
     """
     from scipy.spatial import HalfspaceIntersection, QhullError

@@ -34,7 +34,8 @@ __all__ = ["BACKEND", "DAQPBackend"]
 
 #: Iteration cap: 1.5 times the worst case measured on the stress benchmark (65 iterations;
 #: medians are 1, p99 9–11, ``viability bench``), so that it only ends solves that would not
-#: end and bounds a step: 100 × 4.7 µs (p99 cost of an iteration) per joint.
+#: end and bounds a step: 100 iterations per joint (the performance page gives the measured cost
+#: of an iteration and the worst step this cap allows).
 ITER_LIMIT = 100
 _ACTIVE, _LOWER = 1, 2
 _STATUS = {1: "solved", 2: "solved", -1: "infeasible", -4: "iteration_limit"}

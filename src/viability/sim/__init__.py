@@ -6,7 +6,9 @@ campaign to :mod:`viability.lab.campaign`, the demos to :mod:`viability.lab.demo
 (``ik_demo`` is :mod:`~viability.lab.demos.ik`, ``jerk_demo`` :mod:`~viability.lab.demos.jerk`).
 Every name this package and its modules had is forwarded to its new home with a
 :class:`DeprecationWarning` naming the new path. The old modules are registered as aliases of
-the same kind (no file: their old files moved), so ``import viability.sim.campaign`` works.
+the same kind (no file: their old files moved), so ``import viability.sim.experiments`` works;
+``viability.sim.campaign`` is a file of its own, so that ``python -m viability.sim.campaign``
+still runs.
 """
 
 import sys
@@ -28,10 +30,6 @@ _MOVED: dict[str, tuple[str, tuple[str, ...]]] = {
                    ("DEFAULT_ACCEL_FRACTION", "LineReference", "trapezoid")),
     "loop": ("viability.lab.paper.loop", ("LowLevelLoop",)),
     "tables": ("viability.lab.paper.tables", ("compute_tables",)),
-    "campaign": ("viability.lab.campaign", (
-        "FAULTS", "MPC_VARIANTS", "REFERENCES", "SOLVER_FAULTS", "Case", "FaultyBackend",
-        "HUGE_WISH", "Outcome", "draw_case", "draw_limits", "excursion", "mpc_campaign", "mpc_run",
-        "one_step_run", "plant_step", "reference", "run_campaign", "violation")),
     "ik_demo": ("viability.lab.demos.ik", (
         "JOINTS", "LIMITED", "PANDA_ACCELERATIONS", "PANDA_LIMITS_YAML", "PERIOD", "QUICK_STEPS",
         "SCHEME", "STACKS", "STEPS", "VARIANTS", "IKDemo", "IKRun", "format_table",
