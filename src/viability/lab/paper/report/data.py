@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from viability.certify import joint_tolerance
-from viability.lab.bench.machine import cpu_model
+from viability.lab.bench.machine import cpu_model, load_average
 from viability.lab.paper import EXCEED_TOL, EXPERIMENTS, NEVER_TOL, RunResult, run_all
 from viability.lab.paper.experiments import (
     LOOP_GAIN,
@@ -67,8 +67,10 @@ def sensitivity(f: float, lag: float, tick: Callable[[str], None]) -> dict[str, 
 
 def machine() -> str:
     """The CPU, logical cores, Python and the 1-minute load average, in one line."""
+    load = load_average()
     return (f"{cpu_model()}, {os.cpu_count()} logical cores, Python "
-            f"{platform.python_version()}, load average {_load()}")
+            f"{platform.python_version()}, load average "
+            f"{'unknown' if load is None else f'{load[0]:.2f}'}")
 
 
 def results_data(results: _Results, *, started: str, f: float, lag: float, quick: bool,
@@ -192,11 +194,3 @@ def _limits_dict(lim: RobotLimits) -> dict[str, list[float]]:
     """The runs' limits, JSON-ready: ``q_min`` … ``a_max`` per joint [rad, rad/s, rad/s²]."""
     return {k: [float(x) for x in getattr(lim, k)]
             for k in ("q_min", "q_max", "v_min", "v_max", "a_min", "a_max")}
-
-
-def _load() -> str:
-    """The 1-minute load average (other work on a shared machine inflates every time)."""
-    try:
-        return f"{os.getloadavg()[0]:.2f}"
-    except (AttributeError, OSError):
-        return "unknown"
