@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 from importlib import resources
 from types import SimpleNamespace
 
@@ -19,6 +20,7 @@ import pytest
 
 from viability.integrations import IntegrationError
 from viability.io import example_robots, robot_constraints
+from viability.io.mjcf import mujoco_from_urdf
 
 mujoco = pytest.importorskip("mujoco")
 mink = pytest.importorskip("mink")
@@ -172,3 +174,68 @@ def test_from_files_reads_an_mjcf_and_a_joint_limits_yaml(tmp_path) -> None:
     assert rc.names == ("joint1", "joint2", "joint3", "wrist_roll", "finger_joint2")
     assert rc.certified and rc.integration == "velocity" and rc.sides == 5
     assert {(j.spec.v_max, j.spec.a_min) for j in rc.joints} == {(1.5, -6.0)}
+
+
+def _ur5_elbow_past_its_limit(solver: str, project: bool, **options) -> dict[str, float]:
+    """mink + ViabilityLimit on the UR5 (example-robot-data's URDF, 5 rad/s²), the elbow
+    driven from rest toward 2 rad past its upper limit (π); excesses over the *true* limits."""
+    urdf = example_robots()["ur5_robot.urdf"]
+    model = mujoco_from_urdf(urdf)
+    limit = ViabilityLimit.from_files(model, urdf, dt=DT, default_acceleration=5.0)
+    lim = limit.constraints.description.robot_limits()
+    conf = mink.Configuration(model, np.zeros(model.nq))
+    task = mink.PostureTask(model, cost=1.0)
+    task.set_target(np.r_[0.0, 0.0, lim.q_max[2] + 2.0, 0.0, 0.0, 0.0])
+    qs, vs, moved = [np.zeros(6)], [np.zeros(6)], [0.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # qpsolvers' sparse conversions, the tolerance warning
+        for _ in range(400):
+            v = mink.solve_ik(conf, [task], DT, solver=solver, limits=[limit], **options)
+            if project:
+                v, m = limit.project(conf, v)
+                moved.append(m)
+            conf.integrate_inplace(v, DT)
+            limit.set_last_integration(v, DT)
+            qs.append(conf.q.copy())
+            vs.append(v.copy())
+    q, vel = np.array(qs), np.array(vs)
+    u = np.diff(vel, axis=0) / DT
+    return {"overshoot": float(np.max(np.maximum(q - lim.q_max, lim.q_min - q))),
+            "velocity": float(np.max(np.maximum(vel - lim.v_max, lim.v_min - vel))),
+            "acceleration": float(np.max(np.maximum(u - lim.a_max, lim.a_min - u))),
+            "moved": max(moved)}
+
+
+@pytest.mark.skipif("ur5_robot.urdf" not in example_robots(),
+                    reason="example-robot-data is not installed")
+def test_project_makes_osqp_at_its_default_tolerances_safe() -> None:
+    pytest.importorskip("osqp")
+    loose = _ur5_elbow_past_its_limit("osqp", project=False)
+    assert loose["overshoot"] > 1e-3  # OSQP's eps_abs = 1e-3 on Δq: 145 mrad, 7.5 rad/s²
+    assert loose["acceleration"] > 1.0
+    safe = _ur5_elbow_past_its_limit("osqp", project=True)
+    assert safe["overshoot"] <= 0.0 and safe["velocity"] <= 0.0
+    assert safe["acceleration"] < 1e-9  # round-off of the finite difference only
+    assert safe["moved"] > 1e-3  # the projection did the work
+    exact = _ur5_elbow_past_its_limit("daqp", project=True, primal_tol=1e-12)
+    assert exact["overshoot"] <= 0.0 and exact["moved"] < 1e-9  # nothing to move
+
+
+def test_project_clips_the_constrained_dofs_only_on_the_box_of_the_rows() -> None:
+    rc, model = _arm()
+    q = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.02, 0.02]
+    limit = ViabilityLimit(model, rc, velocity=np.full(model.nv, 0.1))
+    G, h = limit.compute_qp_inequalities(_conf(model, q), DT)
+    lo, hi = limit.step.bounds.velocity_box(limit.step.state(q))
+    wild = np.arange(1.0, model.nv + 1.0)  # far above every box
+    v, moved = limit.project(_conf(model, q), wild)
+    dof = limit.indices
+    np.testing.assert_array_equal(v[dof], hi)
+    np.testing.assert_array_equal(limit.project(_conf(model, q), -wild)[0][dof], lo)
+    assert (G @ (DT * v) <= h).all()  # the rows mink was given, met exactly
+    free = sorted(set(range(model.nv)) - set(dof.tolist()))  # passive hinge, tied finger
+    np.testing.assert_array_equal(v[free], wild[free])
+    assert moved == float(np.max(wild[dof] - v[dof]))
+    inside, none = limit.project(_conf(model, q), v)
+    np.testing.assert_array_equal(inside, v)
+    assert none == 0.0

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
@@ -208,3 +209,81 @@ def test_without_pink_the_import_names_the_extra(monkeypatch: pytest.MonkeyPatch
     assert str(e.value) == ("viability.integrations.pink needs pink: pip install "
                             "'viability[pink]'")
     assert isinstance(e.value, ImportError)
+
+
+def _ur5_elbow_past_its_limit(solver: str, project: bool, **options) -> dict[str, float]:
+    """pink + ViabilityLimit on the UR5 (example-robot-data's URDF, 5 rad/s²), the elbow
+    driven from rest toward 2 rad past its upper limit (π); excesses over the *true* limits."""
+    urdf = URDFS["ur5_robot.urdf"]
+    model = pin.buildModelFromUrdf(str(urdf))
+    limit = ViabilityLimit.from_files(model, urdf, dt=DT, default_acceleration=5.0)
+    lim = limit.constraints.description.robot_limits()
+    conf = pink.Configuration(model, model.createData(), np.zeros(model.nq))
+    task = pink.tasks.PostureTask(cost=1.0)
+    task.set_target(np.r_[0.0, 0.0, lim.q_max[2] + 2.0, 0.0, 0.0, 0.0])
+    qs, vs, moved = [np.zeros(6)], [np.zeros(6)], [0.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # qpsolvers' sparse conversions, the tolerance warning
+        for _ in range(400):
+            v = pink.solve_ik(conf, [task], DT, solver=solver, limits=[limit],
+                              safety_break=False, **options)
+            if project:
+                v, m = limit.project(conf, v)
+                moved.append(m)
+            conf.integrate_inplace(v, DT)
+            limit.set_last_integration(v, DT)
+            qs.append(conf.q.copy())
+            vs.append(v.copy())
+    q, vel = np.array(qs), np.array(vs)
+    u = np.diff(vel, axis=0) / DT
+    return {"overshoot": float(np.max(np.maximum(q - lim.q_max, lim.q_min - q))),
+            "velocity": float(np.max(np.maximum(vel - lim.v_max, lim.v_min - vel))),
+            "acceleration": float(np.max(np.maximum(u - lim.a_max, lim.a_min - u))),
+            "moved": max(moved)}
+
+
+@pytest.mark.skipif("ur5_robot.urdf" not in URDFS, reason="example-robot-data has no UR5")
+def test_project_makes_osqp_at_its_default_tolerances_safe() -> None:
+    pytest.importorskip("osqp")
+    loose = _ur5_elbow_past_its_limit("osqp", project=False)
+    assert loose["overshoot"] > 1e-3  # OSQP's eps_abs = 1e-3 on Δq: 145 mrad, 7.5 rad/s²
+    assert loose["acceleration"] > 1.0
+    safe = _ur5_elbow_past_its_limit("osqp", project=True)
+    assert safe["overshoot"] <= 0.0 and safe["velocity"] <= 0.0
+    assert safe["acceleration"] < 1e-9  # round-off of the finite difference only
+    assert safe["moved"] > 1e-3  # the projection did the work
+
+
+def test_project_leaves_the_free_flyer_and_unconstrained_joints_alone() -> None:
+    model = pin.buildModelFromUrdf(str(panda_urdf()), pin.JointModelFreeFlyer())
+    rc = panda_constraints("velocity")
+    q = pin.neutral(model)
+    q[7:14] = Q0
+    limit = ViabilityLimit(model, rc)
+    limit.compute_qp_inequalities(SimpleNamespace(q=q), DT)
+    wild = np.random.default_rng(4).uniform(-50.0, 50.0, model.nv)
+    v, moved = limit.project(SimpleNamespace(q=q), wild)
+    idx = limit.indices
+    np.testing.assert_array_equal(idx, np.arange(6, 13))  # after the free flyer's twist
+    lo, hi = limit.step.bounds.velocity_box(_stacked(rc, model, q, np.zeros(model.nv)))
+    np.testing.assert_array_equal(v[idx], np.clip(wild[idx], lo, hi))
+    free = [0, 1, 2, 3, 4, 5, 13, 14]  # the base's twist, the fingers
+    np.testing.assert_array_equal(v[free], wild[free])
+    assert moved == float(np.max(np.abs(v - wild))) > 1.0
+
+
+def test_project_gives_a_joint_outside_its_set_its_braking_velocity() -> None:
+    model = pin.buildModelFromUrdf(str(panda_urdf()))
+    limit = ViabilityLimit(model, panda_constraints("velocity"))
+    q0 = np.r_[0.0, -0.3, 0.0, 0.0, 0.0, 1.6, 0.8, 0.02, 0.02]  # joint 4 above -0.0698
+    conf = pink.Configuration(model, model.createData(), q0)
+    v, _ = limit.project(conf, np.zeros(model.nv))
+    assert limit.outside == ("panda_joint4",)
+    x = limit.step.state(q0)
+    stop = x[7 + 3] + DT * limit.step.bounds.braking(x)[3]
+    assert v[3] == stop < 0.0  # back toward the set
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SolverToleranceWarning)
+        conf.integrate_inplace(v, DT)
+        limit.set_last_integration(v, DT)
+    assert limit.step.excess == 0.0

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viability.integrations import IntegrationError, JointLayout, VelocityStep
+from viability.certify import StepBounds
+from viability.errors import SetError
+from viability.integrations import (
+    IntegrationError,
+    JointLayout,
+    StaleVelocityError,
+    VelocityStep,
+)
 from viability.io import example_path, robot_constraints
 
 DT = 0.008
@@ -92,3 +99,84 @@ def test_uncertified_joints_are_refused_with_their_names(
         VelocityStep(rc, _layout(rc))
     assert str(e.value) == (f"joints {', '.join(rc.names)} are not certified for period "
                             "0.008 s (see their certificate's witness)")
+
+
+def _bounds(scheme: str) -> StepBounds:
+    rc = robot_constraints(example_path("ur10"), example_path("ur10", "limits"), period=DT,
+                           integration=scheme)
+    return StepBounds(rc.polygons, rc.limits, DT, integration=scheme)
+
+
+@pytest.mark.parametrize("scheme", ["acceleration", "velocity"])
+def test_step_bounds_project_clips_to_the_box_and_says_how_far(scheme: str) -> None:
+    sb = _bounds(scheme)
+    x = np.r_[np.linspace(-1.0, 1.0, 6), np.linspace(-0.5, 0.5, 6)]
+    wish = np.array([-100.0, 100.0, 0.0, -100.0, 100.0, 0.0])
+    for project, box in ((sb.project_acceleration, sb.acceleration_box),
+                         (sb.project_velocity, sb.velocity_box)):
+        lo, hi = box(x)
+        w = np.where(wish > 0, wish, np.where(wish < 0, wish, 0.5 * (lo + hi)))
+        out, moved, braked = project(x, w)
+        np.testing.assert_array_equal(out, np.clip(w, lo, hi))
+        assert out[[0, 3]].tolist() == lo[[0, 3]].tolist()
+        assert out[[1, 4]].tolist() == hi[[1, 4]].tolist()
+        assert moved == float(np.max(np.abs(out - w))) > 90.0
+        assert not braked.any() and braked.shape == (6,)
+        again, none, _ = project(x, out)  # already in the box: unchanged
+        np.testing.assert_array_equal(again, out)
+        assert none == 0.0
+
+
+@pytest.mark.parametrize("scheme", ["acceleration", "velocity"])
+def test_step_bounds_project_brakes_a_joint_outside_its_set(scheme: str) -> None:
+    sb = _bounds(scheme)
+    x = np.zeros(12)
+    x[2], x[8] = sb.limits.q_max[2] - 1e-3, 2.0  # the elbow, fast, just below its limit
+    assert not sb.inside(x)[2] and sb.inside(x)[[0, 1, 3, 4, 5]].all()
+    u, _, braked = sb.project_acceleration(x, np.zeros(6))
+    assert braked.tolist() == [False, False, True, False, False, False]
+    assert u[2] == sb.braking(x)[2] == sb.limits.a_min[2]
+    v, _, braked_v = sb.project_velocity(x, np.zeros(6))
+    assert braked_v.tolist() == braked.tolist() and v[2] == 2.0 + DT * u[2]
+
+
+def test_step_bounds_project_names_a_bad_input() -> None:
+    sb = _bounds("velocity")
+    x = np.zeros(12)
+    with pytest.raises(SetError, match=r"^u must be a finite array of shape \(6,\), got "
+                                       r"shape \(5,\)$"):
+        sb.project_acceleration(x, np.zeros(5))
+    with pytest.raises(SetError, match=r"^v_next must be a finite array of shape \(6,\), "
+                                       r"got \[nan, 0.0"):
+        sb.project_velocity(x, np.r_[np.nan, np.zeros(5)])
+    with pytest.raises(SetError, match=r"^u must be an array of 6 real numbers, got"):
+        sb.project_acceleration(x, np.full(6, 1j))
+    with pytest.raises(SetError, match=r"^x must be the stacked state"):
+        sb.project_acceleration(np.zeros(6), np.zeros(6))
+
+
+def test_velocity_step_project_reuses_the_box_of_the_rows_and_no_more() -> None:
+    rc = _ur10()
+    step = VelocityStep(rc, _layout(rc), velocity=np.full(8, 0.1))
+    q = np.linspace(-1, 1, 8)
+    G, h = step.inequalities(q, DT)
+    wild = np.full(8, 50.0)
+    v, moved = step.project(q, wild)
+    idx = np.arange(6)[::-1] + 2
+    hi = step.bounds.velocity_box(step.state(q))[1]
+    np.testing.assert_array_equal(v[idx], hi)
+    assert (G @ (DT * v) <= h).all()
+    np.testing.assert_array_equal(v[:2], wild[:2])  # no rows: untouched
+    assert moved == float(np.max(50.0 - hi)) > 40.0
+    step.set_last_integration(v, DT)
+    assert step.excess == 0.0
+    q2 = q + DT * v
+    v2, _ = step.project(q2, wild)  # a new state: its own box, not the cached one
+    np.testing.assert_array_equal(v2[idx], step.bounds.velocity_box(step.state(q2))[1])
+    step.set_last_integration(v2, DT)
+    step.inequalities(q2 + DT * v2, DT)
+    with pytest.raises(StaleVelocityError):
+        step.project(q2 + 2 * DT * v2, v2)  # moved again without telling the limit
+    with pytest.raises(IntegrationError, match=r"^velocity must be a finite array of shape "
+                                               r"\(8,\)"):
+        step.project(q2, np.zeros(6))

@@ -220,3 +220,83 @@ class StepBounds:
                                       np.array([q[i], v[i]]), self.period, self.integration,
                                       self.tol))
         return np.asarray(u, dtype=float)
+
+    def project_acceleration(self, x: ArrayLike, u: ArrayLike
+                             ) -> tuple[NDArray[np.float64], float, NDArray[np.bool_]]:
+        """A solver's input clipped to :meth:`acceleration_box`: the post-solve safety net.
+
+        A first-order QP solver (OSQP, SCS, Clarabel at default tolerances) meets its
+        inequalities only to its tolerance, and an input a little outside the box can, step
+        after step, carry a joint past its limits. Clipping the solution to the box before it
+        is applied makes the guarantee independent of the solver's accuracy::
+
+            u, moved, braked = bounds.project_acceleration(x, u)
+
+        Args:
+            x: The stacked state ``(q_1..q_n, q̇_1..q̇_n)`` [rad, rad/s], shape (2 n,).
+            u: The solver's acceleration [rad/s²], shape (n,).
+
+        Returns:
+            ``(u_safe, moved, braked)``: ``u_safe`` [rad/s²], shape (n,), each joint's
+            ``u`` clipped to its ``[u_lo, u_hi]``; ``moved`` = ``max |u_safe - u|``
+            [rad/s²] (the ∞-norm, 0.0 when ``u`` was already in the box); ``braked``, shape
+            (n,), True for the joints outside their certified set (empty box), whose
+            ``u_safe`` is the braking law's input (:meth:`braking`) instead.
+
+        Raises:
+            SetError: ``x`` or ``u`` of the wrong shape, or ``u`` not finite real numbers.
+        """
+        lo, hi = self.acceleration_box(x)
+        return self._clip_to(x, u, "u", lo, hi, velocity=False)
+
+    def project_velocity(self, x: ArrayLike, v_next: ArrayLike
+                         ) -> tuple[NDArray[np.float64], float, NDArray[np.bool_]]:
+        """A solver's next velocity clipped to :meth:`velocity_box`: the post-solve safety net.
+
+        The velocity-level form of :meth:`project_acceleration`, for a QP whose step variable
+        is the velocity ``v⁺`` held over the next period (pink, mink, a velocity-level
+        QP-IK)::
+
+            v, moved, braked = bounds.project_velocity(x, v)
+
+        Args:
+            x: The stacked state ``(q_1..q_n, q̇_1..q̇_n)`` [rad, rad/s], shape (2 n,).
+            v_next: The solver's next velocity ``v⁺`` [rad/s], shape (n,).
+
+        Returns:
+            ``(v_safe, moved, braked)``: ``v_safe`` [rad/s], shape (n,), each joint's ``v⁺``
+            clipped to its ``[v⁺_lo, v⁺_hi]``; ``moved`` = ``max |v_safe - v_next|`` [rad/s]
+            (the ∞-norm); ``braked``, shape (n,), True for the joints outside their certified
+            set, whose ``v_safe`` is ``q̇ + T u`` with ``u`` the braking law's input.
+
+        Raises:
+            SetError: ``x`` or ``v_next`` of the wrong shape, or ``v_next`` not finite real
+                numbers.
+        """
+        lo, hi = self.velocity_box(x)
+        return self._clip_to(x, v_next, "v_next", lo, hi, velocity=True)
+
+    def _clip_to(self, x: ArrayLike, w: ArrayLike, name: str, lo: NDArray[np.float64],
+                 hi: NDArray[np.float64], *, velocity: bool
+                 ) -> tuple[NDArray[np.float64], float, NDArray[np.bool_]]:
+        """``w`` clipped to ``[lo, hi]``; braked joints get the braking input (or velocity)."""
+        try:
+            if np.iscomplexobj(w):
+                raise TypeError("complex")
+            ws = np.array(w, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise SetError(f"{name} must be an array of {self._n} real numbers, got "
+                           f"{w!r:.60}") from e
+        if ws.shape != (self._n,) or not np.isfinite(ws).all():
+            raise SetError(f"{name} must be a finite array of shape ({self._n},), got "
+                           + (f"shape {ws.shape}" if ws.shape != (self._n,)
+                              else f"{ws.tolist()!r:.80}"))
+        out = np.minimum(np.maximum(ws, lo), hi)
+        braked = np.asarray(~(lo <= hi))
+        if braked.any():
+            stop = self.braking(x)
+            if velocity:
+                stop = np.asarray(x, dtype=float)[self._n:] + self.period * stop
+            out = np.where(braked, stop, out)
+        moved = float(np.max(np.abs(out - ws))) if self._n else 0.0
+        return out, moved, braked

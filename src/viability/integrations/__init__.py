@@ -23,7 +23,7 @@ QP-IK (``StepBounds.velocity_box``)                         Euler; affine betwee
 * :mod:`viability.integrations.step` — :class:`VelocityStep`, the stack-independent logic both
   wrap: the held velocity, the rows on ``Δq``, the braking of a joint outside its set;
 * :mod:`viability.integrations.limit` — :class:`StepLimit`, what both limits share
-  (``from_files``, ``set_last_integration``, ``reset``, ``velocity_box``);
+  (``from_files``, ``set_last_integration``, ``reset``, ``velocity_box``, ``project``);
 * :mod:`viability.integrations.layout` — :class:`JointLayout`: each constrained joint's index
   in a stack's ``q`` and ``v``, by name (pinocchio ``idx_q``/``idx_v``, MuJoCo
   ``jnt_qposadr``/``jnt_dofadr``);

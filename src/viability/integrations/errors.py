@@ -36,7 +36,8 @@ class SolverToleranceWarning(UserWarning):
     """The velocity integrated left the limit's box by more than the round-off allowance.
 
     Usually the QP solver's feasibility tolerance: DAQP accepts rows violated by up to its
-    ``primal_tol`` (1e-6 by default, i.e. 1.6e-2 rad/s² at dt = 8 ms). Pass a tight one
-    (``solve_ik(..., solver="daqp", primal_tol=1e-12)``) or clip ``v`` to the limit's
-    ``velocity_box`` before integrating.
+    ``primal_tol`` (1e-6 by default, i.e. 1.6e-2 rad/s² at dt = 8 ms), OSQP its ``eps_abs``
+    (1e-3). Project the solver's velocity onto the box before integrating it
+    (``v, moved = limit.project(configuration, v)``), or pass a tight tolerance
+    (``solve_ik(..., solver="daqp", primal_tol=1e-12)``).
     """

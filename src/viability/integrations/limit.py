@@ -111,6 +111,38 @@ class StepLimit:
         """``[v⁺_lo, v⁺_hi]`` [rad/s] of the constrained joints, each (n,)."""
         return self.step.velocity_box(self._positions(configuration))
 
+    def project(self, configuration: Any, velocity: ArrayLike
+                ) -> tuple[NDArray[np.float64], float]:
+        """The solver's velocity clipped to this step's certified box, before it is integrated.
+
+        A QP solver meets the rows only to its tolerance (OSQP's defaults let a joint overshoot
+        its limit by a tenth of a radian); clipping each constrained joint's velocity to the
+        box the rows came from makes the guarantee independent of the solver::
+
+            v = solve_ik(configuration, tasks, dt, solver=..., limits=[limit])
+            v, moved = limit.project(configuration, v)
+            configuration.integrate_inplace(v, dt)
+            limit.set_last_integration(v, dt)
+
+        The state is the one the rows used (the positions of ``configuration``, the held
+        velocity); entries of joints without rows (a free flyer, a mimic, a skipped joint) are
+        untouched; a joint outside its set gets its braking velocity (:attr:`outside`).
+
+        Args:
+            configuration: The stack's ``Configuration``, before integrating.
+            velocity: The solver's tangent velocity [rad/s] (m/s for a slide), shape (nv,).
+
+        Returns:
+            ``(velocity, moved)``: the clipped velocity, a new array of shape (nv,) in the
+            stack's tangent layout, and ``moved`` [rad/s], the ∞-norm of the change.
+
+        Raises:
+            IntegrationError: ``velocity`` of the wrong shape or not finite.
+            StaleVelocityError: The configuration moved since the last step without
+                :meth:`set_last_integration`.
+        """
+        return self.step.project(self._positions(configuration), velocity)
+
     def _rows(self, configuration: Any, dt: float
               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return self.step.inequalities(self._positions(configuration), dt)

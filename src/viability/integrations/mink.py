@@ -13,6 +13,7 @@ acceleration limits at every step, with an admissible velocity at every later on
     limit = ViabilityLimit.from_files(model, "panda.xml", "joint_limits.yaml", dt=dt)
     for t in ...:
         v = mink.solve_ik(configuration, tasks, dt, solver="daqp", limits=[limit])
+        v, moved = limit.project(configuration, v)  # onto the certified box, any solver
         configuration.integrate_inplace(v, dt)
         limit.set_last_integration(v, dt)      # the state velocity mink does not keep
 
@@ -20,8 +21,9 @@ It replaces mink's ``ConfigurationLimit`` and ``VelocityLimit`` on the joints it
 (mink has no acceleration limit: with its own limits a joint may stop within one step). Joints
 are matched by name through ``jnt_qposadr`` / ``jnt_dofadr``; an unlimited hinge gets velocity
 rows only. The held velocity starts at zero (or ``velocity=``) and is reset by :meth:`reset`
-(:mod:`viability.integrations.step`). Use a solver that meets inequalities to round-off
-(``daqp``, ``quadprog``, ``proxqp``).
+(:mod:`viability.integrations.step`). :meth:`~viability.integrations.limit.StepLimit.project`
+clips the solver's velocity to the certified box, so the guarantee holds with any solver (OSQP
+at its default tolerances too), not only with one that meets inequalities to round-off.
 """
 
 from __future__ import annotations

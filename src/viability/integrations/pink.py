@@ -13,6 +13,7 @@ admissible velocity at every later step (the QP never becomes infeasible because
     limit = ViabilityLimit.from_files(robot.model, "panda.urdf", "joint_limits.yaml", dt=dt)
     for t in ...:
         v = pink.solve_ik(configuration, tasks, dt, solver="daqp", limits=[limit])
+        v, moved = limit.project(configuration, v)  # onto the certified box, any solver
         configuration.integrate_inplace(v, dt)
         limit.set_last_integration(v, dt)      # the state velocity pink does not keep
 
@@ -20,8 +21,9 @@ It replaces pink's ``ConfigurationLimit``, ``VelocityLimit`` and ``AccelerationL
 joints it constrains (``limits=[limit]``; add pink's own limits only for other joints).
 The velocity it holds starts at zero (or ``velocity=``) and is reset by :meth:`reset`; see
 :mod:`viability.integrations.step` for what happens when it is not updated, or when a joint
-starts outside its set. Use a QP solver that meets inequalities to round-off (``daqp``,
-``quadprog``, ``proxqp``): the certificate allows for round-off, not for a loose solver.
+starts outside its set. The certificate allows for round-off, not for a loose solver:
+:meth:`~viability.integrations.limit.StepLimit.project` clips the solver's velocity to the
+certified box, so the guarantee holds with any solver (OSQP at its default tolerances too).
 """
 
 from __future__ import annotations

@@ -35,11 +35,14 @@ integrated) has no admissible velocity; its box becomes the single velocity of t
 limits), so the QP stays feasible, and its name is listed in :attr:`VelocityStep.outside`.
 
 **A loose solver.** The guarantee needs the integrated velocity inside the box up to
-round-off. :meth:`VelocityStep.set_last_integration` measures how far it is outside the last
-box (:attr:`VelocityStep.excess`, [rad/s]) and warns once
+round-off, and a QP solver meets its rows only to its tolerance (DAQP's default
+``primal_tol = 1e-6``; OSQP's ``eps_abs = 1e-3`` on ``Δq``). :meth:`VelocityStep.project`
+clips the solver's velocity to the box before it is integrated, which makes the guarantee
+independent of the solver's accuracy. Without it, :meth:`VelocityStep.set_last_integration`
+measures how far the integrated velocity is outside the last box
+(:attr:`VelocityStep.excess`, [rad/s]) and warns once
 (:class:`~viability.integrations.errors.SolverToleranceWarning`) when that exceeds a quarter
-of the velocity allowance: typically a QP solver's feasibility tolerance (DAQP's default
-``primal_tol = 1e-6``; pass ``primal_tol=1e-12``).
+of the velocity allowance.
 """
 
 from __future__ import annotations
@@ -206,7 +209,8 @@ class VelocityStep:
                       f"rad/s at joint {self.layout.names[worst]!r}, more than the round-off "
                       f"allowance ({self._slack[worst]:.3g} rad/s): the QP solver meets its "
                       f"rows only to its tolerance (DAQP's default primal_tol is 1e-6); pass "
-                      f"primal_tol=1e-12 to solve_ik, or clip v to velocity_box()",
+                      f"primal_tol=1e-12 to solve_ik, or project v onto the box before "
+                      f"integrating it (v, moved = limit.project(configuration, v))",
                       SolverToleranceWarning, stacklevel=3)
 
     def check_dt(self, dt: float) -> float:
@@ -257,6 +261,40 @@ class VelocityStep:
             self.outside = tuple(np.asarray(self.layout.names)[bad].tolist())
         self._box = (lo, hi)
         return lo, hi
+
+    def project(self, q: ArrayLike, velocity: ArrayLike
+                ) -> tuple[NDArray[np.float64], float]:
+        """The solver's velocity clipped to the box of this step: the post-solve safety net.
+
+        Each constrained joint's entry of ``velocity`` is clipped to its ``[v⁺_lo, v⁺_hi]``
+        (:meth:`velocity_box`: the held velocity and the positions of ``q``; the box the
+        rows of this step were built from, reused when ``q`` is the configuration they saw);
+        a joint outside its set gets its braking velocity (and is listed in :attr:`outside`);
+        every other entry (a free flyer, a mimic, a joint without rows) is returned as it is.
+
+        Args:
+            q: The stack's configuration the rows were built at, shape (nq,).
+            velocity: The solver's tangent velocity [rad/s] (m/s for a slide), shape (nv,).
+
+        Returns:
+            ``(velocity, moved)``: the clipped velocity, a new array of shape (nv,), and
+            ``moved = max |clipped - velocity|`` [rad/s], the ∞-norm (0.0 when it was in the
+            box).
+
+        Raises:
+            IntegrationError: ``q`` or ``velocity`` of the wrong shape, ``velocity`` not
+                finite.
+            StaleVelocityError: As :meth:`velocity_box`.
+        """
+        v = check_velocity(velocity, self.layout.nv)
+        box = self._box
+        if box is None or self._told or self._q_seen is None or not np.array_equal(
+                self.state(q)[:self.layout.n], self._q_seen):
+            box = self.velocity_box(q)
+        idx = self.layout.v_index
+        out = v.copy()
+        out[idx] = np.minimum(np.maximum(v[idx], box[0]), box[1])
+        return out, float(np.max(np.abs(out[idx] - v[idx])))
 
     def inequalities(self, q: ArrayLike, dt: float
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

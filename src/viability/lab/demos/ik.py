@@ -30,7 +30,9 @@ gently inside their ranges.
   stack's position update), velocity, acceleration;
 * ``viability`` — ours: :class:`~viability.certify.StepBounds` ``.acceleration_box`` for qp,
   :class:`viability.integrations.pink.ViabilityLimit`, :class:`viability.integrations.mink.
-  ViabilityLimit`.
+  ViabilityLimit`; the solver's answer is then projected onto the certified box
+  (``StepBounds.project_acceleration``, ``ViabilityLimit.project``), so that the guarantee
+  does not rest on the solver's tolerance.
 
 When a QP has no solution the step is counted *infeasible* and every joint brakes at its
 acceleration limit towards rest (as the paper's box MPC does). Violations are measured on the
@@ -327,6 +329,8 @@ def _run_qp(variant: str, steps: int) -> IKRun:
             lo, hi = _qp_rows(variant, lim, bounds, q[k], v[k])
             u = qpsolvers.solve_qp(eye, -u_des, G, np.r_[hi, -lo], solver=SOLVER,
                                    **SOLVER_OPTIONS)
+            if variant == "viability" and u is not None:  # onto the certified box
+                u = bounds.project_acceleration(np.r_[q[k], v[k]], u)[0]
         clock.failed.append(u is None)
         u = _brake(lim, v[k]) if u is None else u
         q[k + 1] = q[k] + T * v[k] + 0.5 * T**2 * u

@@ -2,7 +2,8 @@
 
 Each stack solves a ``PostureTask`` on all joints with its own limits (``own``), a held-velocity
 box (``box``) or :class:`viability.integrations.pink.ViabilityLimit` /
-:class:`viability.integrations.mink.ViabilityLimit` (``viability``).
+:class:`viability.integrations.mink.ViabilityLimit` (``viability``: the solver's velocity is
+also projected onto the certified box before it is integrated, ``limit.project``).
 """
 
 from __future__ import annotations
@@ -141,6 +142,8 @@ def run_velocity_stack(stack: str, variant: str, steps: int) -> IKRun:
                 try:
                     vel = solve(conf, [task], T, solver=SOLVER, limits=limits,
                                 **SOLVER_OPTIONS)
+                    if variant == "viability":  # the solver's v onto the certified box
+                        vel, _ = limits[0].project(conf, vel)
                     failed = False
                 except no_solution:
                     failed = True
