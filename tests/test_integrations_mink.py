@@ -5,6 +5,8 @@ unlimited wrist, a passive hinge, fingers tied by an ``<equality>``; and the sam
 out of order); on the Panda compiled from example-robot-data's URDF (viability.lab.demos.ik)
 they give no infeasible step and no violation, where mink's own limits break the acceleration
 limits (they stop a joint within a step) and the boxes of Eqs. 4–6 go infeasible and overshoot.
+``project`` clips the solver's velocity to the rows' box: with it OSQP at its default
+tolerances, which takes the UR5's elbow 145 mrad past its limit without it, never passes one.
 """
 
 from __future__ import annotations

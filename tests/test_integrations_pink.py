@@ -3,7 +3,9 @@
 The rows sit on pinocchio's tangent indices by joint name (out-of-order Talos, continuous
 Tiago wheels, the Panda's mimic finger); on the Panda of example-robot-data driven into joint
 4's limit (viability.lab.demos.ik) they give no infeasible step and no violation where pink's
-own limits and the boxes of Eqs. 4–6 go infeasible and overshoot.
+own limits and the boxes of Eqs. 4–6 go infeasible and overshoot; ``project`` makes OSQP at its
+default tolerances safe on the UR5, leaves a free flyer's twist alone and brakes a joint outside
+its set.
 """
 
 from __future__ import annotations

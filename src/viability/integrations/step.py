@@ -288,8 +288,8 @@ class VelocityStep:
         """
         v = check_velocity(velocity, self.layout.nv)
         box = self._box
-        if box is None or self._told or self._q_seen is None or not np.array_equal(
-                self.state(q)[:self.layout.n], self._q_seen):
+        if (box is None or self._told or self._q_seen is None
+                or bool((self.state(q)[:self.layout.n] != self._q_seen).any())):
             box = self.velocity_box(q)
         idx = self.layout.v_index
         out = v.copy()
