@@ -57,7 +57,8 @@ def test_limits_given_as_a_dict_are_accepted_everywhere() -> None:
     d = LIM.to_dict()
     assert optimal_polygon(d, 3).area == POLY.area  # type: ignore[arg-type]
     assert MaximalSet(d).area == MaximalSet(LIM).area  # type: ignore[arg-type]
-    lo, hi = admissible_interval(POLY, d, [0.0, 0.0], 0.01)  # type: ignore[arg-type]
+    lo, hi = admissible_interval(sampled_polygon(LIM, 3, 0.01), d, [0.0, 0.0],  # type: ignore
+                                 0.01)
     assert float(lo) <= float(hi)
     with pytest.raises(LimitsError, match=r"^limits dict is missing a_min, a_max$"):
         optimal_polygon({k: v for k, v in d.items() if not k.startswith("a")}, 3)  # type: ignore

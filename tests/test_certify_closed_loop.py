@@ -16,6 +16,7 @@ from tests.test_certify_reference import max_position, min_position
 from viability.certify import admissible_interval, braking_acceleration
 from viability.certify import sampled_polygon as sp
 from viability.certify.maximal import sampled_peak
+from viability.errors import SetError
 from viability.limits import JointLimits
 from viability.paper import ur10_joint1
 from viability.sets import ConvexPolygon, MaximalSet
@@ -127,8 +128,11 @@ def test_discrete_maximal_set_closed_loop_never_leaves_it(law: str) -> None:
 def test_braking_law_outside_the_set_recovers_within_the_acceleration_limits() -> None:
     lim = JointLimits.symmetric(1.0, 0.5, 2.0)
     poly = sp(lim, 4, 0.01)
-    far = np.array([[0.99, 0.5], [2.0, 3.0], [-5.0, -9.0], [0.0, np.nan]])
+    far = np.array([[0.99, 0.5], [2.0, 3.0], [-5.0, -9.0]])
     u = braking_acceleration(poly, lim, far, 0.01)
-    assert u.shape == (4,) and np.isnan(u[3])
-    assert np.all((u[:3] >= lim.a_min) & (u[:3] <= lim.a_max))
+    assert u.shape == (3,)
+    assert np.all((u >= lim.a_min) & (u <= lim.a_max))
+    with pytest.raises(SetError, match=r"^x must hold finite numbers \(q, qd\), got nan at "
+                                       r"index \(1, 1\)$"):  # a NaN state is a caller's error
+        braking_acceleration(poly, lim, np.vstack([far[:1], [0.0, np.nan]]), 0.01)
     assert u[0] == lim.a_min and u[1] == lim.a_min and u[2] == lim.a_max  # brake hardest

@@ -13,17 +13,26 @@ from tests.test_certify_reference import (
     max_position,
     min_position,
 )
-from viability.certify import admissible_interval, joint_tolerance
-from viability.certify.intervals import position_interval
-from viability.certify.kernels import upper_position_bound
+from viability.certify import REL_TOL, admissible_interval, joint_tolerance, sampled_polygon
+from viability.certify.intervals import Interval, constraint_intervals, position_interval
+from viability.certify.kernels import intersect, upper_position_bound
 from viability.certify.maximal import maximal_interval, sampled_peak
 from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits
 from viability.paper import ur10_joint1
-from viability.sets import MaximalSet, optimal_polygon
+from viability.sets import ConvexPolygon, MaximalSet, optimal_polygon
 
 SETTINGS = settings(max_examples=60, deadline=None)
 PERIODS = st.sampled_from([0.001, 0.008, 0.05, 0.2])
+
+
+def interval(poly: ConvexPolygon, lim: JointLimits, x: object, T: float,
+             tol: float = REL_TOL) -> Interval:
+    """The arithmetic of :func:`admissible_interval` for *any* polygon (the per-requirement
+    intervals, intersected): ``admissible_interval`` itself refuses a polygon that is not
+    certified for ``T``, as the continuous-time polygons these tests probe often are."""
+    eps = joint_tolerance(lim, T, tol)
+    return intersect(*constraint_intervals(poly, lim, x, T, eps=eps).values())
 
 
 @SETTINGS
@@ -53,7 +62,7 @@ def test_admissible_interval_matches_an_lp_with_the_inter_sample_bound_on_a_grid
         lim: JointLimits, T: float, h: int, s: tuple[float, float]) -> None:
     poly = optimal_polygon(lim, h)
     x = np.array([lim.q_min + s[0] * lim.q_range, lim.v_min + s[1] * (lim.v_max - lim.v_min)])
-    lo, hi = (float(a) for a in admissible_interval(poly, lim, x, T, tol=0))  # exact, as the LP
+    lo, hi = (float(a) for a in interval(poly, lim, x, T, tol=0))  # exact, as the LP
     ref = lp_interval(poly, lim, x, T)
     tol = 1e-6 * (lim.a_max - lim.a_min)
     if ref is None:
@@ -78,7 +87,7 @@ def test_every_u_in_the_interval_keeps_limits_between_samples_and_lands_in_the_s
         lim: JointLimits, T: float, s: tuple[float, float], w: float) -> None:
     poly = optimal_polygon(lim, 5)
     x = np.array([lim.q_min + s[0] * lim.q_range, lim.v_min + s[1] * (lim.v_max - lim.v_min)])
-    lo, hi = (float(a) for a in admissible_interval(poly, lim, x, T))
+    lo, hi = (float(a) for a in interval(poly, lim, x, T))
     if lo > hi:
         return
     u = min(max(lo + w * (hi - lo), lo), hi)  # a point of [lo, hi], free of rounding
@@ -92,16 +101,18 @@ def test_every_u_in_the_interval_keeps_limits_between_samples_and_lands_in_the_s
 
 def test_empty_interval_is_reported_not_raised() -> None:
     slow = JointLimits.symmetric(1.0, 0.05, 20.0)
-    poly = optimal_polygon(slow, 4)
-    lo, hi = admissible_interval(poly, slow, poly.vertices, 0.008)
+    poly = optimal_polygon(slow, 4)  # not viable at 8 ms: some vertex has no input
+    lo, hi = interval(poly, slow, poly.vertices, 0.008)
     assert np.any(lo > hi)
-    outside = admissible_interval(poly, slow, [5.0, 3.0], 0.008)
+    with pytest.raises(SetError, match=r"is not certified for period 0\.008 s"):
+        admissible_interval(poly, slow, poly.vertices, 0.008)  # the door refuses it
+    outside = admissible_interval(sampled_polygon(slow, 4, 0.008), slow, [5.0, 3.0], 0.008)
     assert float(outside[0]) > float(outside[1])
 
 
 def test_interval_is_vectorised_over_states_and_over_joints() -> None:
     robot = RobotLimits.symmetric(q=[1.0, 2.0, 3.0], v=[1.0, 0.5, 2.0], a=[3.0, 4.0, 5.0])
-    polys = [optimal_polygon(j, 4) for j in robot]
+    polys = [sampled_polygon(j, 4, 0.008) for j in robot]
     x = np.zeros((7, 5, 3, 2))
     lo, hi = admissible_interval(polys, robot, x, 0.008)
     assert lo.shape == hi.shape == (7, 5, 3)
@@ -242,10 +253,10 @@ def test_interval_next_to_a_limit_is_the_exact_stopping_bound() -> None:
     lim = JointLimits(q_min=0.0, q_max=3.0, v_min=-0.0025, v_max=0.02, a_min=-9.0, a_max=9.0)
     d, v = 1.192092896e-07 * 3.0, -0.0025
     poly = optimal_polygon(lim, 2)
-    lo, hi = (float(a) for a in admissible_interval(poly, lim, [d, v], 0.001, tol=0))
+    lo, hi = (float(a) for a in interval(poly, lim, [d, v], 0.001, tol=0))
     assert lo == pytest.approx(v**2 / (2 * d), rel=1e-9)
     assert lo <= hi
     # The runtime interval keeps the position ε_q / 2 inside the limit instead.
     eps = joint_tolerance(lim, 0.001)
-    lo, hi = (float(a) for a in admissible_interval(poly, lim, [d, v], 0.001))
+    lo, hi = (float(a) for a in interval(poly, lim, [d, v], 0.001))
     assert lo == pytest.approx(v**2 / (2 * (d - 0.5 * eps.q)), rel=1e-9)

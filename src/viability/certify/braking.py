@@ -35,26 +35,19 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability._validate import check_states
+from viability._validate import check_reals
 from viability.certify.intervals import (
     SetLike,
     StepCall,
     call_interval,
     runtime_interval,
-    split_joints,
     step_call,
 )
 from viability.certify.kernels import position_bounds, rows_interval, velocity_bounds
 from viability.certify.maximal import maximal_bounds
-from viability.certify.scheme import check_integration, position_gain
-from viability.certify.tolerance import (
-    REL_TOL,
-    RUN_LAND,
-    RUN_LIMIT,
-    allowance,
-    check_period,
-    check_tol,
-)
+from viability.certify.scheme import position_gain
+from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, allowance
+from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits
 from viability.sets.maximal import MaximalSet
 
@@ -158,7 +151,8 @@ def braking_acceleration(set_: SetLike | Sequence[SetLike],
     """The input [rad/s²] that stops the joint, admissible wherever an admissible one exists.
 
     See the module docstring for the law and its least-violation behaviour outside the set.
-    It never raises for a state (NaN in, NaN out).
+    A state farther than :data:`~viability.certify.far.REACH` spans outside the limits gets
+    the law at its stand-in (:mod:`viability.certify.far`): full braking towards the limits.
 
     Args:
         set_: A polygon, band or maximal set, or a sequence of ``n`` of them (one per joint),
@@ -172,6 +166,10 @@ def braking_acceleration(set_: SetLike | Sequence[SetLike],
     Returns:
         Inputs of shape ``x.shape[:-1]``, always within ``[q̈_min, q̈_max]``.
 
+    Raises:
+        SetError: Bad arguments (a non-finite state among them), or a polygon that is not
+            certified for this period and scheme (:mod:`viability.certify.trust`).
+
     Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
@@ -180,11 +178,7 @@ def braking_acceleration(set_: SetLike | Sequence[SetLike],
         >>> braking_acceleration(p, lim, [[0.0, 0.04], [0.0, 1.0]], 0.008).tolist()
         [-5.0, -10.0]
     """
-    scheme = check_integration(integration)
-    pairs, xs = split_joints(set_, limits, x)
-    states = check_states(x) if xs is None else xs
-    return _brake(StepCall.of(pairs, states, xs is not None, check_period(period), scheme,
-                              check_tol(tol)))
+    return _brake(step_call(set_, limits, x, period, integration, tol))
 
 
 def safe_input(set_: SetLike | Sequence[SetLike],
@@ -195,9 +189,11 @@ def safe_input(set_: SetLike | Sequence[SetLike],
 
     ``desired`` [rad/s²] (any controller's wish, broadcast to the states' shape) clipped to
     :func:`~viability.certify.admissible_interval`; where that is empty (a state outside the
-    certified set) or ``desired`` is not finite (a failed upstream computation), the braking
-    law (:func:`braking_acceleration`). Inside a certified set the result keeps the joint in
-    it and inside its limits for ever, whatever ``desired`` is.
+    certified set) or ``desired`` is not finite (NaN or ``±inf``: a failed upstream
+    computation), the braking law (:func:`braking_acceleration`). Inside a certified set the
+    result keeps the joint in it and inside its limits for ever, whatever number ``desired``
+    is. What is not a number at all (complex, a string) or does not broadcast to the states is
+    a caller's error, as is a non-finite state or a polygon certified for another period.
 
     Args:
         set_: Polygon, band or maximal set, or one per joint (as in ``admissible_interval``).
@@ -211,6 +207,11 @@ def safe_input(set_: SetLike | Sequence[SetLike],
     Returns:
         Inputs of shape ``x.shape[:-1]``, within the acceleration limits.
 
+    Raises:
+        SetError: Bad arguments: a non-finite state, a ``desired`` that is not real numbers or
+            does not broadcast, a polygon recorded for another period or scheme or not viable
+            for this call (:mod:`viability.certify.trust`).
+
     Examples:
         >>> from viability.limits import JointLimits
         >>> from viability.certify import sampled_polygon
@@ -220,8 +221,13 @@ def safe_input(set_: SetLike | Sequence[SetLike],
         [10.0, -10.0]
     """
     call = step_call(set_, limits, x, period, integration, tol)
+    wish = check_reals("desired", desired, "a real number or an array of them")
     lo, hi = call_interval(call)
-    want = np.broadcast_to(np.asarray(desired, dtype=float), lo.shape)
+    try:
+        want = np.broadcast_to(wish, lo.shape)
+    except ValueError as e:
+        raise SetError(f"desired must broadcast to the states' shape {lo.shape}, got shape "
+                       f"{wish.shape}") from e
     ok = (lo <= hi) & np.isfinite(want)
     if bool(np.all(ok)):
         return np.asarray(np.clip(want, lo, hi), dtype=float)

@@ -59,6 +59,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability._deprecation import moved_names
 from viability._validate import check_states
+from viability.certify.far import stand_in
 from viability.certify.kernels import (
     Interval,
     acceleration_bounds,
@@ -79,6 +80,7 @@ from viability.certify.tolerance import (
     check_period,
     check_tol,
 )
+from viability.certify.trust import check_certified, joint_label
 from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits, as_joint_limits
 from viability.sets.band import VelocityBand
@@ -289,11 +291,21 @@ class StepCall:
 def step_call(set_: SetLike | Sequence[SetLike],
               limits: JointLimits | RobotLimits | Sequence[JointLimits], x: ArrayLike,
               period: float, integration: str, tol: float) -> StepCall:
-    """Validate the arguments of :func:`admissible_interval` (and :func:`safe_input`'s)."""
+    """Validate the arguments of :func:`admissible_interval` (and :func:`safe_input`'s).
+
+    Also the guarantee's preconditions: every set certified for this call
+    (:func:`~viability.certify.trust.check_certified`), and far states replaced by their
+    stand-ins (:mod:`viability.certify.far`).
+    """
     pairs, xs = split_joints(set_, limits, x)
     T, rho, scheme = check_period(period), check_tol(tol), check_integration(integration)
-    return StepCall.of(pairs, check_states(x) if xs is None else xs, xs is not None, T, scheme,
+    call = StepCall.of(pairs, check_states(x) if xs is None else xs, xs is not None, T, scheme,
                        rho)
+    for i, (s, j, _) in enumerate(call.joints):
+        check_certified(s, j, T, scheme, rho,
+                        joint_label(j, i if call.stacked else None, "set_"))
+    joints = tuple((s, j, stand_in(states, j, T)) for s, j, states in call.joints)
+    return StepCall(joints, T, scheme, rho, call.stacked)
 
 
 def admissible_interval(set_: SetLike | Sequence[SetLike],
@@ -325,7 +337,14 @@ def admissible_interval(set_: SetLike | Sequence[SetLike],
 
     Returns:
         ``(lo, hi)`` [rad/s²], each of shape ``x.shape[:-1]``. ``lo > hi`` means that no
-        admissible input exists (reported, not raised).
+        admissible input exists (reported, not raised); so it is for a state farther than
+        :data:`~viability.certify.far.REACH` spans outside the limits (evaluated at its
+        stand-in, :mod:`viability.certify.far`).
+
+    Raises:
+        SetError: Bad arguments (a non-finite state among them), or a polygon recorded for
+            another period or scheme, or not viable for this call
+            (:mod:`viability.certify.trust`).
 
     Examples:
         >>> from viability.limits import JointLimits
@@ -348,7 +367,7 @@ def call_interval(call: StepCall) -> Interval:
 
 
 def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
-           tol: float = REL_TOL) -> NDArray[np.bool_]:
+           tol: float = REL_TOL, integration: str | None = None) -> NDArray[np.bool_]:
     """Whether each state is in the *certified set* of ``set_``: the one predicate of "inside".
 
     For a polygon or band ``A x ≤ b`` that is ``A x ≤ b + 2h`` (the round-off allowance of
@@ -363,9 +382,15 @@ def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
         x: States, shape (..., 2).
         period: ``T`` [s].
         tol: Relative tolerance of the allowance.
+        integration: The scheme the set must be certified for (default: the one a
+            :class:`~viability.sets.ViablePolygon` records, else ``"acceleration"``).
 
     Returns:
-        Shape (...,); False for a non-finite state.
+        Shape (...,).
+
+    Raises:
+        SetError: Bad arguments (a non-finite state among them), or a polygon that is not
+            certified for this period and scheme (:mod:`viability.certify.trust`).
 
     Examples:
         >>> from viability.limits import JointLimits
@@ -378,12 +403,17 @@ def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
     xs = check_states(x)
     T = check_period(period)
     lim = as_joint_limits(limits)
-    if isinstance(_check_set(set_), MaximalSet):
+    rho = check_tol(tol)
+    scheme = check_integration(getattr(set_, "integration", None) or "acceleration"
+                               if integration is None else integration)
+    check_certified(_check_set(set_), lim, T, scheme, rho, joint_label(lim))
+    xs = stand_in(xs, lim, T)
+    if isinstance(set_, MaximalSet):
         return in_sampled_maximal(lim, xs, T)
     finite = np.all(np.isfinite(xs), axis=-1)
     A = np.asarray(set_.A, dtype=float)  # type: ignore[union-attr]
     b = np.asarray(set_.b, dtype=float)  # type: ignore[union-attr]
-    allow = INSIDE * allowance(lim, T, check_tol(tol)).rows(A)
+    allow = INSIDE * allowance(lim, T, rho).rows(A)
     with np.errstate(invalid="ignore"):
         ok = np.all(xs @ A.T <= b + allow, axis=-1)
     return np.asarray(finite & ok)

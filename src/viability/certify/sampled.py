@@ -69,6 +69,7 @@ from viability._validate import check_int, check_positive
 from viability.certify.certificate import certify_unchecked, discrete_margin
 from viability.certify.scheme import check_integration
 from viability.certify.tolerance import REL_TOL, SHRINK, allowance, check_period, check_tol
+from viability.certify.trust import record_certified
 from viability.errors import SetError
 from viability.limits import JointLimits, as_joint_limits
 from viability.sets.chain import BrakingChain, optimal_chain
@@ -190,7 +191,8 @@ def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
                        f"period {T:g} s with {scheme} integration: in one period its "
                        f"accelerations can neither brake it within its range nor undo its "
                        f"round-off allowance ({eps.q:.3g} rad, {eps.v:.3g} rad/s){why}")
-    return dataclasses.replace(best, limits=lim, period=T)
+    return record_certified(dataclasses.replace(best, limits=lim, period=T, integration=scheme,
+                                                tol=rho), lim, T, scheme, rho)
 
 
 class _Judge:

@@ -39,7 +39,7 @@ INTEGRATIONS: tuple[str, ...] = ("acceleration", "velocity")
 
 def check_integration(value: Any) -> str:
     """``value`` if it names a scheme of :data:`INTEGRATIONS`, else a :class:`SetError`."""
-    if value not in INTEGRATIONS:
+    if not isinstance(value, str) or value not in INTEGRATIONS:
         raise SetError(f"integration must be one of {', '.join(INTEGRATIONS)}, got {value!r}")
     return str(value)
 

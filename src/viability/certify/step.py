@@ -20,13 +20,16 @@ agree; a test checks it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_reals, first_non_finite
 from viability.certify.band import band_eps
 from viability.certify.braking import brake_states
+from viability.certify.far import reach_box
 from viability.certify.kernels import Interval, input_gain, position_bounds, row_limits
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
@@ -39,12 +42,15 @@ from viability.certify.tolerance import (
     check_period,
     check_tol,
 )
+from viability.certify.trust import check_certified, joint_label
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.sets.band import VelocityBand
 from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["StepBounds"]
+
+_F64 = np.dtype(np.float64)
 
 
 class StepBounds:
@@ -59,6 +65,15 @@ class StepBounds:
         period: Sampling period ``T`` [s].
         integration: ``"acceleration"`` or ``"velocity"`` (:mod:`viability.certify.scheme`).
         tol: Relative tolerance of the round-off allowance.
+
+    Raises:
+        SetError: Bad arguments; a polygon recorded for another period or scheme, or one that
+            is not viable for this call (:mod:`viability.certify.trust`).
+
+    Every method takes the stacked state ``x`` of shape (2 n,), finite (else a
+    :class:`~viability.errors.SetError` naming ``x``); a state farther than
+    :data:`~viability.certify.far.REACH` spans outside a joint's limits is evaluated at its
+    stand-in (:mod:`viability.certify.far`): an empty box, a finite braking input.
 
     Examples:
         >>> import numpy as np
@@ -89,6 +104,13 @@ class StepBounds:
         self.integration = scheme = check_integration(integration)
         self.tol = rho = check_tol(tol)
         self._n = n = limits.n
+        for i, (s, j) in enumerate(zip(sets, limits, strict=True)):
+            check_certified(s, j, T, scheme, rho, joint_label(j, i))
+        box = np.array([reach_box(j, T) for j in limits]).T
+        self._x_lo = np.concatenate([box[0], box[2]])
+        self._x_hi = np.concatenate([box[1], box[3]])
+        # A ball around 0 inside every joint's box (the fast test of _split), when there is one.
+        self._x_ball = float(np.min(np.minimum(-self._x_lo, self._x_hi)))
         eps = [Tolerance(0.0, band_eps(j.v_min, j.v_max, j.a_min, j.a_max, T, rho))
                if isinstance(s, VelocityBand) else allowance(j, T, rho)
                for s, j in zip(sets, limits, strict=True)]
@@ -149,10 +171,20 @@ class StepBounds:
         return self._n
 
     def _split(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        xs = np.asarray(x, dtype=float)
+        """``(q, q̇)`` (n,) each from a validated ``x`` (far states at their stand-in)."""
+        xs = x if type(x) is np.ndarray and x.dtype is _F64 else check_reals(
+            "x", x, "an array of numbers (q_1..q_n, qd_1..qd_n)")
         if xs.shape != (2 * self._n,):
             raise SetError(f"x must be the stacked state (q_1..q_n, qd_1..qd_n) of shape "
                            f"({2 * self._n},), got shape {xs.shape}")
+        # One pass for NaN, inf and far states alike (hypot neither overflows nor warns);
+        # the exact test only when the state leaves the ball.
+        if not math.hypot(*xs.tolist()) <= self._x_ball:
+            bad = first_non_finite(xs)
+            if bad is not None:
+                raise SetError(f"x must hold finite numbers (q_1..q_n, qd_1..qd_n), got {bad}")
+            if not ((xs >= self._x_lo) & (xs <= self._x_hi)).all():
+                xs = np.clip(xs, self._x_lo, self._x_hi)
         return xs[:self._n], xs[self._n:]
 
     def acceleration_box(self, x: ArrayLike) -> Interval:

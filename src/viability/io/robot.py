@@ -42,12 +42,13 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from viability._validate import check_int
+from viability._validate import check_int, check_stacked
 from viability.certify import BandCertificate, Certificate, certify_band, sampled_band
 from viability.certify.certificate import certify_unchecked
 from viability.certify.sampled import sampled_unchecked
 from viability.certify.scheme import check_integration
 from viability.certify.tolerance import REL_TOL, check_period
+from viability.errors import SetError
 from viability.io.describe import (
     Defaults,
     JointSpec,
@@ -92,6 +93,17 @@ class JointConstraints:
     spec: JointSpec
     viable_set: ViablePolygon | VelocityBand
     certificate: Certificate | BandCertificate
+
+    def __post_init__(self) -> None:
+        s, c = self.viable_set, self.certificate
+        period, scheme = getattr(s, "period", None), getattr(s, "integration", None)
+        if (period is not None and scheme is not None and isinstance(c, Certificate)
+                and (c.period != period or c.integration != scheme)):
+            got = ("continuous time" if c.period is None
+                   else f"period {c.period:g} s, {c.integration} integration")
+            raise SetError(f"joint {self.spec.name!r}: its polygon was certified for period "
+                           f"{period:g} s, {scheme} integration, but the certificate given "
+                           f"with it is for {got}")
 
     @property
     def name(self) -> str:
@@ -161,6 +173,15 @@ class RobotConstraints:
     period: float | None
     description: RobotDescription
 
+    def __post_init__(self) -> None:
+        for j in self.joints:
+            c = j.certificate
+            if c.period != self.period:
+                got = "continuous time" if c.period is None else f"period {c.period:g} s"
+                want = "continuous time" if self.period is None else f"period {self.period:g} s"
+                raise SetError(f"joint {j.name!r} is certified for {got}, but the constraints "
+                               f"are for {want}")
+
     @property
     def n(self) -> int:
         """Number of joints."""
@@ -214,8 +235,12 @@ class RobotConstraints:
         return np.asarray(self.A.toarray())
 
     def margin(self, x: ArrayLike) -> NDArray[np.float64]:
-        """``max(A x - b)`` per stacked state; ``x`` shape (..., 2 n), result (...,)."""
-        x = np.asarray(x, dtype=float)
+        """``max(A x - b)`` per stacked state; ``x`` shape (..., 2 n), finite, result (...,).
+
+        Raises:
+            SetError: ``x`` is not finite numbers of shape (..., 2 n) (the message names it).
+        """
+        x = check_stacked(x, self.n)
         vals = (self.A @ x.reshape(-1, 2 * self.n).T).T - self.b
         if vals.shape[-1] == 0:  # no row: every state satisfies them
             return np.full(x.shape[:-1], -np.inf)

@@ -42,6 +42,15 @@ class ViablePolygon(ConvexPolygon):
         upper: Chain guarding ``q_max`` (frame: speed ``q̇``, distance ``q_max - q``).
         lower: Chain guarding ``q_min`` (frame: speed ``-q̇``, distance ``q - q_min``).
         period: Sampling period [s] the polygon was certified for, or None (continuous time).
+        integration: The integration scheme it was certified for (``"acceleration"`` or
+            ``"velocity"``), or None (continuous time, or not certified).
+        tol: The relative tolerance of the round-off allowance it was certified with, or None.
+
+    :func:`~viability.certify.sampled_polygon` sets ``period``, ``integration`` and ``tol``;
+    every function that promises the guarantee (:func:`~viability.certify.safe_input`,
+    :class:`~viability.certify.StepBounds`, ...) refuses a polygon recorded for another period
+    or scheme, and certifies one without that record on first use
+    (:mod:`viability.certify.trust`).
     """
 
     limits: JointLimits
@@ -49,11 +58,18 @@ class ViablePolygon(ConvexPolygon):
     upper: BrakingChain
     lower: BrakingChain
     period: float | None = None
+    integration: str | None = None
+    tol: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: the :class:`ConvexPolygon` keys plus limits, sides, ratio."""
+        """JSON-ready dict: the :class:`ConvexPolygon` keys plus limits, sides, ratio.
+
+        Also what it was certified for: ``period`` [s], ``integration`` and ``tol`` (each None
+        for a continuous-time polygon).
+        """
         out = super().to_dict()
         out.update(limits=self.limits.to_dict(), sides=self.sides, period=self.period,
+                   integration=self.integration, tol=self.tol,
                    quarter_area_ratio=quarter_area_ratio(self))
         return out
 

@@ -19,6 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_reals, check_stacked, check_states
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.sets.polygon import ViablePolygon, optimal_polygon
@@ -61,8 +62,9 @@ def halfplane_margin(A: ArrayLike, b: ArrayLike, x: ArrayLike) -> NDArray[np.flo
         >>> halfplane_margin([[0.0, 1.0], [0.0, -1.0]], [3.0, 2.0], [[5.0, 1.0], [0.0, -4.0]])
         array([-2.,  2.])
     """
-    x = np.asarray(x, dtype=float)
-    return np.asarray(np.max(x @ np.asarray(A).T - np.asarray(b), axis=-1), dtype=float)
+    A_ = np.asarray(A, dtype=float)
+    xs = check_states(x, width=A_.shape[-1]) if A_.ndim == 2 else check_reals("x", x)
+    return np.asarray(np.max(xs @ A_.T - np.asarray(b), axis=-1), dtype=float)
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,8 +95,8 @@ class StackedConstraints:
         return np.asarray(self.A.toarray())
 
     def margin(self, x: ArrayLike) -> NDArray[np.float64]:
-        """``max(A x - b)`` per state; ``x`` has shape (..., 2 n), result (...,)."""
-        x = np.asarray(x, dtype=float)
+        """``max(A x - b)`` per state; ``x`` has shape (..., 2 n), finite, result (...,)."""
+        x = check_stacked(x, self.n)
         flat = np.asarray((self.A @ x.reshape(-1, 2 * self.n).T).T) - self.b
         out: NDArray[np.float64] = np.max(flat, axis=-1).reshape(x.shape[:-1])
         return out
