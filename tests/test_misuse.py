@@ -18,16 +18,25 @@ from viability.certify import (
     StepBounds,
     admissible_interval,
     braking_acceleration,
+    certify_band,
     certify_polygon,
     inside,
     safe_input,
+    sampled_band,
     sampled_polygon,
 )
 from viability.certify.braking import brake_states
 from viability.certify.far import REACH, reach_box, stand_in
 from viability.certify.intervals import runtime_interval
 from viability.certify.tolerance import REL_TOL
-from viability.errors import SetError, ViabilityError
+from viability.errors import LimitsError, SetError, ViabilityError
+from viability.integrations import (
+    IntegrationError,
+    JointLayout,
+    VelocityStep,
+    constraints_from_specs,
+    joint_spec,
+)
 from viability.io import example_path, load_json, robot_constraints, save_json
 from viability.limits import JointLimits, RobotLimits
 from viability.paper import ur10_limits
@@ -287,3 +296,51 @@ def test_every_refusal_is_a_viability_error_and_a_value_error() -> None:
         safe_input(P8, LIM, [0.0, 0.0], 0.2, 0.0)
     with pytest.raises(ValueError):
         safe_input(P8, LIM, [np.nan, 0.0], 0.008, 0.0)
+
+
+# --- the rest of the public API ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("call", "exc", "pattern"), [
+    (lambda: VelocityBand(np.nan, 1.0), SetError, r"^v_min must be a finite number, got nan$"),
+    (lambda: VelocityBand("a", 1.0), SetError, r"^v_min must be a finite number, got 'a'$"),
+    (lambda: VelocityBand(1.0, -1.0), SetError, r"^v_min must be < v_max"),
+    (lambda: sampled_band(-1.0, 1.0, np.nan, 1.0, 0.008), LimitsError,
+     r"^a_min must be a finite number, got nan$"),
+    (lambda: certify_band(VelocityBand(-1.0, 1.0), -1.0, np.inf, 0.008), LimitsError,
+     r"^a_max must be a finite number, got inf$"),
+    (lambda: stack(["x"]), SetError, r"^polygons\[0\] must be a set with rows A and offsets b"),
+    (lambda: ConvexPolygon.from_vertices(np.array([[0, 0], [1, 0], [0, 1j]])), SetError,
+     r"^vertices must be an array of numbers of shape \(m, 2\), got an array of dtype "
+     r"complex128"),
+    (lambda: ConvexPolygon.from_halfplanes([["a", 0]], [1.0]), SetError,
+     r"^A must be an array of numbers of shape \(m, 2\)"),
+    (lambda: joint_spec("j", "revolute", (np.nan, 1.0), 1.0, 1.0, "model"), IntegrationError,
+     r"^joint 'j': q_min must be a finite number, got nan$"),
+    (lambda: joint_spec("j", "revolute", (0.0, 1.0), 1j, 1.0, "model"), IntegrationError,
+     r"^joint 'j': velocity limit must be a finite number > 0, got 1j$"),
+])
+def test_constructors_refuse_non_finite_or_non_real_values_by_name(call: Any, exc: Any,
+                                                                   pattern: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(exc, match=pattern):
+            call()
+
+
+def test_the_velocity_step_refuses_a_bad_configuration_or_velocity_by_name() -> None:
+    specs = [joint_spec(f"j{i}", "revolute", (-1.0, 1.0), 1.0, 2.0, "model") for i in range(2)]
+    rc = constraints_from_specs("two", specs, dt=0.008)
+    step = VelocityStep(rc, JointLayout(rc.names, np.arange(2), np.arange(2), nq=2, nv=2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(IntegrationError, match=r"^configuration q must hold finite numbers, "
+                                                   r"got nan at index 0$"):
+            step.velocity_box(np.array([np.nan, 0.0]))
+        with pytest.raises(IntegrationError, match=r"^configuration q must be an array of "
+                                                   r"numbers, got an array of dtype complex128"):
+            step.velocity_box(np.array([1j, 0.0]))
+        with pytest.raises(IntegrationError, match=r"^velocity must be an array of numbers of "
+                                                   r"shape \(2,\), got an array of dtype "
+                                                   r"complex128"):
+            step.set_last_integration(np.array([1j, 0.0]), 0.008)

@@ -18,7 +18,10 @@
 
 The per-requirement intervals (:mod:`viability.certify.intervals`), the discrete-time maximal
 set (:mod:`viability.certify.maximal`) and the one-step kernels they share
-(:mod:`viability.certify.kernels`) live in their modules.
+(:mod:`viability.certify.kernels`) live in their modules. Every function that promises the
+guarantee checks its sets against the call's period, scheme and tolerance in one place
+(:mod:`viability.certify.trust`), and evaluates a state far outside the limits at a stand-in
+(:mod:`viability.certify.far`).
 
 Pure numpy (layer 3: imports only :mod:`viability.limits` and :mod:`viability.sets`).
 """

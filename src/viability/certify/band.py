@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from viability._validate import check_real
 from viability.certify.certificate import verdict_dict
 from viability.certify.tolerance import (
     CERT_LAND,
@@ -34,7 +35,7 @@ from viability.certify.tolerance import (
     check_period,
     check_tol,
 )
-from viability.errors import SetError
+from viability.errors import LimitsError, SetError
 from viability.sets.band import VelocityBand
 
 __all__ = ["BandCertificate", "band_allowance", "certify_band", "sampled_band"]
@@ -106,6 +107,18 @@ class BandCertificate:
         return out
 
 
+def _check_limits(v_min: Any, v_max: Any, a_min: Any, a_max: Any) -> tuple[float, ...]:
+    """The four limits as floats, finite, ``v_min < v_max`` and ``a_min < 0 < a_max``."""
+    vals = tuple(check_real(n, x, LimitsError) for n, x in
+                 (("v_min", v_min), ("v_max", v_max), ("a_min", a_min), ("a_max", a_max)))
+    if not vals[0] < vals[1]:
+        raise LimitsError(f"v_min must be < v_max, got v_min={vals[0]!r}, v_max={vals[1]!r}")
+    if not vals[2] < 0.0 < vals[3]:
+        raise LimitsError(f"a_min must be < 0 < a_max, got a_min={vals[2]!r}, "
+                          f"a_max={vals[3]!r}")
+    return vals
+
+
 def band_allowance(v_min: float, v_max: float, a_min: float, a_max: float, period: float,
                    tol: float = REL_TOL) -> float:
     """The velocity allowance ``ε_v`` [rad/s] of a continuous joint (no position limits).
@@ -114,6 +127,7 @@ def band_allowance(v_min: float, v_max: float, a_min: float, a_max: float, perio
     ``V = q̇_max - q̇_min``, ``a = min(|q̈_min|, q̈_max)`` and ``v̄ = max(|q̇|, T |q̈|)``.
     """
     rho = check_tol(tol)
+    v_min, v_max, a_min, a_max = _check_limits(v_min, v_max, a_min, a_max)
     if rho == 0.0:
         return 0.0
     return band_eps(v_min, v_max, a_min, a_max, check_period(period), rho)
@@ -181,6 +195,7 @@ def certify_band(band: VelocityBand, a_min: float, a_max: float, period: float |
     """
     if not isinstance(band, VelocityBand):
         raise SetError(f"band must be a VelocityBand, got {type(band).__name__}")
+    a_min, a_max = _check_limits(band.v_min, band.v_max, a_min, a_max)[2:]
     v = np.array([band.v_max, band.v_min])
     if period is None:  # tangent cone: u <= 0 on the top line, u >= 0 on the bottom one
         lo = np.array([a_min, max(a_min, 0.0)])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -51,9 +52,20 @@ def joint_spec(name: str, kind: str, q_range: tuple[float, float] | None, v_max:
         source: Where the limits came from (kept in ``sources``).
     """
     for what, val in (("velocity", v_max), ("acceleration", a_max)):
-        if not (math.isfinite(val) and val > 0):
+        if not (isinstance(val, Real) and not isinstance(val, bool) and math.isfinite(val)
+                and val > 0):
             raise IntegrationError(f"joint {name!r}: {what} limit must be a finite number > 0, "
                                    f"got {val!r}")
+    if q_range is not None:
+        try:
+            lo_q, hi_q = q_range
+        except (TypeError, ValueError) as e:
+            raise IntegrationError(f"joint {name!r}: q_range must be (q_min, q_max) or None, "
+                                   f"got {q_range!r:.60}") from e
+        for what, val in (("q_min", lo_q), ("q_max", hi_q)):
+            if not (isinstance(val, Real) and not isinstance(val, bool) and math.isfinite(val)):
+                raise IntegrationError(f"joint {name!r}: {what} must be a finite number, got "
+                                       f"{val!r}")
     lo, hi = (None, None) if q_range is None else (float(q_range[0]), float(q_range[1]))
     return JointSpec(name=name, type="continuous" if q_range is None else kind, q_min=lo,
                      q_max=hi, v_min=-float(v_max), v_max=float(v_max), a_min=-float(a_max),

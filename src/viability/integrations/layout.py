@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from viability._validate import check_reals
 from viability.errors import DescriptionError
 from viability.integrations.errors import IntegrationError
 from viability.io import RobotConstraints
@@ -154,11 +155,8 @@ def mujoco_layout(constraints: RobotConstraints, model: Any) -> JointLayout:
 
 def check_velocity(velocity: Any, nv: int, what: str = "velocity") -> NDArray[np.float64]:
     """``velocity`` as a finite float array of shape (nv,), else an IntegrationError."""
-    try:
-        arr = np.array(velocity, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise IntegrationError(f"{what} must be an array of numbers of shape ({nv},), got "
-                               f"{velocity!r:.60}") from e
+    arr = np.array(check_reals(what, velocity, f"an array of numbers of shape ({nv},)",
+                               IntegrationError))
     if arr.shape != (nv,) or not np.isfinite(arr).all():
         raise IntegrationError(f"{what} must be a finite array of shape ({nv},) (the "
                                f"tangent velocity), got shape {arr.shape}"

@@ -50,6 +50,7 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._validate import check_reals, first_non_finite
 from viability.certify import StepBounds
 from viability.certify.tolerance import REL_TOL, tolerance
 from viability.integrations.errors import (
@@ -223,10 +224,13 @@ class VelocityStep:
 
         Velocities are the held ones; a continuous joint's position is 0 (its rows ignore it).
         """
-        qs = np.asarray(q, dtype=float)
+        qs = check_reals("configuration q", q, exc=IntegrationError)
         if qs.shape != (self.layout.nq,):
             raise IntegrationError(f"configuration q must have shape ({self.layout.nq},), got "
                                    f"{qs.shape}")
+        bad = first_non_finite(qs)
+        if bad is not None:
+            raise IntegrationError(f"configuration q must hold finite numbers, got {bad}")
         pos = qs[self._q_take]
         if self._q_used is not None:
             pos = np.where(self._q_used, pos, 0.0)

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from viability._validate import check_states
+from viability._validate import check_real, check_states
+from viability.errors import SetError
 from viability.sets.robot import halfplane_margin
 
 __all__ = ["VelocityBand"]
@@ -39,6 +40,13 @@ class VelocityBand:
 
     v_min: float
     v_max: float
+
+    def __post_init__(self) -> None:
+        for name in ("v_min", "v_max"):
+            object.__setattr__(self, name, check_real(name, getattr(self, name)))
+        if not self.v_min < self.v_max:
+            raise SetError(f"v_min must be < v_max, got v_min={self.v_min!r}, "
+                           f"v_max={self.v_max!r}")
 
     @property
     def A(self) -> NDArray[np.float64]:

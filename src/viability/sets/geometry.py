@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
-from viability._validate import check_states
+from viability._validate import check_reals, check_states
 from viability.errors import SetError
 
 __all__ = ["ConvexPolygon", "shoelace_area"]
@@ -88,7 +88,7 @@ class ConvexPolygon:
         Repeated and collinear vertices are dropped. Raises :class:`SetError` when the points
         are not the vertices of a convex polygon with positive area.
         """
-        v = np.array(vertices, dtype=float)
+        v = np.array(check_reals("vertices", vertices, "an array of numbers of shape (m, 2)"))
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3 or not np.isfinite(v).all():
             raise SetError(f"vertices must be a finite array of shape (m, 2), m >= 3, "
                            f"got shape {v.shape}")
@@ -111,8 +111,8 @@ class ConvexPolygon:
 
         Raises :class:`SetError` when the set is empty, unbounded or has no interior.
         """
-        A_ = np.array(A, dtype=float)
-        b_ = np.array(b, dtype=float).reshape(-1)
+        A_ = np.array(check_reals("A", A, "an array of numbers of shape (m, 2)"))
+        b_ = np.array(check_reals("b", b, "an array of numbers of shape (m,)")).reshape(-1)
         if A_.ndim != 2 or A_.shape[1] != 2 or A_.shape[0] != b_.shape[0] or A_.shape[0] < 3:
             raise SetError(f"A must have shape (m, 2) with m >= 3 and b shape (m,), "
                            f"got A {A_.shape} and b {b_.shape}")

@@ -149,6 +149,10 @@ def stack(polygons: Sequence[HalfPlaneSet], names: Sequence[str] = ()) -> Stacke
     n = len(polygons)
     if n == 0:
         raise SetError("polygons must hold at least one polygon, got 0")
+    for i, p in enumerate(polygons):
+        if not (hasattr(p, "A") and hasattr(p, "b")):
+            raise SetError(f"polygons[{i}] must be a set with rows A and offsets b (a polygon or "
+                           f"a velocity band), got {type(p).__name__}")
     names = tuple(names) or tuple(getattr(getattr(p, "limits", None), "name", "") or
                                   f"joint{i + 1}" for i, p in enumerate(polygons))
     if len(names) != n:
