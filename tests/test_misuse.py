@@ -344,3 +344,11 @@ def test_the_velocity_step_refuses_a_bad_configuration_or_velocity_by_name() -> 
                                                    r"shape \(2,\), got an array of dtype "
                                                    r"complex128"):
             step.set_last_integration(np.array([1j, 0.0]), 0.008)
+
+
+def test_the_sets_measure_a_huge_finite_state_without_warnings() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for s in (MaximalSet(LIM), P8, VelocityBand(-0.05, 0.05)):
+            m = s.margin([[1e308, 1e308], [-1e308, 1e200]])
+            assert (m > 1e199).all()

@@ -108,14 +108,13 @@ class BandCertificate:
 
 
 def _check_limits(v_min: Any, v_max: Any, a_min: Any, a_max: Any) -> tuple[float, ...]:
-    """The four limits as floats, finite, ``v_min < v_max`` and ``a_min < 0 < a_max``."""
+    """The four limits as floats: finite, ``v_min < v_max`` and ``a_min < a_max``."""
     vals = tuple(check_real(n, x, LimitsError) for n, x in
                  (("v_min", v_min), ("v_max", v_max), ("a_min", a_min), ("a_max", a_max)))
     if not vals[0] < vals[1]:
         raise LimitsError(f"v_min must be < v_max, got v_min={vals[0]!r}, v_max={vals[1]!r}")
-    if not vals[2] < 0.0 < vals[3]:
-        raise LimitsError(f"a_min must be < 0 < a_max, got a_min={vals[2]!r}, "
-                          f"a_max={vals[3]!r}")
+    if not vals[2] < vals[3]:
+        raise LimitsError(f"a_min must be < a_max, got a_min={vals[2]!r}, a_max={vals[3]!r}")
     return vals
 
 

@@ -62,7 +62,8 @@ class MaximalSet:
         x = check_states(x)
         q, v = x[..., 0], x[..., 1]
         lim = self.limits
-        stop = lim.braking_distance(v)
+        with np.errstate(over="ignore"):  # a huge speed: an infinite braking distance
+            stop = lim.braking_distance(v)
         upper = np.where(v > 0, q + stop, q) - lim.q_max
         lower = lim.q_min - np.where(v < 0, q - stop, q)
         out: NDArray[np.float64] = np.max(np.stack([upper, lower, v - lim.v_max, lim.v_min - v]),
