@@ -118,9 +118,9 @@ def test_a_joint_too_weak_for_its_period_is_a_clear_error_at_construction() -> N
     weak = JointLimits(q_min=1e6, q_max=1e6 + 1e-3, v_min=-1.0, v_max=1.0, a_min=-1e-3,
                        a_max=1e-3, name="weak")
     with pytest.raises(SetError, match=r"^no polygon can be certified for joint weak at period "
-                                       r"0.001 s with acceleration integration: in one period "
-                                       r"its accelerations can neither brake it within its range "
-                                       r"nor undo its round-off allowance \(7.45e-09 rad"):
+                                       r"0.001 s with acceleration integration: the position "
+                                       r"allowance 7.45e-09 rad \(64 units in the last place.*"
+                                       r"a T\^2/4 = 2.5e-10 rad.*a period of at least 0.00546 s"):
         sampled_polygon(weak, 4, 0.001)
     fine = JointLimits(q_min=1e6, q_max=1e6 + 1e-3, v_min=-1.0, v_max=1.0, a_min=-1e-2,
                        a_max=1e-2)

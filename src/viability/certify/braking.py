@@ -44,7 +44,13 @@ from viability.certify.intervals import (
     split_joints,
     step_call,
 )
-from viability.certify.kernels import position_bounds, rows_interval, velocity_bounds
+from viability.certify.kernels import (
+    frame,
+    position_bounds,
+    relative,
+    rows_interval,
+    velocity_bounds,
+)
 from viability.certify.maximal import maximal_bounds
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
@@ -132,18 +138,18 @@ def _recover(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
         lo, hi = np.maximum(base_lo, s_lo), np.minimum(base_hi, s_hi)
         lo, hi = np.where(lo <= hi, lo, base_lo), np.where(lo <= hi, hi, base_hi)
         return np.asarray(np.clip(-v / T, lo, hi), dtype=float)
-    A = np.asarray(set_.A, dtype=float)  # type: ignore[union-attr]
-    b = np.asarray(set_.b, dtype=float)  # type: ignore[union-attr]
+    fr = frame(set_)  # type: ignore[arg-type]
+    A, b, ys = fr.A, fr.b, relative(xs, fr.qc)  # the set's rows in its frame
     unit = L * np.abs(A[:, 0]) + V * np.abs(A[:, 1])
     base_off = RUN_LAND * eps.rows(A)
-    up2 = 2.0 + np.max((np.abs(A[:, 0]) * (np.abs(q)[:, None] + reach[:, None])
+    up2 = 2.0 + np.max((np.abs(A[:, 0]) * (np.abs(ys[:, 0])[:, None] + reach[:, None])
                         + np.abs(A[:, 1]) * (np.abs(v)[:, None] + T * a_abs)
                         + np.abs(b)) / unit, axis=1)
 
     gq = position_gain(T, integration)
 
     def rows(lam: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        lo_, hi_ = rows_interval(A, b + base_off + lam[:, None] * unit, xs, T, gq)
+        lo_, hi_ = rows_interval(A, b + base_off + lam[:, None] * unit, ys, T, gq)
         return np.maximum(base_lo, lo_), np.minimum(base_hi, hi_)
 
     lam2 = _min_relaxation(lambda lam: np.less_equal(*rows(lam)), up2)

@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 from viability._deprecation import moved_names
 from viability.certify.intervals import step_groups
-from viability.certify.kernels import offset_vertices, outside, relaxed
+from viability.certify.kernels import frame, frame_vertices, outside, relaxed
 from viability.certify.maximal import polygon_in_maximal
 from viability.certify.scheme import check_integration
 from viability.certify.tolerance import (
@@ -57,6 +57,7 @@ from viability.certify.tolerance import (
     allowance,
     check_period,
     check_tol,
+    room_error,
 )
 from viability.certify.witness import (
     Witness,
@@ -65,7 +66,7 @@ from viability.certify.witness import (
     nagumo_reason,
     outside_reason,
 )
-from viability.errors import SetError
+from viability.errors import LimitsError, SetError
 from viability.limits import JointLimits, as_joint_limits
 from viability.sets.geometry import ConvexPolygon
 
@@ -257,10 +258,14 @@ class _Check:
 def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: float,
                     integration: str) -> _Check:
     eps = allowance(limits, T, tol)
-    tight = eps.inset(limits, CERT_LIMIT)  # fits: see viability.limits.SUPPORTED
-    A = np.asarray(polygon.A, dtype=float)
     try:
-        pts = offset_vertices(polygon, CERT_STATES * eps.rows(A))
+        tight = eps.inset(limits, CERT_LIMIT)
+    except LimitsError as e:  # an allowance as wide as the range: outside the supported range
+        raise SetError(f"cannot certify at period {T:g} s: "
+                       f"{room_error(limits, T, eps) or e}") from e
+    fr = frame(polygon)
+    try:  # the vertices in the polygon's frame (no rounding at the scale of |q|)
+        ys = frame_vertices(fr, polygon, CERT_STATES * eps.rows(fr.A))
     except SetError:  # so thin that its moved-out edges cannot be intersected in doubles
         n = len(polygon.vertices)
         inf = np.full(n, -np.inf)
@@ -268,13 +273,16 @@ def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: 
                       np.ones(n, bool), tight, eps, None,
                       note="the polygon is too thin for its edges, moved out by the round-off "
                            "allowance, to be intersected in double precision")
-    groups = step_groups(polygon, limits, pts, T, integration, eps, CERT_LAND, CERT_LIMIT)
+    groups = step_groups(polygon, limits, ys, T, integration, eps, CERT_LAND, CERT_LIMIT,
+                         fr.qc)
     lo = np.maximum.reduce([g[0] for g in groups.values()])
     hi = np.minimum.reduce([g[1] for g in groups.values()])
-    out = outside(pts, tight)
+    out = outside(ys, tight, fr.qc)
     with np.errstate(invalid="ignore"):
         margins = np.where(out, -np.inf, hi - lo)
     margins = np.where(np.isnan(margins), -np.inf, margins)
+    pts = np.array(ys, dtype=float)
+    pts[:, 0] += fr.qc  # reported in absolute coordinates (rounded to the grid at |q|)
     return _Check(pts, margins, lo, hi, out, tight, eps, groups)
 
 

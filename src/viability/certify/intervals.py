@@ -62,9 +62,12 @@ from viability._validate import check_states
 from viability.certify.kernels import (
     Interval,
     acceleration_bounds,
+    frame,
     intersect,
     polygon_bounds,
     position_bounds,
+    reference,
+    relative,
     velocity_bounds,
 )
 from viability.certify.maximal import in_sampled_maximal, maximal_bounds
@@ -122,9 +125,8 @@ def polygon_interval(polygon: ConvexPolygon | VelocityBand, x: ArrayLike, period
     Row ``i`` reads ``c_i u ≤ r_i`` with ``c_i = A_{i,q} g_q + A_{i,q̇} T`` and
     ``r_i = b_i + offset_i - A_{i,q} (q + T q̇) - A_{i,q̇} q̇``; a row with ``c_i = 0`` (a normal
     along ``(1, -g_q/T)``) does not depend on ``u`` and empties the interval when
-    ``r_i < 0``. For polygons with more than 48 rows the same interval is computed from the
-    vertex chains in ``O((N + m) log m)`` instead of ``O(N m)``
-    (:func:`~viability.certify.kernels.chain_interval`).
+    ``r_i < 0``. Evaluated row by row in the polygon's frame (positions relative to a
+    reference position, :mod:`viability.certify.kernels`), for any number of rows.
 
     Args:
         polygon: Any convex polygon or velocity band (``A`` rows need not be unit).
@@ -139,7 +141,8 @@ def polygon_interval(polygon: ConvexPolygon | VelocityBand, x: ArrayLike, period
     xs = check_states(x)
     T = check_period(period)
     gq = position_gain(T, check_integration(integration))
-    return polygon_bounds(polygon, xs, T, gq,
+    fr = frame(polygon)
+    return polygon_bounds(fr, relative(xs, fr.qc), T, gq,
                           None if offset is None else np.asarray(offset, dtype=float))
 
 
@@ -195,27 +198,37 @@ def _check_scheme(set_: SetLike, integration: str) -> None:
                        "integration='acceleration' only; use a polygon")
 
 
-def step_groups(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
-                integration: str, eps: Tolerance, land: float,
-                limit: float) -> dict[str, Interval]:
+def step_groups(set_: SetLike, lim: JointLimits, ys: NDArray[np.float64], T: float,
+                integration: str, eps: Tolerance, land: float, limit: float,
+                qc: float = 0.0) -> dict[str, Interval]:
     """:func:`constraint_intervals` on validated values (internal).
 
-    ``eps`` is the allowance of a polygon or band (a maximal set always uses 0).
+    ``ys`` (..., 2) are the states in the set's frame: positions relative to ``qc``, which is
+    :func:`~viability.certify.kernels.reference` of the set (0 for a maximal set, whose
+    arithmetic is absolute). ``eps`` is the allowance of a polygon or band (a maximal set
+    always uses 0).
     """
     if isinstance(set_, MaximalSet):
-        e, in_set = Tolerance(0.0, 0.0), maximal_bounds(set_.limits, xs, T)
+        e, in_set = Tolerance(0.0, 0.0), maximal_bounds(set_.limits, ys, T)
     else:
         e = eps
-        in_set = polygon_bounds(set_, xs, T, position_gain(T, integration),
+        in_set = polygon_bounds(frame(set_), ys, T, position_gain(T, integration),
                                 None if e.is_zero else land * e.rows(set_.A))
-    q, v = xs[..., 0], xs[..., 1]
+    y, v = ys[..., 0], ys[..., 1]
     kq, kv = limit * e.q, limit * e.v
     return {
-        GROUPS[0]: acceleration_bounds(lim, xs.shape[:-1]),
+        GROUPS[0]: acceleration_bounds(lim, ys.shape[:-1]),
         GROUPS[1]: velocity_bounds(v, lim.v_min + kv, lim.v_max - kv, T),
-        GROUPS[2]: position_bounds(q, v, lim.q_min + kq, lim.q_max - kq, T, integration),
+        GROUPS[2]: position_bounds(y, v, (lim.q_min + kq) - qc, (lim.q_max - kq) - qc, T,
+                                   integration),
         GROUPS[3]: in_set,
     }
+
+
+def set_frame(set_: SetLike, xs: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """States ``xs`` (..., 2) in the frame of ``set_`` and its reference position (internal)."""
+    qc = 0.0 if isinstance(set_, MaximalSet) else reference(set_)
+    return relative(xs, qc), qc
 
 
 def constraint_intervals(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
@@ -246,15 +259,17 @@ def constraint_intervals(set_: SetLike, limits: JointLimits, x: ArrayLike, perio
     xs = check_states(x)
     _check_scheme(set_, scheme)
     e = allowance(lim, T, REL_TOL) if eps is None else eps
-    return step_groups(set_, lim, xs, T, scheme, e, land, limit)
+    ys, qc = set_frame(set_, xs)
+    return step_groups(set_, lim, ys, T, scheme, e, land, limit, qc)
 
 
 def runtime_interval(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
                      integration: str, rho: float) -> Interval:
     """:func:`admissible_interval` of one joint on validated values (internal)."""
     eps = allowance(lim, T, rho)
-    return intersect(*step_groups(set_, lim, xs, T, integration, eps, RUN_LAND,
-                                  RUN_LIMIT).values())
+    ys, qc = set_frame(set_, xs)
+    return intersect(*step_groups(set_, lim, ys, T, integration, eps, RUN_LAND,
+                                  RUN_LIMIT, qc).values())
 
 
 @dataclass(frozen=True)
@@ -381,12 +396,20 @@ def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
     if isinstance(_check_set(set_), MaximalSet):
         return in_sampled_maximal(lim, xs, T)
     finite = np.all(np.isfinite(xs), axis=-1)
-    A = np.asarray(set_.A, dtype=float)  # type: ignore[union-attr]
-    b = np.asarray(set_.b, dtype=float)  # type: ignore[union-attr]
-    allow = INSIDE * allowance(lim, T, check_tol(tol)).rows(A)
+    fr = frame(set_)  # type: ignore[arg-type]
+    return np.asarray(finite & frame_inside(fr, relative(xs, fr.qc),
+                                            INSIDE * allowance(lim, T, check_tol(tol)).rows(fr.A)))
+
+
+def frame_inside(fr: Any, ys: NDArray[np.float64],
+                 allow: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """``A y ≤ b_c + allow`` per state ``ys`` (..., 2) in the frame ``fr`` (internal).
+
+    Row by row as ``A_q y + A_q̇ q̇`` (the expression :meth:`StepBounds.inside` evaluates).
+    """
     with np.errstate(invalid="ignore"):
-        ok = np.all(xs @ A.T <= b + allow, axis=-1)
-    return np.asarray(finite & ok)
+        lhs = fr.A[:, 0] * ys[..., :1] + fr.A[:, 1] * ys[..., 1:]
+        return np.asarray(np.all(lhs <= fr.b + allow, axis=-1))
 
 
 def split_joints(set_: SetLike | Sequence[SetLike],

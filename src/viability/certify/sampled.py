@@ -68,7 +68,14 @@ import numpy as np
 from viability._validate import check_int, check_positive
 from viability.certify.certificate import certify_unchecked, discrete_margin
 from viability.certify.scheme import check_integration
-from viability.certify.tolerance import REL_TOL, SHRINK, allowance, check_period, check_tol
+from viability.certify.tolerance import (
+    REL_TOL,
+    SHRINK,
+    allowance,
+    check_period,
+    check_tol,
+    room_error,
+)
 from viability.errors import SetError
 from viability.limits import JointLimits, as_joint_limits
 from viability.sets.chain import BrakingChain, optimal_chain
@@ -167,9 +174,12 @@ def sampled_polygon(limits: JointLimits, sides: int, period: float, *,
 def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
                       rho: float) -> ViablePolygon:
     """:func:`sampled_polygon` on validated values (internal), cached (limits are frozen)."""
-    # Within the supported range (viability.limits.SUPPORTED) the range spans at least 2^20
-    # ulps and the allowance at most max(64 ulps, 1e-3 of the range): the inset always fits.
-    inner = allowance(lim, T, rho).inset(lim, SHRINK)
+    eps = allowance(lim, T, rho)
+    room = room_error(lim, T, eps)
+    if room is not None:  # decided before any search: double precision cannot hold a set
+        raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "
+                       f"period {T:g} s with {scheme} integration: {room}")
+    inner = eps.inset(lim, SHRINK)  # fits: room_error keeps SHRINK ε below 1/16 of each span
     ok = _Judge(lim, T, scheme, rho)
     best: ViablePolygon | None = None
     for hh in range(h, 1, -1):
@@ -183,7 +193,6 @@ def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
         if cand is not None and (best is None or cand.area > best.area):
             best = cand
     if best is None:
-        eps = allowance(lim, T, rho)
         witness = certify_unchecked(optimal_polygon(inner, 2), lim, T, rho, scheme).witness
         why = f" (Eq. 8: {witness.reason})" if witness is not None else ""
         raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "

@@ -27,7 +27,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability.certify.band import band_eps
 from viability.certify.braking import brake_states
-from viability.certify.kernels import Interval, input_gain, position_bounds, row_limits
+from viability.certify.kernels import (
+    Interval,
+    frame,
+    input_gain,
+    position_bounds,
+    position_cap,
+    row_limits,
+    row_value,
+)
 from viability.certify.scheme import check_integration, position_gain
 from viability.certify.tolerance import (
     INSIDE,
@@ -110,11 +118,23 @@ class StepBounds:
         self._T2 = T * T
 
     def _rows(self, eq: NDArray[np.float64], ev: NDArray[np.float64], gq: float) -> None:
-        """The set rows of every joint, stacked, and both sides' rows in ``u`` (``__init__``)."""
+        """The set rows of every joint, stacked, in each set's frame (``__init__``).
+
+        Every bound on ``u`` is one expression of :mod:`viability.certify.kernels`
+        (:func:`~viability.certify.kernels.row_value`, the one
+        :func:`~viability.certify.admissible_interval` evaluates), so the two agree bit for
+        bit: a set row ``(b_c + 1.5 h - A_q p - A_q̇ q̇) / c`` with ``p = (q - q_c) + T q̇``; the
+        velocity limits at the next sample as the rows ``±q̇ ≤ ±q̇_lim`` (``c = ±T``, giving
+        ``(q̇_lim - q̇) / T``); the acceleration limits as constant rows (``c = 1``), which
+        also keep every joint's group non-empty. Upper sides first, then lower ones, each
+        grouped by joint. The position limits move into the frames too.
+        """
         T, n, limits = self.period, self._n, self.limits
-        A = np.vstack([np.asarray(s.A, dtype=float) for s in self.sets])
-        b = np.concatenate([np.asarray(s.b, dtype=float) for s in self.sets])
-        counts = np.array([len(s.b) for s in self.sets])
+        frames = [frame(s) for s in self.sets]
+        self._qc = np.array([f.qc for f in frames])
+        A = np.vstack([f.A for f in frames])
+        b = np.concatenate([f.b for f in frames])
+        counts = np.array([len(f.b) for f in frames])
         joint = np.repeat(np.arange(n), counts)
         h = eq[joint] * np.abs(A[:, 0]) + ev[joint] * np.abs(A[:, 1])
         c = input_gain(A[:, 0], A[:, 1], T, gq)
@@ -125,23 +145,26 @@ class StepBounds:
         self._Aq, self._Av, self._joint = A[:, 0], A[:, 1], joint
         self._inside_b = b + INSIDE * h
         self._starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
-        # Every row reads u <= a0 - a1 q - a2 q̇ (upper side) or u >= ... (lower side), grouped
-        # by side and joint: the set's rows, the velocity limits at the next sample and the
-        # acceleration limits (which also keep every joint's group non-empty).
         beta = b + RUN_LAND * h
-        ar = np.arange(n)
-        self._sides = []
-        for mask, v_lim, a_lim in ((pos, self._v_hi, limits.a_max), (neg, self._v_lo,
-                                                                    limits.a_min)):
+        ar, zero, one = np.arange(n), np.zeros(n), np.ones(n)
+        parts = []
+        for mask, sign, v_lim, a_lim in ((pos, 1.0, self._v_hi, limits.a_max),
+                                         (neg, -1.0, self._v_lo, limits.a_min)):
             j = np.concatenate([joint[mask], ar, ar])
-            a0 = np.concatenate([beta[mask] / c[mask], v_lim / T, a_lim])
-            a1 = np.concatenate([A[mask, 0] / c[mask], np.zeros(2 * n)])
-            a2 = np.concatenate([(A[mask, 0] * T + A[mask, 1]) / c[mask], np.full(n, 1.0 / T),
-                                 np.zeros(n)])
             order = np.argsort(j, kind="stable")
-            j = j[order]
-            starts = np.searchsorted(j, ar).astype(np.intp)
-            self._sides.append((j, a0[order], a1[order], a2[order], starts))
+            cols = [np.concatenate(x)[order] for x in (
+                [A[mask, 0], zero, zero], [A[mask, 1], sign * one, zero],
+                [beta[mask], sign * v_lim, a_lim], [c[mask], sign * T * one, one])]
+            parts.append((j[order], cols, np.searchsorted(j[order], ar).astype(np.intp)))
+        (jp, cp, sp), (jn, cn, sn) = parts
+        self._split_at = len(jp)
+        self._rj = np.concatenate([jp, jn])
+        self._rAq, self._rAv, self._rbeta, self._rc = (np.concatenate([x, y])
+                                                       for x, y in zip(cp, cn, strict=True))
+        self._sp, self._sn = sp, sn + len(jp)
+        # The position limits in each joint's frame (a band's stay infinite).
+        self._q_lo = self._q_lo - self._qc
+        self._q_hi = self._q_hi - self._qc
 
     @property
     def n(self) -> int:
@@ -158,38 +181,32 @@ class StepBounds:
     def acceleration_box(self, x: ArrayLike) -> Interval:
         """Per-joint ``[u_lo, u_hi]`` [rad/s²] from the stacked state ``x`` (2 n,), each (n,).
 
-        ``u_lo > u_hi`` marks a joint outside its certified set (no admissible input).
+        ``u_lo > u_hi`` marks a joint outside its certified set (no admissible input). Bit
+        for bit the ends :func:`~viability.certify.admissible_interval` gives each joint.
         """
         q, v = self._split(x)
-        (jp, a0p, a1p, a2p, sp), (jn, a0n, a1n, a2n, sn) = self._sides
-        hi = np.minimum.reduceat(a0p - a1p * q[jp] - a2p * v[jp], sp)
-        lo = np.maximum.reduceat(a0n - a1n * q[jn] - a2n * v[jn], sn)
+        y = q - self._qc
+        j = self._rj
+        vals = row_value(self._rAq, self._rAv, self._rbeta, self._rc, (y + self.period * v)[j],
+                         v[j])
+        hi = np.minimum.reduceat(vals[:self._split_at], self._sp)
+        lo = np.maximum.reduceat(vals, self._sn)
         n = self._n
         if self.integration == "acceleration":
             sign = self._sign
-            U = self._between(self._bound - sign * q[self._twice], sign * v[self._twice])
+            U = self._between(self._bound - sign * y[self._twice], sign * v[self._twice])
             np.minimum(hi, U[:n], out=hi)
             np.maximum(lo, -U[n:], out=lo)
         else:
-            p_lo, p_hi = position_bounds(q, v, self._q_lo, self._q_hi, self.period,
+            p_lo, p_hi = position_bounds(y, v, self._q_lo, self._q_hi, self.period,
                                          self.integration)
             np.minimum(hi, p_hi, out=hi)
             np.maximum(lo, p_lo, out=lo)
         return lo, hi
 
     def _between(self, d: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``U(d, v)`` of :func:`~viability.certify.kernels.upper_position_bound`, no warnings."""
-        tv = self.period * v
-        out = (d - tv) * (2.0 / self._T2)
-        peak = tv > 2.0 * d
-        if peak.any():  # the position peaks inside the period (rare: near a bound)
-            safe = d > 0
-            ratio = np.divide(v * v, 2.0 * d, out=np.full_like(d, np.inf), where=safe)
-            out = np.where(peak, -ratio, out)
-        behind = d < 0
-        if behind.any():
-            out[behind] = -np.inf
-        return out
+        """``U(d, v)`` of :func:`~viability.certify.kernels.upper_position_bound` (its kernel)."""
+        return position_cap(d, v, self.period)
 
     def velocity_box(self, x: ArrayLike) -> Interval:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s]: the next velocities of :meth:`acceleration_box`.
@@ -204,7 +221,8 @@ class StepBounds:
     def inside(self, x: ArrayLike) -> NDArray[np.bool_]:
         """Whether each joint's state is in its certified set (``A x ≤ b + 2h``), shape (n,)."""
         q, v = self._split(x)
-        viol = self._Aq * q[self._joint] + self._Av * v[self._joint] - self._inside_b
+        y = q - self._qc
+        viol = self._Aq * y[self._joint] + self._Av * v[self._joint] - self._inside_b
         with np.errstate(invalid="ignore"):
             worst = np.maximum.reduceat(viol, self._starts)
         return np.asarray((worst <= 0) & np.isfinite(q) & np.isfinite(v))

@@ -1,5 +1,16 @@
 """The supported numeric range of joint limits, and the checks that name the first violation.
 
+The range of the limits alone (:data:`SUPPORTED`, checked by every
+:class:`~viability.limits.JointLimits` and :class:`~viability.limits.RobotLimits`) is half of
+it. The other half is decided where a period meets the limits, since what double precision
+resolves depends on both: the joint's round-off allowance at that period (64 units in the
+last place of ``|q|`` at least) must be one that a period of braking corrects and that leaves
+room in the range and the speeds (:func:`viability.certify.tolerance.room_error`, checked by
+:func:`~viability.certify.sampled_polygon` before it searches). Within both, every set the
+library builds is certified and every runtime interval of its certified set is exact (up to
+the allowance); outside either, one :class:`~viability.errors.ViabilityError` names the
+values, at once.
+
 Both checks take ``get(field) -> float`` and ``label(field) -> str``, so they serve a single
 :class:`~viability.limits.JointLimits` and each index of a
 :class:`~viability.limits.RobotLimits` alike.
