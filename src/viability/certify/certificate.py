@@ -273,8 +273,7 @@ def _discrete_check(polygon: ConvexPolygon, limits: JointLimits, T: float, tol: 
                       np.ones(n, bool), tight, eps, None,
                       note="the polygon is too thin for its edges, moved out by the round-off "
                            "allowance, to be intersected in double precision")
-    groups = step_groups(polygon, limits, ys, T, integration, eps, CERT_LAND, CERT_LIMIT,
-                         fr.qc)
+    groups = step_groups(polygon, limits, ys, T, integration, eps, CERT_LAND, CERT_LIMIT, fr)
     lo = np.maximum.reduce([g[0] for g in groups.values()])
     hi = np.minimum.reduce([g[1] for g in groups.values()])
     out = outside(ys, tight, fr.qc)

@@ -60,13 +60,13 @@ from numpy.typing import ArrayLike, NDArray
 from viability._deprecation import moved_names
 from viability._validate import check_states
 from viability.certify.kernels import (
+    Frame,
     Interval,
     acceleration_bounds,
     frame,
     intersect,
     polygon_bounds,
     position_bounds,
-    reference,
     relative,
     velocity_bounds,
 )
@@ -200,20 +200,22 @@ def _check_scheme(set_: SetLike, integration: str) -> None:
 
 def step_groups(set_: SetLike, lim: JointLimits, ys: NDArray[np.float64], T: float,
                 integration: str, eps: Tolerance, land: float, limit: float,
-                qc: float = 0.0) -> dict[str, Interval]:
+                fr: Frame | None = None) -> dict[str, Interval]:
     """:func:`constraint_intervals` on validated values (internal).
 
-    ``ys`` (..., 2) are the states in the set's frame: positions relative to ``qc``, which is
-    :func:`~viability.certify.kernels.reference` of the set (0 for a maximal set, whose
-    arithmetic is absolute). ``eps`` is the allowance of a polygon or band (a maximal set
-    always uses 0).
+    ``ys`` (..., 2) are the states in the set's frame ``fr`` (positions relative to
+    ``fr.qc``, :func:`set_frame`; ``fr`` defaults to
+    :func:`~viability.certify.kernels.frame` of a polygon or band); for a maximal set, whose
+    arithmetic is absolute, the states themselves. ``eps`` is the allowance of a polygon or
+    band (a maximal set always uses 0).
     """
     if isinstance(set_, MaximalSet):
-        e, in_set = Tolerance(0.0, 0.0), maximal_bounds(set_.limits, ys, T)
+        qc, e, in_set = 0.0, Tolerance(0.0, 0.0), maximal_bounds(set_.limits, ys, T)
     else:
-        e = eps
-        in_set = polygon_bounds(frame(set_), ys, T, position_gain(T, integration),
-                                None if e.is_zero else land * e.rows(set_.A))
+        f = frame(set_) if fr is None else fr
+        qc, e = f.qc, eps
+        in_set = polygon_bounds(f, ys, T, position_gain(T, integration),
+                                None if e.is_zero else land * e.rows(f.A))
     y, v = ys[..., 0], ys[..., 1]
     kq, kv = limit * e.q, limit * e.v
     return {
@@ -225,10 +227,13 @@ def step_groups(set_: SetLike, lim: JointLimits, ys: NDArray[np.float64], T: flo
     }
 
 
-def set_frame(set_: SetLike, xs: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-    """States ``xs`` (..., 2) in the frame of ``set_`` and its reference position (internal)."""
-    qc = 0.0 if isinstance(set_, MaximalSet) else reference(set_)
-    return relative(xs, qc), qc
+def set_frame(set_: SetLike,
+              xs: NDArray[np.float64]) -> tuple[NDArray[np.float64], Frame | None]:
+    """States ``xs`` (..., 2) in the frame of ``set_``, and the frame (None: a maximal set)."""
+    if isinstance(set_, MaximalSet):
+        return xs, None
+    fr = frame(set_)
+    return relative(xs, fr.qc), fr
 
 
 def constraint_intervals(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
@@ -259,17 +264,17 @@ def constraint_intervals(set_: SetLike, limits: JointLimits, x: ArrayLike, perio
     xs = check_states(x)
     _check_scheme(set_, scheme)
     e = allowance(lim, T, REL_TOL) if eps is None else eps
-    ys, qc = set_frame(set_, xs)
-    return step_groups(set_, lim, ys, T, scheme, e, land, limit, qc)
+    ys, fr = set_frame(set_, xs)
+    return step_groups(set_, lim, ys, T, scheme, e, land, limit, fr)
 
 
 def runtime_interval(set_: SetLike, lim: JointLimits, xs: NDArray[np.float64], T: float,
                      integration: str, rho: float) -> Interval:
     """:func:`admissible_interval` of one joint on validated values (internal)."""
     eps = allowance(lim, T, rho)
-    ys, qc = set_frame(set_, xs)
+    ys, fr = set_frame(set_, xs)
     return intersect(*step_groups(set_, lim, ys, T, integration, eps, RUN_LAND,
-                                  RUN_LIMIT, qc).values())
+                                  RUN_LIMIT, fr).values())
 
 
 @dataclass(frozen=True)
@@ -401,7 +406,7 @@ def inside(set_: SetLike, limits: JointLimits, x: ArrayLike, period: float, *,
                                             INSIDE * allowance(lim, T, check_tol(tol)).rows(fr.A)))
 
 
-def frame_inside(fr: Any, ys: NDArray[np.float64],
+def frame_inside(fr: Frame, ys: NDArray[np.float64],
                  allow: NDArray[np.float64]) -> NDArray[np.bool_]:
     """``A y ≤ b_c + allow`` per state ``ys`` (..., 2) in the frame ``fr`` (internal).
 

@@ -263,24 +263,25 @@ def frame_vertices(fr: Frame, polygon: ConvexPolygon,
     W = relative(np.asarray(polygon.vertices, dtype=float), fr.qc)
     if not offset.any():
         return W
-    Ap, bp = np.roll(A, 1, axis=0), np.roll(b, 1)
+    m = len(b)
+    prev = np.arange(-1, m - 1)  # edge k - 1 (cyclic)
+    Ap, bp, op = A[prev], b[prev], offset[prev]
     det = Ap[:, 0] * A[:, 1] - Ap[:, 1] * A[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         V = np.stack([(bp * A[:, 1] - Ap[:, 1] * b) / det, (Ap[:, 0] * b - bp * A[:, 0]) / det],
                      axis=1)
+        moved = (offset + op) / np.abs(det)  # how far a shift moves a vertex: δ / sin(angle)
     # Consecutive intersections of rows in angular order bound a polygon that contains the
     # shifted set (where an edge vanishes, the two points beside it lie beyond the true
     # vertex, on the neighbouring lines): checking them is exact or conservative. Only when
     # they stray further than the shift itself (rows out of order, a vanished edge much
     # shorter than the shift) are the exact vertices needed.
-    span = np.abs(W).max(axis=0)  # the frame's extent in q and in q̇
-    row_scale = np.abs(A) @ span
-    with np.errstate(divide="ignore"):  # how far a shift moves a vertex: δ / sin(angle)
-        moved = (offset + np.roll(offset, 1)) / np.abs(det)
-    near = np.linalg.norm(V - W, axis=1) <= 4.0 * moved + 1e-12 * float(span.max())
-    if (len(V) == len(W) and np.isfinite(V).all() and near.all()
-            and np.all(V @ A.T - b <= offset.max() + 1e-13 * row_scale)):
-        return np.asarray(V, dtype=float)
+    if len(W) == m and np.isfinite(V).all():
+        span = np.abs(W).max(axis=0)  # the frame's extent in q and in q̇
+        D = V - W
+        near = np.hypot(D[:, 0], D[:, 1]) <= 4.0 * moved + 1e-12 * float(span.max())
+        if near.all() and np.all(V @ A.T - b <= offset.max() + 1e-13 * (np.abs(A) @ span)):
+            return np.asarray(V, dtype=float)
     return np.asarray(ConvexPolygon.from_halfplanes(A, b).vertices, dtype=float)
 
 

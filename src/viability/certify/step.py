@@ -14,8 +14,10 @@ stacked state ``x = (q_1..q_n, q̇_1..q̇_n)`` used everywhere else:
 * :meth:`StepBounds.inside` — the certified-set predicate per joint;
 * :meth:`StepBounds.braking` — the braking law per joint.
 
-The same arithmetic as the one-joint functions (it calls the same kernels), so the two always
-agree; a test checks it.
+The same arithmetic as the one-joint functions: the same expressions of
+:mod:`viability.certify.kernels`, in each set's frame, evaluated on the stacked rows of all
+joints at once, so that every joint's box is bit for bit its
+:func:`~viability.certify.admissible_interval` (a test checks it at large offsets and 50 sides).
 """
 
 from __future__ import annotations
