@@ -28,6 +28,7 @@ validate, once, and call these.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -69,12 +70,29 @@ class Frame:
     b: NDArray[np.float64]
 
 
+#: Frames of the sets seen (sets are immutable), dropped with their set.
+_FRAMES: weakref.WeakKeyDictionary[Any, Frame] = weakref.WeakKeyDictionary()
+
+
 def frame(set_: ConvexPolygon | VelocityBand) -> Frame:
-    """The :class:`Frame` of a polygon or band (the one every kernel user computes)."""
+    """The :class:`Frame` of a polygon or band (the one every kernel user computes).
+
+    Computed once per set (sets are immutable) and kept while the set lives.
+    """
+    try:
+        return _FRAMES[set_]
+    except (KeyError, TypeError):
+        pass
     A = np.asarray(set_.A, dtype=float)
     b = np.asarray(set_.b, dtype=float)
     qc = reference(set_)
-    return Frame(qc, A, b - A[:, 0] * qc if qc != 0.0 else b)
+    fr = Frame(qc, A, b - A[:, 0] * qc if qc != 0.0 else b)
+    fr.b.setflags(write=False)
+    try:
+        _FRAMES[set_] = fr
+    except TypeError:  # not weakly referenceable: computed each time
+        pass
+    return fr
 
 
 def relative(xs: NDArray[np.float64], qc: float) -> NDArray[np.float64]:
