@@ -148,7 +148,8 @@ def position_cap(d: NDArray[np.float64], v: NDArray[np.float64],
     """
     tv = T * v
     out = (d - tv) * (2.0 / (T * T))
-    if np.minimum.reduce(np.minimum(2.0 * d - tv, d), axis=None) < 0:  # near a bound (rare)
+    # Near a bound (rare): fmin, so that a NaN elsewhere does not hide it; empty arrays pass.
+    if np.fmin.reduce(np.fmin(2.0 * d - tv, d), axis=None, initial=np.inf) < 0:
         peak = tv > 2.0 * d  # the position peaks inside the period
         ratio = np.divide(v * v, 2.0 * d, out=np.full_like(out, np.inf), where=d > 0)
         out = np.where(peak, -ratio, out)

@@ -46,9 +46,11 @@ every member with ``h'`` sides or fewer):
 
 Every candidate is checked by the exact certificate :func:`~viability.certify.certify_polygon`
 with the allowance — nothing uncertified is returned. The result is the best of this family,
-not a proven optimum over all ``h``-sided polygons. A joint whose range cannot hold its
-no member can be certified for (it cannot brake within its range at this period) is a
-:class:`~viability.errors.SetError` saying so, at construction.
+not a proven optimum over all ``h``-sided polygons. A joint whose round-off allowance does
+not fit at this period (:func:`~viability.certify.tolerance.room_error`: double precision
+cannot resolve one period's motion at its offset) is refused before any search; one for which
+no member can be certified (it cannot brake within its range at this period) after it. Both
+are a :class:`~viability.errors.SetError` saying why, at construction.
 
 **Cost.** The chain's excluded area is ``v_top³ E / a'``, so lowering ``a'`` costs little
 when ``v_top`` is small (the reduced-speed case) and more when ``a T`` is large against
