@@ -2,13 +2,14 @@
 
 ``viability campaign`` runs the long campaign (10,000 one-step runs and 1,000 MPC runs of 500
 steps, seed 2026, two processes: :mod:`viability.lab.campaign`) and prints one line per
-campaign; ``--runs N`` runs one campaign of N runs (the one-step recipe, or the MPC with
-``--mpc``); ``--one-step-runs``/``--mpc-runs`` set each campaign's runs (0 skips it).
+campaign; ``--runs N`` (N >= 1) runs one campaign of N runs (the one-step recipe, or the MPC
+with ``--mpc``); ``--one-step-runs``/``--mpc-runs`` set each campaign's runs (0 skips it; not
+both).
 ``--json`` prints one JSON object instead; ``--json FILE`` writes it to FILE and prints the
 lines. ``python -m viability.lab.campaign`` is the same command.
 
 Exit status: 0 when every count that must be 0 is (violations, empty intervals inside a
-certified set, steps outside it, exceptions), 1 otherwise, 2 bad input.
+certified set, steps outside it, exceptions, warnings), 1 otherwise, 2 bad input.
 """
 
 from __future__ import annotations
@@ -35,15 +36,21 @@ def _runs(runs: int | None, mpc: bool, one_step_runs: int | None,
         raise click.BadParameter("cannot be combined with --mpc, which runs only the MPC campaign",
                                  param_hint="'--one-step-runs'")
     if mpc:
-        return {"mpc": next(n for n in (runs, mpc_runs, DEFAULT_RUNS["mpc"]) if n is not None)}
-    if runs is not None:
-        return {"onestep": runs}
-    return {"onestep": DEFAULT_RUNS["onestep"] if one_step_runs is None else one_step_runs,
-            "mpc": DEFAULT_RUNS["mpc"] if mpc_runs is None else mpc_runs}
+        kinds = {"mpc": next(n for n in (runs, mpc_runs, DEFAULT_RUNS["mpc"]) if n is not None)}
+    elif runs is not None:
+        kinds = {"onestep": runs}
+    else:
+        kinds = {"onestep": DEFAULT_RUNS["onestep"] if one_step_runs is None else one_step_runs,
+                 "mpc": DEFAULT_RUNS["mpc"] if mpc_runs is None else mpc_runs}
+    if not any(kinds.values()):
+        raise click.BadParameter("no runs to run: give at least one campaign a count >= 1",
+                                 param_hint="'--mpc-runs'" if mpc else
+                                 "'--one-step-runs' / '--mpc-runs'")
+    return kinds
 
 
 @click.command()
-@click.option("--runs", type=click.IntRange(min=0), default=None, metavar="N",
+@click.option("--runs", type=click.IntRange(min=1), default=None, metavar="N",
               help="Run one campaign of N runs: the one-step recipe's, or the MPC's with --mpc.")
 @click.option("--mpc", is_flag=True, help="Run only the MPC campaign (--runs or --mpc-runs runs).")
 @click.option("--one-step-runs", type=click.IntRange(min=0), default=None, metavar="N",

@@ -1,21 +1,29 @@
 """What a campaign draws: adversarial limits, references that push at them, starts, faults.
 
 See :mod:`viability.lab.campaign` for the ranges. Every draw comes from the run's own
-:class:`numpy.random.Generator`, so a run is reproduced from its :attr:`Case.seed`.
+:class:`numpy.random.Generator`, so a case is a pure function of the seed it was drawn from
+and a run is reproduced from its :class:`Case` (its :attr:`Case.seed` draws the start, the
+reference and the faults).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.limits import JointLimits
+from viability.certify import inside, joint_tolerance
+from viability.certify.tolerance import INSIDE, MAX_PERIOD, MIN_PERIOD, REL_TOL
+from viability.errors import LimitsError
+from viability.lab.campaign.oracle import ExactSet
+from viability.limits import SUPPORTED, JointLimits
 
-__all__ = ["FAULTS", "HUGE_WISH", "REFERENCES", "Case", "draw_case", "draw_limits", "inject",
+__all__ = ["FAULTS", "HUGE_WISH", "MAX_CAMPAIGN_SIDES", "REFERENCES", "STARTS", "Case",
+           "boundary_state", "certified_vertices", "draw_case", "draw_limits", "inject",
            "reference", "start_state"]
 
 #: Reference kinds of :func:`reference`.
@@ -25,6 +33,11 @@ FAULTS: tuple[str, ...] = ("none", "nan", "inf", "huge", "garbage")
 #: The magnitude of the ``"huge"`` fault: a finite wish near the top of double precision, far
 #: beyond :data:`viability._numeric.FREE` on purpose (a fault, not a "no bound" sentinel).
 HUGE_WISH = 1e300
+#: Where a run starts (:func:`start_state`): a vertex of the polygon, a vertex of the
+#: certified set ``{A x <= b + 2h}``, a point on an edge of the certified set, or inside.
+STARTS: tuple[str, ...] = ("vertex", "set_vertex", "set_edge", "interior")
+#: The largest ``h`` drawn (:func:`draw_case`): the supported range of the campaign.
+MAX_CAMPAIGN_SIDES = 50
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,9 @@ class Case:
         reference: One of :data:`REFERENCES`.
         fault: One of :data:`FAULTS`.
         seed: Seed of the run's own random stream (start, reference, faults).
+        start: Where the run starts: one of :data:`STARTS` (drawn from ``seed``), ``None``
+            (drawn among them from ``seed``), a vertex index of the polygon (``int``), or an
+            explicit state ``(q, q̇)``.
     """
 
     limits: JointLimits
@@ -48,33 +64,74 @@ class Case:
     reference: str
     fault: str
     seed: int
+    start: str | int | tuple[float, float] | None = None
 
 
 def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(10 ** rng.uniform(math.log10(lo), math.log10(hi)))
 
 
-def draw_limits(rng: np.random.Generator) -> JointLimits:
-    """Adversarial joint limits (:mod:`viability.lab.campaign`).
+def _magnitude(value: float) -> float:
+    """``value`` clamped into the supported magnitudes (:data:`viability.limits.SUPPORTED`)."""
+    return min(max(value, SUPPORTED["min_magnitude"]), SUPPORTED["max_magnitude"])
 
-    A quarter of them are too short to reach their velocity cap before braking.
+
+def _min_span(offset: float) -> float:
+    """The shortest range the supported range allows at ``|q| ≈ offset`` (2^20 ulps), padded."""
+    return max(SUPPORTED["min_magnitude"],
+               SUPPORTED["min_range_ulps"] * math.ulp(abs(offset)) * 1.0001)
+
+
+def draw_limits(rng: np.random.Generator) -> JointLimits:
+    """Adversarial joint limits over the whole supported range (:mod:`viability.lab.campaign`).
+
+    Half the draws are robot-like (ranges 1e-4…10 rad, speeds 1e-3…10 rad/s, accelerations
+    1e-1…1e3 rad/s²), half span every supported magnitude (1e-9…1e9); offsets are 0 or up to
+    :data:`~viability.limits.SUPPORTED` ``["max_position"]`` (log-uniform from 1e-2), and a
+    quarter of the ranges sit within 4× of the shortest the offset allows (2^20 units in the
+    last place). Each side is asymmetric by up to 100×, and a quarter of the joints are too
+    short to reach their velocity cap before braking.
     """
-    q_range = _log_uniform(rng, 1e-4, 10.0)
-    offset = float(rng.choice([0.0, 1.0, -1.0])) * _log_uniform(rng, 1e-2, 1e3)
-    a_max = _log_uniform(rng, 1e-1, 1e3)
-    v_max = _log_uniform(rng, 1e-3, 10.0)
+    lo, hi = SUPPORTED["min_magnitude"], SUPPORTED["max_magnitude"]
+    top = SUPPORTED["max_position"]
+    wide = rng.uniform() < 0.5
+    offset = float(rng.choice([0.0, 1.0, -1.0])) * _log_uniform(rng, 1e-2, top)
+    floor = _min_span(offset)
+    if rng.uniform() < 0.25:
+        span = floor * _log_uniform(rng, 1.0, 4.0)
+    else:
+        span = _log_uniform(rng, floor, max(floor * 1.01, hi if wide else 10.0))
+    span = min(span, hi)
+    if abs(offset) + span / 2 > top:  # keep both limits within ±max_position
+        offset = math.copysign(max(top - span / 2, 0.0), offset)
+    a_max = _magnitude(_log_uniform(rng, lo, hi) if wide else _log_uniform(rng, 1e-1, 1e3))
+    v_max = _magnitude(_log_uniform(rng, lo, hi) if wide else _log_uniform(rng, 1e-3, 10.0))
     if rng.uniform() < 0.25:  # short: the braking distance at v_max exceeds the range
-        v_max = math.sqrt(2 * a_max * q_range) * _log_uniform(rng, 1.5, 30.0)
-    return JointLimits(q_min=offset - q_range / 2, q_max=offset + q_range / 2,
-                       v_min=-v_max * _log_uniform(rng, 1e-2, 1e2), v_max=v_max,
-                       a_min=-a_max * _log_uniform(rng, 1e-2, 1e2), a_max=a_max)
+        v_max = _magnitude(math.sqrt(2 * a_max * span) * _log_uniform(rng, 1.5, 30.0))
+    v_min = -_magnitude(v_max * _log_uniform(rng, 1e-2, 1e2))
+    a_min = -_magnitude(a_max * _log_uniform(rng, 1e-2, 1e2))
+    for _ in range(64):  # rounding of the offset can leave a range a hair short: widen it
+        try:
+            return JointLimits(q_min=offset - span / 2, q_max=offset + span / 2, v_min=v_min,
+                               v_max=v_max, a_min=a_min, a_max=a_max)
+        except LimitsError:
+            span *= 2.0
+            if abs(offset) + span / 2 > top:
+                offset = math.copysign(max(top - span / 2, 0.0), offset)
+    raise AssertionError("unreachable: a range of 2^64 times the floor always fits")
 
 
 def draw_case(rng: np.random.Generator, faults: bool = True) -> Case:
-    """One random :class:`Case` (:mod:`viability.lab.campaign`)."""
+    """One random :class:`Case` (:mod:`viability.lab.campaign`).
+
+    ``h`` uniform in ``2..50``, the period log-uniform over the supported range
+    (:data:`~viability.certify.tolerance.MIN_PERIOD` … ``MAX_PERIOD``), either scheme; the
+    start is drawn later from the case's seed (:func:`start_state`).
+    """
     lim = draw_limits(rng)
     fault = str(rng.choice(FAULTS)) if faults and rng.uniform() < 0.5 else "none"
-    return Case(limits=lim, period=_log_uniform(rng, 1e-3, 0.2), sides=int(rng.integers(2, 13)),
+    return Case(limits=lim, period=_log_uniform(rng, MIN_PERIOD, MAX_PERIOD),
+                sides=int(rng.integers(2, MAX_CAMPAIGN_SIDES + 1)),
                 integration=str(rng.choice(["acceleration", "velocity"])),
                 reference=str(rng.choice(REFERENCES)), fault=fault,
                 seed=int(rng.integers(0, 2**31)))
@@ -123,9 +180,90 @@ def inject(fault: str, wish: float, lim: JointLimits, rng: np.random.Generator) 
     return float(rng.uniform(lim.a_min, lim.a_max)) * 3.0  # plausible, wrong
 
 
-def start_state(poly: Any, rng: np.random.Generator) -> NDArray[np.float64]:
-    """A random start in the polygon: a vertex (its boundary) a third of the time."""
+def certified_vertices(poly: Any, limits: JointLimits, period: float,
+                       tol: float = REL_TOL) -> list[tuple[Fraction, Fraction]]:
+    """The vertices of the certified set ``{A x <= b + 2h}`` of ``poly``, exactly.
+
+    Vertex ``i`` is where the relaxed rows ``i - 1`` and ``i`` meet (edge ``i`` of a
+    :class:`~viability.sets.ConvexPolygon` runs from ``vertices[i]`` to ``vertices[i + 1]``,
+    normal ``A[i]``), solved in rational arithmetic; where two rows are parallel, the
+    polygon's vertex pushed out along the row's normal by its allowance.
+    """
+    A = np.asarray(poly.A, dtype=float)
     V = np.asarray(poly.vertices, dtype=float)
-    if rng.uniform() < 1 / 3:
+    rhs = ExactSet(poly, limits, period, tol).rhs
+    out = []
+    m = len(A)
+    for i in range(m):
+        (a, b), (c, d) = ([Fraction(float(z)) for z in A[(i - 1) % m]],
+                          [Fraction(float(z)) for z in A[i]])
+        e, f = rhs[(i - 1) % m], rhs[i]
+        det = a * d - b * c
+        if det == 0:
+            h = joint_tolerance(limits, period, tol).rows(A[i:i + 1])[0] * INSIDE
+            out.append((Fraction(float(V[i, 0])) + Fraction(float(h)) * c,
+                        Fraction(float(V[i, 1])) + Fraction(float(h)) * d))
+            continue
+        out.append(((e * d - b * f) / det, (a * f - e * c) / det))
+    return out
+
+
+def boundary_state(poly: Any, limits: JointLimits, period: float, edge: int, t: float,
+                   tol: float = REL_TOL) -> NDArray[np.float64]:
+    """A state on edge ``edge`` of the certified set, at ``t`` in ``[0, 1]`` along it.
+
+    The exact point, rounded to the nearest doubles, then moved towards the polygon's centre
+    one unit in the last place at a time until :func:`~viability.certify.inside` and the
+    exact membership (:class:`~viability.lab.campaign.oracle.ExactSet`) both accept it: on
+    the boundary of the certified set as far as doubles allow.
+    """
+    W = certified_vertices(poly, limits, period, tol)
+    m = len(W)
+    (q0, v0), (q1, v1) = W[edge % m], W[(edge + 1) % m]
+    tt = Fraction(float(t))
+    x = np.array([float(q0 + tt * (q1 - q0)), float(v0 + tt * (v1 - v0))])
+    centre = np.asarray(poly.vertices, dtype=float).mean(axis=0)
+    exact = ExactSet(poly, limits, period, tol)
+    for _ in range(4096):
+        if bool(inside(poly, limits, x, period, tol=tol)) and exact.contains(x[0], x[1]):
+            return x
+        x = np.nextafter(x, centre)
+    return np.asarray(centre, dtype=float)  # pragma: no cover - 4096 ulps never run out
+
+
+def start_state(poly: Any, rng: np.random.Generator, limits: JointLimits | None = None,
+                period: float | None = None, kind: str | int | tuple[float, float] | None = None,
+                tol: float = REL_TOL) -> NDArray[np.float64]:
+    """A start in the certified set of ``poly``: on its boundary half of the time.
+
+    Args:
+        poly: The polygon.
+        rng: The run's random stream.
+        limits: The joint's limits (needed for the certified set's boundary).
+        period: Its period [s] (likewise).
+        kind: One of :data:`STARTS`; ``None`` draws one (a quarter each; without ``limits``
+            and ``period`` a vertex a third of the time, else inside); a vertex index; an
+            explicit state.
+        tol: Relative tolerance of the allowance.
+
+    Returns:
+        ``(q, q̇)``, shape (2,).
+    """
+    V = np.asarray(poly.vertices, dtype=float)
+    if isinstance(kind, tuple):
+        return np.asarray(kind, dtype=float)
+    if isinstance(kind, (int, np.integer)) and not isinstance(kind, bool):
+        return np.asarray(V[int(kind) % len(V)], dtype=float)
+    can_relax = limits is not None and period is not None
+    if kind is None:
+        if can_relax:
+            kind = STARTS[int(rng.integers(len(STARTS)))]
+        else:
+            kind = "vertex" if rng.uniform() < 1 / 3 else "interior"
+    if kind == "vertex":
         return np.asarray(V[int(rng.integers(len(V)))], dtype=float)
+    if kind in ("set_vertex", "set_edge") and limits is not None and period is not None:
+        edge = int(rng.integers(len(V)))
+        t = 0.0 if kind == "set_vertex" else float(rng.uniform())
+        return boundary_state(poly, limits, period, edge, t, tol)
     return np.asarray(rng.dirichlet(np.full(len(V), 0.3)) @ V, dtype=float)

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from viability.lab.campaign.runs import run_campaign
+from viability.lab.campaign.runs import MUST_BE_ZERO, SLOW_REFUSAL_S, run_campaign
 
 __all__ = ["DEFAULT_RUNS", "PART", "campaign_report", "is_clean", "summary_lines"]
 
@@ -22,7 +22,7 @@ DEFAULT_RUNS: dict[str, int] = {"onestep": 10_000, "mpc": 1_000}
 #: The report's key of each kind's part.
 PART: dict[str, str] = {"onestep": "one_step", "mpc": "mpc"}
 #: The counts of a part that must be 0.
-_MUST_BE_ZERO = ("violation_steps", "empty_inside", "left_set", "exceptions")
+_MUST_BE_ZERO = MUST_BE_ZERO
 
 
 def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int,
@@ -53,7 +53,11 @@ def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int
 
 
 def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
-    """What one part of :func:`campaign_report` saw, in one line (two with runs per mode)."""
+    """What one part of :func:`campaign_report` saw: one line, then one per breakdown.
+
+    The first line has every count; then, when there are any, the runs that ran per mode,
+    the violating steps per label, the slow refusals and the warnings.
+    """
     lines = [f"{name}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
              f"violating steps (max {part['max_violation']:.3g}), {part['empty_inside']} empty "
              f"intervals inside, {part['left_set']} steps outside the certified set, "
@@ -65,6 +69,14 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
             modes[key.split("/")[0]] = modes.get(key.split("/")[0], 0) + count
         lines.append("  runs that ran, per mode: " + ", ".join(
             f"{k} {v}" for k, v in sorted(modes.items())))
+    if part.get("violations_by"):
+        lines.append("  violating steps, per label: " + ", ".join(
+            f"{k} {v}" for k, v in sorted(part["violations_by"].items())))
+    if part.get("slow_refusals"):
+        lines.append(f"  {part['slow_refusals']} refusals took more than {SLOW_REFUSAL_S:g} s "
+                     f"(slowest {part['refusal_max_s']:.1f} s)")
+    if part.get("warnings"):
+        lines.append(f"  {part['warnings']} warnings")
     return lines
 
 
