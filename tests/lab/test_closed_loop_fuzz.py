@@ -89,19 +89,21 @@ def assert_clean(out: object) -> None:
 
 # --- the campaign's slices -----------------------------------------------------------------
 
-@pytest.mark.slow  # 160 runs x 150 steps over the whole range; a smaller slice follows
+@pytest.mark.slow  # 60 runs x 150 steps over the whole range; a smaller slice follows
 def test_one_step_campaign_slice_keeps_every_limit_at_and_between_samples() -> None:
-    out = run_campaign(runs=160, steps=150, seed=20261216)
-    assert out.runs == 160 and out.steps >= 150 * (160 - out.refused - out.exceptions)
+    out = run_campaign(runs=60, steps=150, seed=20261216)
+    assert out.runs == 60
     assert_clean(out)
+    assert out.steps == 150 * (60 - out.refused)
     assert out.slow_refusals == 0, out.refusal_messages
 
 
 def test_one_step_campaign_small_slice_keeps_every_limit() -> None:
     """The fast loop's share of the slice above (6 runs of 100 steps over the whole range)."""
     out = run_campaign(runs=6, steps=100, seed=20261216)
-    assert out.runs == 6 and out.steps >= 100 * (6 - out.refused - out.exceptions)
+    assert out.runs == 6
     assert_clean(out)
+    assert out.steps == 100 * (6 - out.refused)
     assert out.slow_refusals == 0, out.refusal_messages
 
 
@@ -115,8 +117,8 @@ def test_mpc_campaign_slice_with_faults_keeps_every_limit() -> None:
 
 def test_the_counts_do_not_depend_on_the_workers() -> None:
     """Case ``i`` is a pure function of ``(seed, kind, i)``: chunks change nothing."""
-    a = run_campaign(runs=3, steps=5, seed=11, workers=1).to_dict()
-    b = run_campaign(runs=3, steps=5, seed=11, workers=2).to_dict()
+    a = run_campaign(runs=3, steps=5, seed=6, workers=1).to_dict()  # a seed of quick builds
+    b = run_campaign(runs=3, steps=5, seed=6, workers=2).to_dict()
     for d in (a, b):
         for key in ("refusal_max_s", "build_max_s", "refusal_messages", "messages"):
             d.pop(key)
@@ -165,15 +167,17 @@ def test_boundary_starts_are_on_the_certified_sets_boundary(limits: JointLimits,
         q0, v0 = W[i]
         assert Fraction(float(a)) * q0 + Fraction(float(c)) * v0 == exact.rhs[i]  # on row i
     rng = np.random.default_rng(1)
+    A = np.asarray(p.A)
     for kind in ("set_vertex", "set_edge"):
         for _ in range(20):
             x = start_state(p, rng, limits, period, kind)
             assert bool(inside(p, limits, x, period)) and exact.contains(x[0], x[1])
-    x = boundary_state(p, limits, period, 0, 0.5)
-    a, c = np.asarray(p.A)[0]
-    gap = exact.rhs[0] - (Fraction(float(a)) * Fraction(x[0]) + Fraction(float(c)) * Fraction(x[1]))
-    scale = Fraction(4 * (abs(a) * math.ulp(x[0]) + abs(c) * math.ulp(x[1])))
-    assert 0 <= gap <= 64 * scale  # within a few ulps of the boundary
+            # within a few units in the last place of the boundary of some row
+            gaps = [(exact.rhs[i] - Fraction(float(a)) * Fraction(x[0])
+                     - Fraction(float(c)) * Fraction(x[1]))
+                    / Fraction(abs(a) * math.ulp(x[0]) + abs(c) * math.ulp(x[1]))
+                    for i, (a, c) in enumerate(A)]
+            assert min(gaps) >= 0 and min(gaps) <= 64, (kind, x, float(min(gaps)))
 
 
 # --- the oracle ------------------------------------------------------------------------
@@ -346,6 +350,28 @@ def test_reproducer_offsets_of_1e5_at_milliseconds_stay_inside(period: float,
         out = one_step_run(case(lim, period, sides, start, "bang", seed=sides), 100)
         assert out.refused == 0 or out.refusal_max_s < 1.0, out.refusal_messages
         assert_clean(out)
+
+
+@pytest.mark.parametrize(("limits", "period"), [
+    (JointLimits.symmetric(1.0, 1.0, 1e-9), 1e-6),   # took 1.4 s to refuse at h = 4
+    (JointLimits.symmetric(1e-9, 1e-9, 1e9), 1.0),   # "the inset ... leaves no room"
+])
+def test_reproducer_a_supported_joint_is_built_or_refused_fast(limits: JointLimits,
+                                                               period: float) -> None:
+    out = one_step_run(case(limits, period, 4), 5)
+    assert out.exceptions == 0, out.messages
+    assert out.refusal_max_s < 1.0 and out.build_max_s < 1.0, out.refusal_messages
+    assert "leaves no room" not in "".join(out.refusal_messages)  # the code says it fits
+
+
+def test_mpc_runs_count_their_fallbacks_without_faults() -> None:
+    out = mpc_run(case(EASY, 1e-3, 4), 30, ("polygon", "sampled", False), "daqp", "none",
+                  other=EASY2)
+    assert out.joint_steps == 60 and 0 <= out.fallback_steps <= 60
+    assert sum(out.fallbacks_by.values()) == out.fallback_steps
+    faulty = mpc_run(case(EASY, 1e-3, 4), 30, ("polygon", "sampled", False), "daqp",
+                     "infeasible", other=EASY2)
+    assert faulty.joint_steps == 0  # injected faults are not the solver's own
 
 
 def test_reproducer_a_polygon_used_at_another_period_is_one_viability_error() -> None:

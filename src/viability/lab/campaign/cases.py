@@ -215,7 +215,9 @@ def boundary_state(poly: Any, limits: JointLimits, period: float, edge: int, t: 
     The exact point, rounded to the nearest doubles, then moved towards the polygon's centre
     one unit in the last place at a time until :func:`~viability.certify.inside` and the
     exact membership (:class:`~viability.lab.campaign.oracle.ExactSet`) both accept it: on
-    the boundary of the certified set as far as doubles allow.
+    the boundary of the certified set as far as doubles allow. Where another row cuts the
+    point off (a relaxed row that no longer bounds the set), the last point of the segment
+    from the centre to it that both accept, by bisection: on the boundary all the same.
     """
     W = certified_vertices(poly, limits, period, tol)
     m = len(W)
@@ -224,11 +226,23 @@ def boundary_state(poly: Any, limits: JointLimits, period: float, edge: int, t: 
     x = np.array([float(q0 + tt * (q1 - q0)), float(v0 + tt * (v1 - v0))])
     centre = np.asarray(poly.vertices, dtype=float).mean(axis=0)
     exact = ExactSet(poly, limits, period, tol)
-    for _ in range(4096):
-        if bool(inside(poly, limits, x, period, tol=tol)) and exact.contains(x[0], x[1]):
-            return x
-        x = np.nextafter(x, centre)
-    return np.asarray(centre, dtype=float)  # pragma: no cover - 4096 ulps never run out
+
+    def accepted(y: NDArray[np.float64]) -> bool:
+        return bool(inside(poly, limits, y, period, tol=tol)) and exact.contains(y[0], y[1])
+
+    y = x
+    for _ in range(64):
+        if accepted(y):
+            return y
+        y = np.nextafter(y, centre)
+    lo, hi = 0.0, 1.0  # the centre is accepted, x is not
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if accepted(centre + mid * (x - centre)):
+            lo = mid
+        else:
+            hi = mid
+    return np.asarray(centre + lo * (x - centre), dtype=float)
 
 
 def start_state(poly: Any, rng: np.random.Generator, limits: JointLimits | None = None,

@@ -113,11 +113,18 @@ class Outcome:
         build_max_s: The slowest construction that succeeded [s].
         warnings: Warnings raised in the runs (e.g. overflow ``RuntimeWarning``s: exceptions
             under ``-W error``).
+        joint_steps: Joint-steps of the MPC runs in the viable modes without injected faults.
+        fallback_steps: Those of them where the MPC fell back to the braking law (no fault
+            caused it: a solver or formulation defect that costs tracking; reported, not a
+            violation), per joint status in ``fallbacks_by``.
+        fallbacks_by: ``fallback_steps`` per joint status (``"infeasible"``,
+            ``"iteration_limit"``, ``"plan_check"``…).
         messages: The first few exception, violation and warning messages.
         refusal_messages: The first few refusal messages (with their times).
         ran: Runs that ran (were not refused), per label (one-step: scheme and fault; MPC:
             position mode, set kind, terminal-only, backend, fault).
         violations_by: Violating steps per label (as in ``ran``).
+        left_by: Steps outside the certified set per label.
     """
 
     runs: int = 0
@@ -132,21 +139,28 @@ class Outcome:
     slow_refusals: int = 0
     build_max_s: float = 0.0
     warnings: int = 0
+    joint_steps: int = 0
+    fallback_steps: int = 0
     messages: list[str] = field(default_factory=list)
     refusal_messages: list[str] = field(default_factory=list)
     ran: dict[str, int] = field(default_factory=dict)
     violations_by: dict[str, int] = field(default_factory=dict)
+    left_by: dict[str, int] = field(default_factory=dict)
+    fallbacks_by: dict[str, int] = field(default_factory=dict)
 
     def add(self, other: Outcome) -> None:
         """Accumulate ``other`` into this outcome."""
         for name in ("runs", "steps", "violation_steps", "empty_inside", "left_set",
-                     "exceptions", "refused", "slow_refusals", "warnings"):
+                     "exceptions", "refused", "slow_refusals", "warnings", "joint_steps",
+                     "fallback_steps"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         for name in ("max_violation", "refusal_max_s", "build_max_s"):
             setattr(self, name, max(getattr(self, name), getattr(other, name)))
         self.note(*other.messages)
         self.refusal_messages = [*self.refusal_messages, *other.refusal_messages][:5]
-        for mine, theirs in ((self.ran, other.ran), (self.violations_by, other.violations_by)):
+        for mine, theirs in ((self.ran, other.ran), (self.violations_by, other.violations_by),
+                             (self.left_by, other.left_by),
+                             (self.fallbacks_by, other.fallbacks_by)):
             for key, count in theirs.items():
                 mine[key] = mine.get(key, 0) + count
 
@@ -168,6 +182,13 @@ class Outcome:
         self.violation_steps += 1
         self.max_violation = max(self.max_violation, excess)
         self.violations_by[label] = self.violations_by.get(label, 0) + 1
+
+    def leave(self, label: str, what: str) -> None:
+        """Count a step that ends outside the certified set."""
+        if not self.left_set:
+            self.note(f"left the set {what}"[:600])
+        self.left_set += 1
+        self.left_by[label] = self.left_by.get(label, 0) + 1
 
     def fail(self, error: BaseException, where: str) -> None:
         """Count an exception."""
@@ -286,9 +307,10 @@ def _one_step_loop(case: Case, poly: ConvexPolygon, steps: int, out: Outcome) ->
                         f"u = {u!r} | {case}")
             if _lost(lim, q1, v1):
                 return  # nothing more to judge (see _lost)
+        if not cert.contains(q1, v1):
+            out.leave(label, f"at step {k}: x = ({q!r}, {v!r}), u = {u!r} -> ({q1!r}, "
+                      f"{v1!r}) | {case}")
         q, v = q1, v1
-        if not cert.contains(q, v):
-            out.left_set += 1
 
 
 class FaultyBackend:
@@ -487,6 +509,12 @@ def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case, steps: 
                                  f"{label}")
                     out.empty_inside += 1
         res = mpc.step(x, refs[k:k + horizon])
+        if bounds is not None and label.endswith("/none"):
+            out.joint_steps += 2
+            for st, fb in zip(res.joint_status, res.joint_fallback.tolist(), strict=True):
+                if fb:
+                    out.fallback_steps += 1
+                    out.fallbacks_by[st] = out.fallbacks_by.get(st, 0) + 1
         nxt = np.empty(4)
         lost = False
         for i in range(2):
@@ -508,7 +536,8 @@ def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case, steps: 
         x = nxt
         if certs and not all(c.contains(float(x[i]), float(x[2 + i]))
                              for i, c in enumerate(certs)):
-            out.left_set += 1
+            out.leave(label, f"after step {k}: x = {x.tolist()}, u = {res.u.tolist()} | "
+                      f"{case} {label}")
 
 
 #: Tags that make the cases of each kind a stream of their own.

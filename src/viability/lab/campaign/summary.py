@@ -56,7 +56,8 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     """What one part of :func:`campaign_report` saw: one line, then one per breakdown.
 
     The first line has every count; then, when there are any, the runs that ran per mode,
-    the violating steps per label, the slow refusals and the warnings.
+    the violating steps and the steps outside the set per label, the slow refusals, the
+    MPC's fallbacks without faults and the warnings.
     """
     lines = [f"{name}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
              f"violating steps (max {part['max_violation']:.3g}), {part['empty_inside']} empty "
@@ -72,9 +73,17 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     if part.get("violations_by"):
         lines.append("  violating steps, per label: " + ", ".join(
             f"{k} {v}" for k, v in sorted(part["violations_by"].items())))
+    if part.get("left_by"):
+        lines.append("  steps outside the certified set, per label: " + ", ".join(
+            f"{k} {v}" for k, v in sorted(part["left_by"].items())))
     if part.get("slow_refusals"):
         lines.append(f"  {part['slow_refusals']} refusals took more than {SLOW_REFUSAL_S:g} s "
                      f"(slowest {part['refusal_max_s']:.1f} s)")
+    if part.get("joint_steps"):
+        share = part["fallback_steps"] / part["joint_steps"]
+        lines.append(f"  fallbacks without faults (viable modes): {part['fallback_steps']} of "
+                     f"{part['joint_steps']} joint-steps ({share:.2%})" + "".join(
+                         f", {k} {v}" for k, v in sorted(part["fallbacks_by"].items())))
     if part.get("warnings"):
         lines.append(f"  {part['warnings']} warnings")
     return lines
