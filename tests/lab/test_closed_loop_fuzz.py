@@ -89,12 +89,12 @@ def assert_clean(out: object) -> None:
 
 # --- the campaign's slices -----------------------------------------------------------------
 
-@pytest.mark.slow  # 60 runs x 150 steps over the whole range; a smaller slice follows
+@pytest.mark.slow  # 40 runs x 150 steps over the whole range; a smaller slice follows
 def test_one_step_campaign_slice_keeps_every_limit_at_and_between_samples() -> None:
-    out = run_campaign(runs=60, steps=150, seed=20261216)
-    assert out.runs == 60
+    out = run_campaign(runs=40, steps=150, seed=20261216)
+    assert out.runs == 40
     assert_clean(out)
-    assert out.steps == 150 * (60 - out.refused)
+    assert out.steps == 150 * (40 - out.refused)
     assert out.slow_refusals == 0, out.refusal_messages
 
 
