@@ -232,7 +232,7 @@ def test_bad_inputs_raise_with_the_expected_shape_and_unknown_solvers_by_name() 
         mpc.step(np.zeros(6), np.zeros((N, 6)))
     with pytest.raises(LimitsError, match=r"q_ref must have shape \(20, 6\), got \(20,\)"):
         mpc.step(np.zeros(12), np.zeros(N))
-    with pytest.raises(LimitsError, match="x0 and q_ref must be finite"):
+    with pytest.raises(LimitsError, match=r"^x0 must be finite, got x0\[0\] = nan$"):
         mpc.step(np.full(12, np.nan), np.zeros((N, 6)))
     with pytest.raises(LimitsError, match="limits must be a RobotLimits, got JointLimits"):
         JointSpaceMPC(LIM.joint(0))  # type: ignore[arg-type]

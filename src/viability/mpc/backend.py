@@ -7,7 +7,7 @@ per joint) and then, each step, solves the QPs of the joints it is given with th
 :class:`~viability.mpc.qp.QPVectors`. It answers with a :class:`BatchSolution`: one plan and
 one solver-neutral status per joint. A failed solve is a status, never an exception (an
 exception that escapes a backend anyway is turned into the status ``"error"`` by the
-controller).
+controller, and an answer of the wrong form into ``"invalid"`` by :func:`checked_solution`).
 
 Backends are found by name in an explicit registry: :func:`register_backend` maps a name to a
 factory (a class with this constructor and these methods, :class:`QPBackend`, or any callable
@@ -34,10 +34,15 @@ from viability.errors import SetError, SolverError
 from viability.mpc.qp import BatchQP, QPVectors
 
 __all__ = ["STATUSES", "BackendFactory", "BatchSolution", "QPBackend", "ReportsActive",
-           "Screened", "load_backend", "register_backend", "registered_backends"]
+           "Screened", "checked_solution", "load_backend", "register_backend",
+           "registered_backends"]
 
-#: Solver-neutral statuses of one joint's solve.
-STATUSES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "error")
+#: Solver-neutral statuses of one joint's solve. ``"error"``: the backend raised;
+#: ``"invalid"``: its answer was malformed (not a :class:`BatchSolution`, a plan of the wrong
+#: type, dtype or shape, a status that is none of these), see :func:`checked_solution`.
+STATUSES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "error",
+                             "invalid")
+_KNOWN = frozenset(STATUSES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,6 +71,103 @@ class BatchSolution:
     screened: NDArray[np.bool_] | None = None
     violation: NDArray[np.float64] | None = None
     active: NDArray[np.bool_] | None = None
+
+
+def _known(status: tuple[object, ...]) -> bool:
+    """Whether every entry of ``status`` is one of :data:`STATUSES`."""
+    try:
+        return _KNOWN.issuperset(status)
+    except TypeError:  # an unhashable entry
+        return False
+
+
+def _fits(value: object, k: int, kind: str) -> bool:
+    """Whether an optional field is None or an array of ``k`` entries of dtype ``kind``."""
+    return value is None or (isinstance(value, np.ndarray) and value.shape == (k,)
+                             and value.dtype.kind == kind)
+
+
+def _flags(value: object, k: int) -> NDArray[np.bool_] | None:
+    """``value`` as k flags where it is an array of that shape, else None."""
+    if isinstance(value, np.ndarray) and value.shape == (k,) and value.dtype.kind in "biuf":
+        return np.asarray(value, dtype=bool)
+    return None
+
+
+def checked_solution(sol: object, k: int, horizon: int
+                     ) -> tuple[BatchSolution, str | None]:
+    """A backend's answer for ``k`` joints in the form the controller reads, whatever it was.
+
+    A plan must be a NumPy array of real floating point, shape (k, N) (converted to float64;
+    its values are the plan check's business: NaN, inf or 1e308 fail it there, without a
+    warning); a status must be one of :data:`STATUSES`. Anything else makes the joints it
+    concerns ``"invalid"``, with NaN plans: the whole batch for an answer that is not a
+    :class:`BatchSolution` or whose plan or status list has the wrong form, the one joint for
+    an unknown status. Optional fields of the wrong form are dropped (iterations become 0).
+
+    Args:
+        sol: What the backend's ``solve`` returned.
+        k: Joints it was asked to solve.
+        horizon: ``N``.
+
+    Returns:
+        ``(solution, message)``: the message says what was malformed (None when nothing was).
+
+    Examples:
+        >>> sol, why = checked_solution(None, 2, 3)
+        >>> sol.status, sol.z.shape, why
+        (('invalid', 'invalid'), (2, 3), 'the backend returned NoneType, not a BatchSolution')
+    """
+    shape = (k, horizon)
+    if not isinstance(sol, BatchSolution):
+        why = f"the backend returned {type(sol).__name__}, not a BatchSolution"
+        return _invalid(k, horizon), why
+    z, status = sol.z, sol.status
+    if not (isinstance(z, np.ndarray) and z.dtype.kind == "f" and z.shape == shape):
+        what = (f"an array of dtype {z.dtype} and shape {z.shape}" if isinstance(z, np.ndarray)
+                else type(z).__name__)
+        return _invalid(k, horizon), f"the backend's plan z is {what}, not floats of shape {shape}"
+    if not (isinstance(status, tuple) and len(status) == k):
+        return _invalid(k, horizon), (f"the backend's status must be a tuple of {k} statuses, "
+                                      f"got {status!r:.80}")
+    it = sol.iterations
+    fine = (z.dtype == np.float64 and _known(status) and isinstance(it, np.ndarray)
+            and it.shape == (k,) and it.dtype.kind in "iu" and type(sol.solve_time_s) is float
+            and _fits(sol.screened, k, "b") and _fits(sol.violation, k, "f")
+            and _fits(sol.active, k, "b"))
+    if fine:  # the shipped backends' usual answer: nothing to convert
+        return sol, None
+    return _repaired(sol, k, horizon)
+
+
+def _repaired(sol: BatchSolution, k: int, horizon: int) -> tuple[BatchSolution, str | None]:
+    """:func:`checked_solution` for an answer of the right form with parts to convert."""
+    z = np.array(sol.z, dtype=np.float64)
+    status = list(sol.status)
+    why = None
+    for i, s in enumerate(status):
+        if not (isinstance(s, str) and s in _KNOWN):
+            why = why or f"the backend's status {s!r:.40} is none of {', '.join(STATUSES)}"
+            status[i] = "invalid"
+            z[i] = np.nan
+    it = sol.iterations
+    iters = (np.asarray(it, dtype=int) if isinstance(it, np.ndarray) and it.shape == (k,)
+             and it.dtype.kind in "iuf" and np.isfinite(it).all() and np.abs(it).max(initial=0)
+             < 2**62 else np.zeros(k, dtype=int))
+    t = sol.solve_time_s
+    t = float(t) if isinstance(t, (int, float, np.floating, np.integer)) and not isinstance(
+        t, bool) else float("nan")
+    viol = sol.violation
+    viol = (np.asarray(viol, dtype=float) if isinstance(viol, np.ndarray) and viol.shape == (k,)
+            and viol.dtype.kind == "f" else None)
+    return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t,
+                         screened=_flags(sol.screened, k), violation=viol,
+                         active=_flags(sol.active, k)), why
+
+
+def _invalid(k: int, horizon: int) -> BatchSolution:
+    return BatchSolution(z=np.full((k, horizon), np.nan), status=("invalid",) * k,
+                         iterations=np.zeros(k, dtype=int), solve_time_s=float("nan"))
 
 
 class QPBackend(Protocol):

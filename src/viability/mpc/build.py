@@ -11,10 +11,11 @@ bounds are of order one); the states are eliminated (*condensed*):
     t = (1..N)\,T,\quad G_q[j-1, k] = T^2 (j - k - \tfrac12),\quad G_v[j-1, k] = T
     \quad (k < j).
 
-The cost of Eq. 34 is ``‖q_des - q‖² + λ‖u‖²``; as ``½ zᵀ H z + fᵀ z`` (divided by ``T⁴`` so
-that its entries are of order one, which changes no minimiser)
-``H = a_s² (G_qᵀ G_q + λ I) / (T⁴/2)`` — the same for every joint of the same ``a_s`` — and
-``f = a_s G_qᵀ (q_0 + t q̇_0 - q_des) / (T⁴/2)``.
+The cost of Eq. 34 is ``‖q_des - q‖² + λ‖u‖²``; as ``½ zᵀ H z + fᵀ z``, divided by
+``2 a_s² d`` with ``d`` the largest diagonal entry of ``G_qᵀ G_q + λ I`` (which changes no
+minimiser, and makes the Hessian's largest entry 1 whatever the period, weight and limits):
+``H = (G_qᵀ G_q + λ I) / d`` — the same for every joint — and
+``f = G_qᵀ (q_0 + t q̇_0 - q_des) / (a_s d)``.
 
 **Constraints** ``l ≤ G z ≤ u`` per joint, every row scaled to unit norm (so that one solver
 tolerance means the same on every row, in units of ``z``):
@@ -264,10 +265,13 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
     per = [_joint_rows(limits, config, i, s, Gq, Gv, t) for i, s in enumerate(sets)]
     a_s = np.maximum(-limits.a_min, limits.a_max)
     blk = stack_rows(per, a_s, N, 2)
-    scale = 0.5 * T**4
     base = Gq.T @ Gq + config.lam * np.eye(N)
-    H = np.stack([a * a * base / scale for a in a_s])
-    F = np.stack([a * Gq.T / scale for a in a_s])
+    # The cost divided by its Hessian's largest diagonal entry, which moves no minimiser:
+    # scaled by T⁴ only, ``a_s² λ / T⁴`` reached 1e15 at short periods, and DAQP's pivot tests
+    # (absolute) then took every dual pivot for zero and answered z = 0 with rows broken.
+    c = 1.0 / float(np.max(np.diag(base)))
+    H = np.repeat((c * base)[None], len(a_s), axis=0)
+    F = np.stack([(c / a) * Gq.T for a in a_s])
     K = np.stack([np.linalg.solve(Hi, Fi) for Hi, Fi in zip(H, F, strict=True)])
     return CondensedQP(H=H, F=F, G=blk.G, cl=blk.cl, cu=blk.cu,
                        cq=np.ascontiguousarray(blk.C[:, :, 0]),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -127,17 +128,44 @@ def check_step_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
     """An MPC step's state and reference as float arrays of the given shapes, finite.
 
     Raises:
-        LimitsError: Not numbers, the wrong shape, or not finite (naming which).
+        LimitsError: Not real numbers (complex, strings, None, objects), the wrong shape, or
+            not finite, naming the parameter (``x0`` or ``q_ref``) and what it got.
+
+    Examples:
+        >>> check_step_inputs([0.0, float("nan")], [[0.0]], (2,), (1, 1))
+        Traceback (most recent call last):
+        ...
+        viability.errors.LimitsError: x0 must be finite, got x0[1] = nan
     """
-    try:
-        x = np.asarray(x0, dtype=float)
-        ref = np.asarray(q_ref, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise LimitsError(f"x0 and q_ref must be arrays of numbers: {e}") from e
-    if x.shape != x_shape:
-        raise LimitsError(f"x0 must have shape {x_shape}, got {x.shape}")
-    if ref.shape != ref_shape:
-        raise LimitsError(f"q_ref must have shape {ref_shape}, got {ref.shape}")
-    if not (np.isfinite(x).all() and np.isfinite(ref).all()):
-        raise LimitsError("x0 and q_ref must be finite")
-    return x, ref
+    return _real_array("x0", x0, x_shape), _real_array("q_ref", q_ref, ref_shape)
+
+
+def _real_array(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``value`` as a finite float64 array of ``shape``, or a :class:`LimitsError` naming it."""
+    if type(value) is np.ndarray and value.dtype.char == "d" and value.shape == shape:
+        if np.isfinite(value).all():  # the usual case: nothing to convert
+            return value
+        arr: Any = value
+    else:
+        arr = value if type(value) is np.ndarray else None
+    if arr is None or arr.dtype.kind not in "iuf":
+        try:
+            arr = np.asarray(value)
+            if arr.dtype.kind == "O" and all(  # a mixed sequence: real numbers only
+                    isinstance(v, Real) and not isinstance(v, bool) for v in arr.flat):
+                arr = arr.astype(float)
+        except (TypeError, ValueError, OverflowError) as e:
+            raise LimitsError(f"{name} must be an array of real numbers of shape {shape}, got "
+                              f"{value!r:.80}") from e
+        if arr.dtype.kind not in "iuf":
+            raise LimitsError(f"{name} must be an array of real numbers of shape {shape}, got "
+                              f"dtype {arr.dtype} ({value!r:.60})")
+    if arr.shape != shape:
+        raise LimitsError(f"{name} must have shape {shape}, got {arr.shape}")
+    out = np.asarray(arr, dtype=np.float64)
+    if not np.isfinite(out).all():
+        bad = np.argwhere(~np.isfinite(out))[0]
+        where = ", ".join(str(int(i)) for i in bad)
+        raise LimitsError(f"{name} must be finite, got {name}[{where}] = "
+                          f"{float(out[tuple(bad)])!r}")
+    return out

@@ -7,11 +7,12 @@ One :meth:`JointSpaceMPC.step` reads as four lines, and so does its code:
    admissible interval (:class:`~viability.certify.StepBounds`) in the viable modes;
 2. **solve** them on the QP backend (:mod:`viability.mpc.backend`: DAQP by default; with
    ``screen=True``, the joints whose unconstrained minimiser is feasible need no solver);
-3. **check** every plan, every stage and every row, at ``1e-9`` (in units of the scaled
+3. **check** the answer's form (:func:`~viability.mpc.backend.checked_solution`), then every
+   plan, every stage and every row, at a relative :data:`PLAN_TOL` (in units of the scaled
    input), and clip the first input to its exact interval — the same test the certificate
    makes, so a first input that passes keeps the joint in its certified set for ever;
 4. **fall back**, joint by joint, where a solve failed (infeasible, iteration cap, an
-   exception, NaN) or its plan failed the check: the certified braking law
+   exception, a malformed answer, NaN) or its plan failed the check: the certified braking law
    (:func:`viability.certify.braking_acceleration`), which also steers a state that starts
    outside its set back in.
 
@@ -39,7 +40,13 @@ from numpy.typing import ArrayLike, NDArray
 from viability.certify import StepBounds
 from viability.errors import LimitsError
 from viability.limits import RobotLimits
-from viability.mpc.backend import BatchSolution, QPBackend, Screened, load_backend
+from viability.mpc.backend import (
+    BatchSolution,
+    QPBackend,
+    Screened,
+    checked_solution,
+    load_backend,
+)
 from viability.mpc.build import CondensedQP, QPVectors, build_qp, first_bounds, joint_sets
 from viability.mpc.config import MPCConfig, check_step_inputs
 from viability.sets.geometry import ConvexPolygon
@@ -51,7 +58,10 @@ __all__ = ["PLAN_TOL", "JointSpaceMPC", "SecondOrderFactory", "StepResult", "sto
 #: :class:`~viability.mpc.build.CondensedQP` (a wrapper that reads its second-order fields).
 SecondOrderFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
 
-#: A plan passes when no bound or row is violated by more than this (scaled input units).
+#: A plan passes when no bound or row is violated by more than this times its scale,
+#: ``1 + max |[I; G] z|`` (:meth:`~viability.mpc.qp.BatchQP.check`): relative, as a solver's
+#: tolerance is. Safety does not rest on it (the applied input is clipped to its exact
+#: interval); it keeps garbage and inaccurate plans out of the prediction and the hot start.
 PLAN_TOL = 1e-9
 
 
@@ -73,8 +83,10 @@ class StepResult:
             (box/none mode after an infeasible QP).
         joint_status: Per joint: ``"screened"`` (unconstrained optimum, no solver call),
             ``"solved"``, or why it fell back: ``"infeasible"``, ``"iteration_limit"``,
-            ``"failed"``, ``"error"`` (the backend raised), ``"plan_check"`` (a plan the
-            solver called solved broke a row), ``"outside"``, ``"braking"``.
+            ``"failed"``, ``"error"`` (the backend raised), ``"invalid"`` (its answer was
+            malformed: wrong type, dtype or shape, unknown status), ``"plan_check"`` (a plan
+            the solver called solved broke a row, or was NaN, inf or huge), ``"outside"``,
+            ``"braking"``.
         iterations: Largest solver iteration count of the step.
         joint_iterations: Solver iterations per joint, shape (n,).
         step_time_s: Wall time of the whole step [s].
@@ -86,8 +98,9 @@ class StepResult:
         joint_infeasible: Per-joint infeasibility flags, shape (n,).
         outside: Whether some joint started outside its certified set.
         plan_violation: Largest violation of each joint's plan (scaled input units; ``<= 0``
-            when feasible, ``inf`` for none), shape (n,).
-        error: The message of an exception the backend raised, else None.
+            when feasible, ``inf`` for none or a non-finite or huge one), shape (n,).
+        error: The message of an exception the backend raised, or what was malformed in its
+            answer, else None.
 
     The predicted trajectory (:attr:`plan`, :attr:`predicted_q`, :attr:`predicted_qd`) is
     computed when first read, not in the step: a controller that only applies ``u`` does
@@ -200,6 +213,7 @@ class JointSpaceMPC:
             settings["max_iter"] = cfg.max_iter
         inner: QPBackend = (backend or load_backend(cfg.solver))(self.qp, settings)
         self.backend: QPBackend = Screened(inner, self.qp) if cfg.screen else inner
+        self._screened = cfg.screen
         self._all = np.arange(limits.n)
         self.setup_time_s = time.perf_counter() - t0
         self.braking = False
@@ -246,7 +260,12 @@ class JointSpaceMPC:
 
     def _solve(self, first: tuple[NDArray[np.float64], NDArray[np.float64]],
                vec: QPVectors) -> tuple[BatchSolution, str | None]:
-        """Every joint whose first input has an admissible interval goes to the backend."""
+        """Every joint whose first input has an admissible interval goes to the backend.
+
+        Whatever the backend does, the answer is a :class:`BatchSolution` of the documented
+        form (:func:`~viability.mpc.backend.checked_solution`): an exception makes its joints
+        ``"error"``, a malformed answer ``"invalid"``, and either resets their hot starts.
+        """
         n, N = self.n, self.config.horizon
         inside = first[0] <= first[1]
         every = bool(inside.all())
@@ -255,12 +274,16 @@ class JointSpaceMPC:
         error = None
         if joints.size:
             try:
-                sol = self.backend.solve(joints, vec)
+                raw = self.backend.solve(joints, vec)
             except Exception as e:
                 error = f"{type(e).__name__}: {e}"
-                self.backend.reset(joints)
+                self._forget(joints)
+            else:
+                sol, error = checked_solution(raw, joints.size, N)
+                if error is not None:
+                    self._forget(joints)
         if every and sol is not None:  # the usual case: nothing to scatter
-            return sol, None
+            return sol, error
         z = np.full((n, N), np.nan)
         status = ["outside"] * n
         iters = np.zeros(n, dtype=int)
@@ -278,27 +301,45 @@ class JointSpaceMPC:
         return BatchSolution(z=z, status=tuple(status), iterations=iters,
                              solve_time_s=t_solve, screened=screened), error
 
+    def _forget(self, joints: NDArray[np.intp]) -> None:
+        """Reset the hot starts of ``joints`` after a failed call (a raising reset is ignored)."""
+        try:
+            self.backend.reset(joints)
+        except Exception:  # the fallback is already chosen; a broken reset changes nothing
+            pass
+
     def _check_plans(self, sol: BatchSolution,
                      first: tuple[NDArray[np.float64], NDArray[np.float64]],
                      vec: QPVectors) -> tuple[NDArray[np.float64], list[str], NDArray[np.float64]]:
-        """The first inputs of the plans that pass, and each joint's verdict."""
-        known = sol.violation
+        """The first inputs of the plans that pass, and each joint's verdict.
+
+        A plan passes when its violation is at most ``PLAN_TOL`` times its scale
+        (:meth:`~viability.mpc.qp.BatchQP.check`). Only the controller's own
+        :class:`~viability.mpc.backend.Screened` is trusted with a violation it measured.
+        """
+        known = sol.violation if self._screened else None
         if known is not None and not np.isnan(known).any():
             viol = known
         else:
             viol = self.qp.violation(sol.z, vec)
             if known is not None:
                 viol = np.where(np.isnan(known), viol, known)
+        ok = viol <= PLAN_TOL  # the usual case; the relative test only where this fails
+        every = bool(ok.all())
+        if not every:
+            rest = np.flatnonzero(~ok)
+            _, scale = self.qp.check(sol.z[rest], vec, rest)
+            ok[rest] = viol[rest] <= PLAN_TOL * scale
         status = list(sol.status)
-        passed = (viol <= PLAN_TOL).tolist()
+        passed = ok.tolist()
         screened = sol.screened.tolist() if sol.screened is not None else None
         for i, st in enumerate(status):
             if st == "solved":
                 status[i] = "plan_check" if not passed[i] else \
                     "screened" if screened is not None and screened[i] else "solved"
-        u0 = sol.z[:, 0] * self.qp.a_scale
-        if not np.isfinite(u0).all():
-            u0[~np.isfinite(u0)] = 0.0
+        # a plan that failed is not multiplied out (1e308 would overflow)
+        u0 = sol.z[:, 0] * self.qp.a_scale if every else \
+            np.where(ok, sol.z[:, 0], 0.0) * self.qp.a_scale
         lo, hi = first
         return np.minimum(np.maximum(u0, lo), np.maximum(lo, hi)), status, viol
 
@@ -337,7 +378,7 @@ class JointSpaceMPC:
                     u0: NDArray[np.float64], fb: NDArray[np.bool_] | None
                     ) -> tuple[NDArray[np.float64], ...]:
         """``(plan, q, q̇)`` of a step (:class:`StepResult`), each (N, n)."""
-        plan = np.where(np.isfinite(z), z, 0.0).T * self.qp.a_scale
+        plan = np.where(np.abs(z) <= 1e150, z, 0.0).T * self.qp.a_scale  # NaN, inf, 1e308: 0
         plan[0] = u0  # what was applied (the plan's first input, clipped to its interval)
         q_pred, qd_pred = self.qp.predict(x, plan.T)
         if fb is not None:

@@ -30,13 +30,18 @@ from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
 from viability.mpc.qp import BatchQP, QPVectors
 
-__all__ = ["BACKEND", "DAQPBackend"]
+__all__ = ["BACKEND", "ITER_LIMIT", "ITER_PER_STAGE", "DAQPBackend"]
 
-#: Iteration cap: 1.5 times the worst case measured on the stress benchmark (65 iterations;
-#: medians are 1, p99 9–11, ``viability bench``), so that it only ends solves that would not
-#: end and bounds a step: 100 iterations per joint (the performance page gives the measured cost
-#: of an iteration and the worst step this cap allows).
+#: Iteration cap, the floor: 1.5 times the worst case measured on the stress benchmark (65
+#: iterations; medians are 1, p99 9–11, ``viability bench``), so that it only ends solves that
+#: would not end and bounds a step: 100 iterations per joint (the performance page gives the
+#: measured cost of an iteration and the worst step this cap allows). A longer horizon needs
+#: more: the cap is the larger of this and :data:`ITER_PER_STAGE` times the horizon ``N``.
 ITER_LIMIT = 100
+#: Iterations allowed per stage of the horizon: an ill-conditioned QP (a small ``λ`` at a
+#: long period, cond H ≈ 2e7) needed 112 iterations at N = 16 (7 a stage) in random closed
+#: loops and ended at a fixed cap of 100; the largest count of ~1.2e5 other solves was 73.
+ITER_PER_STAGE = 10
 _ACTIVE, _LOWER = 1, 2
 _STATUS = {1: "solved", 2: "solved", -1: "infeasible", -4: "iteration_limit"}
 
@@ -47,8 +52,9 @@ class DAQPBackend:
     Args:
         qp: The QPs; ``H`` and ``G`` are handed to DAQP once, here.
         settings: DAQP settings (``primal_tol``, ``iter_limit``, ...), ``"max_iter"`` (the
-            controller's name for ``iter_limit``) and ``"shift"`` (bool, default False: shift
-            the hot start along the horizon).
+            controller's name for ``iter_limit``; default
+            ``max(ITER_LIMIT, ITER_PER_STAGE × N)``) and ``"shift"`` (bool, default False:
+            shift the hot start along the horizon).
 
     Raises:
         SolverError: ``daqp`` missing, or a QP rejected at setup.
@@ -65,10 +71,11 @@ class DAQPBackend:
         except ImportError as e:  # pragma: no cover - daqp is a declared extra
             raise SolverError("the MPC's default backend needs daqp: pip install "
                               "'viability[mpc]'") from e
-        opts: dict[str, Any] = {"primal_tol": 1e-10, "iter_limit": ITER_LIMIT}
+        opts: dict[str, Any] = {"primal_tol": 1e-10}
         opts.update({k: v for k, v in settings.items() if k not in ("shift", "max_iter")})
         if "max_iter" in settings:
             opts["iter_limit"] = int(settings["max_iter"])
+        opts.setdefault("iter_limit", max(ITER_LIMIT, ITER_PER_STAGE * qp.horizon))
         self.shift = bool(settings.get("shift", False))
         self.qp = qp
         N = qp.horizon

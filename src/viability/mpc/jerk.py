@@ -11,10 +11,11 @@ are decoupled, so each has its own condensed QP in the scaled jerks ``z = j / j_
 
 with ``G_a[k-1, i] = T``, ``G_v[k-1, i] = T² (k - i - ½)``,
 ``G_q[k-1, i] = T³ (\tfrac16 + \tfrac n2 + \tfrac{n^2}{2})``, ``n = k - i - 1`` (``i < k``).
-The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` [rad²] (divided by ``j_s² max diag(G_qᵀG_q)``
-so that the Hessian's entries are of order one; ``λ = 1e-10`` by default, a regularisation
-far below any position error that matters, since ``|j / j_s| ≤ 1``). Rows, each scaled to
-unit norm: acceleration and velocity limits at every predicted state; then by ``mode``:
+The cost is ``‖q_des - q‖² + λ ‖j / j_s‖²`` [rad²] (divided by the largest diagonal
+entry of ``j_s² G_qᵀG_q + λ I``, so that the Hessian's largest entry is 1; ``λ = 1e-10`` by
+default, a regularisation far below any position error that matters, since
+``|j / j_s| ≤ 1``). Rows, each scaled to unit norm: acceleration and velocity limits at
+every predicted state; then by ``mode``:
 
 * ``"polytope"``: the joint's certified polytope
   (:func:`~viability.jerk.sampled_polytope`) on every predicted state, or on the last
@@ -53,7 +54,7 @@ from viability.jerk import (
     sampled_polytope,
 )
 from viability.limits import JerkLimits
-from viability.mpc.backend import BatchSolution, QPBackend, load_backend
+from viability.mpc.backend import BatchSolution, QPBackend, checked_solution, load_backend
 from viability.mpc.config import check_step_inputs
 from viability.mpc.qp import FREE, BatchQP, QPVectors, Row, stack_rows
 
@@ -69,7 +70,8 @@ Array = NDArray[np.float64]
 
 #: Position modes of the jerk MPC.
 JERK_MODES: tuple[str, ...] = ("polytope", "box")
-#: A plan passes when no bound or row is violated by more than this (scaled jerk units). The
+#: A plan passes when no bound or row is violated by more than this times its scale
+#: (:meth:`~viability.mpc.qp.BatchQP.check`: ``1 + max |[I; G] z|``, scaled jerk units). The
 #: jerk QPs are worse conditioned than the acceleration ones (cond H ≈ 1e7 at T = 10 ms,
 #: N = 15), and DAQP's answers meet their rows only to ~2e-9 there, whatever its primal_tol:
 #: 1e-9 rejected every plan of a terminal-only run. The first jerk is clipped to its exact
@@ -233,9 +235,12 @@ def build_jerk_qp(limits: Sequence[JerkLimits], cfg: JerkMPCConfig,
     js = np.array([max(-li.j_min, li.j_max) for li in limits])
     blk = stack_rows(per, js, N, 3)
     base = Gq.T @ Gq
-    H = np.stack([(s * s * base + cfg.lam * np.eye(N)) / (s * s * float(np.max(np.diag(base))))
-                  for s in js])
-    F = np.stack([s * Gq.T / (s * s * float(np.max(np.diag(base)))) for s in js])
+    # Each joint's cost divided by its Hessian's largest diagonal entry (no minimiser moves),
+    # the weight included: DAQP's pivot tests are absolute.
+    Hs = [s * s * base + cfg.lam * np.eye(N) for s in js]
+    d = [float(np.max(np.diag(Hi))) for Hi in Hs]
+    H = np.stack([Hi / di for Hi, di in zip(Hs, d, strict=True)])
+    F = np.stack([s * Gq.T / di for s, di in zip(js, d, strict=True)])
     return JerkQP(H=H, F=F, G=blk.G, cl=blk.cl, cu=blk.cu, C=blk.C, rows=blk.rows, j_scale=js,
                   z_lo=np.array([li.j_min for li in limits]) / js,
                   z_hi=np.array([li.j_max for li in limits]) / js,
@@ -382,10 +387,18 @@ class JerkMPC:
         status = ["outside"] * self.n
         iters, t_solve = 0, 0.0
         if joints.size:
+            sol: BatchSolution | None = None
             try:
-                sol: BatchSolution = self.backend.solve(joints, vec)
+                sol, why = checked_solution(self.backend.solve(joints, vec), joints.size,
+                                            self.config.horizon)
             except Exception:  # a backend failure is a status and the braking law
-                self.backend.reset(joints)
+                why = "error"
+            if sol is None or why is not None:
+                try:
+                    self.backend.reset(joints)
+                except Exception:  # the fallback is chosen already
+                    pass
+            if sol is None:
                 for i in joints.tolist():
                     status[i] = "error"
             else:
@@ -395,10 +408,11 @@ class JerkMPC:
                 iters, t_solve = int(sol.iterations.max(initial=0)), sol.solve_time_s
         solved = np.array([s == "solved" for s in status])
         z[~solved] = np.nan  # a failed solve's numbers are not a plan
-        viol = self.qp.violation(z, vec)
+        viol, scale = self.qp.check(z, vec)
         for i, st in enumerate(status):
-            if st == "solved" and viol[i] > PLAN_TOL:
+            if st == "solved" and not viol[i] <= PLAN_TOL * scale[i]:
                 status[i] = "plan_check"
+                z[i] = np.nan  # nor is a plan that failed the check (1e308 is not multiplied)
         return z, status, iters, t_solve
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[Array, Array]:

@@ -5,8 +5,10 @@ Math. Prog. Comp. 2020) on the same condensed per-joint QPs as the default backe
 comparison and for users who already trust it. :class:`OSQPBackend` hands ``P = H`` and
 ``A = [I; G]`` (the simple bounds as identity rows) to OSQP once per joint (which factorises
 its KKT matrix there); each step updates ``q``, ``l``, ``u`` and warm-starts from the
-previous solution shifted one stage. Written against the ``osqp`` 1.x Python API
-(``polishing``, ``warm_starting``, ``solve(raise_error=False)``, ``info.status``).
+previous solution shifted one stage, primal and dual (each constraint's multiplier that of
+the same constraint one stage later, :attr:`~viability.mpc.qp.BatchQP.shift`). Written
+against the ``osqp`` 1.x Python API (``polishing``, ``warm_starting``,
+``solve(raise_error=False)``, ``info.status``).
 
 OSQP 1.x prints "Polishing not needed - no active set detected at optimal point" from C on
 every solve whose optimum has no active constraint, whatever ``verbose`` says (reported upstream as
@@ -14,13 +16,14 @@ osqp/osqp#785); the adapter silences the process's standard output around its so
 that reason (a file-descriptor swap, a few µs).
 
 Defaults: ``eps_abs = eps_rel = 1e-9`` and polishing on, because the controller checks every
-plan at 1e-9 (a looser OSQP answer is reported as solved and then rejected by that check);
-``max_iter`` 4,000 (so that a step is bounded). On these condensed, dense QPs ADMM needs
+plan at a relative 1e-9 (a looser OSQP answer is rejected by that check); ``max_iter``
+:data:`MAX_ITER` (so that a step is bounded). On these condensed, dense QPs ADMM needs
 thousands of iterations under stress (median 294 ms a step at 1e-9, ``viability bench``):
 this backend is for comparison and for users who already trust OSQP, not for real time; the
-default backend is DAQP. Statuses: ``"solved"`` is ``"solved"``; ``"primal infeasible"`` (and
-its inaccurate variant) ``"infeasible"``; ``"maximum iterations reached"``
-``"iteration_limit"``; everything else ``"failed"``.
+default backend is DAQP. Statuses: ``"solved"`` and ``"solved inaccurate"`` are ``"solved"``
+(the controller's plan check, not OSQP's own verdict, then decides whether the plan is
+accurate enough); ``"primal infeasible"`` (and its inaccurate variant) ``"infeasible"``;
+``"maximum iterations reached"`` ``"iteration_limit"``; everything else ``"failed"``.
 """
 
 from __future__ import annotations
@@ -40,9 +43,14 @@ from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
 from viability.mpc.qp import BatchQP, QPVectors
 
-__all__ = ["BACKEND", "OSQPBackend"]
+__all__ = ["BACKEND", "MAX_ITER", "OSQPBackend"]
 
-_STATUS = {"solved": "solved", "primal infeasible": "infeasible",
+#: Iteration cap of each joint's solve. ADMM converges linearly, and on the thin feasible sets
+#: of joints at their limits it needs 4,000–20,000 iterations to reach 1e-9: in random closed
+#: loops a cap of 4,000 ended 10 % of the joint solves, 20,000 (with the dual warm start) 1.5 %.
+MAX_ITER = 20_000
+
+_STATUS = {"solved": "solved", "solved inaccurate": "solved", "primal infeasible": "infeasible",
            "primal infeasible inaccurate": "infeasible",
            "maximum iterations reached": "iteration_limit"}
 
@@ -85,7 +93,7 @@ class OSQPBackend:
         except ImportError as e:  # pragma: no cover - osqp is a declared extra
             raise SolverError("the osqp backend needs osqp: pip install 'viability[mpc]'") from e
         opts: dict[str, Any] = dict(verbose=False, eps_abs=1e-9, eps_rel=1e-9, polishing=True,
-                                    warm_starting=True, max_iter=4_000)
+                                    warm_starting=True, max_iter=MAX_ITER)
         opts.update(settings)
         self.qp = qp
         N = qp.horizon
@@ -102,11 +110,13 @@ class OSQPBackend:
                 raise SolverError(f"OSQP rejected the QP of joint {i}: {e}") from e
             self._solvers.append(s)
         self._prev: list[NDArray[np.float64] | None] = [None] * qp.n
+        self._prev_y: list[NDArray[np.float64] | None] = [None] * qp.n
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the warm starts of ``joints`` (default: all)."""
         for i in range(self.qp.n) if joints is None else joints.tolist():
             self._prev[i] = None
+            self._prev_y[i] = None
 
     def solve(self, joints: NDArray[np.intp], vec: QPVectors) -> BatchSolution:
         """Solve the QPs of ``joints`` (module docstring)."""
@@ -121,9 +131,10 @@ class OSQPBackend:
             s = self._solvers[i]
             s.update(q=vec.f[i], l=np.concatenate([vec.lb[i], vec.rl[i, :r]]),
                      u=np.concatenate([vec.ub[i], vec.ru[i, :r]]))
-            prev = self._prev[i]
-            if prev is not None:
-                s.warm_start(x=np.concatenate([prev[1:], prev[-1:]]))
+            prev, prev_y = self._prev[i], self._prev_y[i]
+            if prev is not None and prev_y is not None:  # both shifted one stage
+                s.warm_start(x=np.concatenate([prev[1:], prev[-1:]]),
+                             y=prev_y[self.qp.shift[i, :N + r]])
             with _quiet_stdout():
                 res = s.solve(raise_error=False)
             t_solve += float(res.info.solve_time + res.info.update_time
@@ -134,8 +145,11 @@ class OSQPBackend:
             x = np.asarray(res.x, dtype=float)
             if x.shape == (N,) and np.all(np.isfinite(x)):
                 z[k] = x
-            self._prev[i] = z[k].copy() if st == "solved" else None
             y = np.asarray(res.y, dtype=float)
+            keep = st == "solved" and np.isfinite(z[k]).all() and y.shape == (N + r,) \
+                and np.isfinite(y).all()
+            self._prev[i] = z[k].copy() if keep else None
+            self._prev_y[i] = y.copy() if keep else None
             if st == "solved" and y.shape == (N + r,):
                 active[k] = bool(np.any(np.abs(y) > 1e-12 * (1.0 + np.abs(y).max())))
         return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve,

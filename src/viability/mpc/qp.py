@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from contextlib import nullcontext
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -193,24 +192,64 @@ class BatchQP(ABC):
                   joints: NDArray[np.intp] | None = None) -> Array:
         """Largest violation of any bound or row of each joint's plan ``z`` (n, N), shape (n,).
 
-        In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a non-finite
-        plan. With ``joints`` (k,), ``z`` (k, N) holds the plans of those joints only.
+        In units of ``z`` (rows are unit); ``<= 0`` when feasible; ``inf`` for a plan with a
+        non-finite or huge (``|z| > 1e150``) entry, which is not multiplied out (no overflow,
+        no warning). With ``joints`` (k,), ``z`` (k, N) holds the plans of those joints only.
+        """
+        if joints is None:
+            return _worst(self._Gb, z, vec.lower, vec.upper)
+        return _worst(self._Gb[joints], z, vec.lower[joints], vec.upper[joints])
+
+    def check(self, z: Array, vec: QPVectors, joints: NDArray[np.intp] | None = None
+              ) -> tuple[Array, Array]:
+        """:meth:`violation` and each plan's scale, ``1 + max |[I; G] z|``, both shape (n,).
+
+        A relative test of a plan reads ``violation <= tol * scale``: the criterion a
+        solver's own relative tolerance meets (OSQP's ``eps_abs + eps_rel max(‖Az‖, ‖y‖)``),
+        so that a plan accurate to the solver's tolerance on rows of value ~10 is not rejected
+        for being 1e-9 off in absolute terms. ``scale`` is 1 where ``violation`` is ``inf``.
         """
         if joints is None:
             return _violation(self._Gb, z, vec.lower, vec.upper)
         return _violation(self._Gb[joints], z, vec.lower[joints], vec.upper[joints])
 
 
+#: Plans with an entry beyond this are not multiplied out (they fail every check): ``[I; G] z``
+#: of unit rows stays below ``sqrt(N) 1e150``, far from overflow.
+_HUGE = 1e150
+
+
 def _violation(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
-               upper: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint (``inf`` for NaN)."""
-    finite = bool(np.isfinite(z).all())  # the usual case: no warnings to silence
-    with nullcontext() if finite else np.errstate(invalid="ignore", over="ignore"):
-        gz = np.matmul(Gb, z[:, :, None])[:, :, 0]
-        worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
-    if not finite:  # a NaN or inf plan fails the check
-        worst[np.isnan(worst)] = np.inf
+               upper: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Largest violation of ``lower ≤ [I; G] z ≤ upper`` per joint, and ``1 + max |[I; G] z|``.
+
+    ``(inf, 1)`` for a plan with a NaN, infinite or huge entry.
+    """
+    gz = _rows(Gb, z)
+    worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
+    scale: NDArray[np.float64] = np.abs(gz).max(axis=1)
+    scale += 1.0
+    scale[np.isinf(worst)] = 1.0
+    return worst, scale
+
+
+def _worst(Gb: NDArray[np.float64], z: NDArray[np.float64], lower: NDArray[np.float64],
+           upper: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The violation of :func:`_violation` alone (the controller's usual, absolute test)."""
+    gz = _rows(Gb, z)
+    worst: NDArray[np.float64] = np.maximum(gz - upper, lower - gz).max(axis=1)
     return worst
+
+
+def _rows(Gb: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``[I; G] z`` per joint; ``inf`` on every row of a plan with a bad entry (no warning)."""
+    if not z.size or (-_HUGE <= z.min() and z.max() <= _HUGE):  # usual (NaN compares False)
+        gz: NDArray[np.float64] = np.matmul(Gb, z[:, :, None])[:, :, 0]
+        return gz
+    bad: NDArray[np.bool_] = np.asarray(~(np.abs(z) <= _HUGE).all(axis=1))
+    out: NDArray[np.float64] = np.matmul(Gb, np.where(bad[:, None], 0.0, z)[:, :, None])[:, :, 0]
+    out[bad] = np.inf
+    return out
 
 
 class Row(NamedTuple):
