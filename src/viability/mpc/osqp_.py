@@ -45,9 +45,10 @@ from viability.mpc.qp import BatchQP, QPVectors
 
 __all__ = ["BACKEND", "MAX_ITER", "OSQPBackend"]
 
-#: Iteration cap of each joint's solve. ADMM converges linearly, and on the thin feasible sets
-#: of joints at their limits it needs 4,000–20,000 iterations to reach 1e-9: in random closed
-#: loops a cap of 4,000 ended 10 % of the joint solves, 20,000 (with the dual warm start) 1.5 %.
+#: Iteration cap of each joint's solve. ADMM converges linearly, and on QPs with many nearly
+#: parallel rows and the optimum at a vertex (joints at their limits) it needs 4,000 to more
+#: than 20,000 iterations to reach 1e-9: in random closed loops (26,000 joint solves) a cap of
+#: 4,000 ended 19 % of them, 20,000 with the dual warm start 11.6 % (``docs/mpc.md``).
 MAX_ITER = 20_000
 
 _STATUS = {"solved": "solved", "solved inaccurate": "solved", "primal infeasible": "infeasible",
