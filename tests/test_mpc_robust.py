@@ -276,3 +276,27 @@ def test_an_ill_conditioned_qp_gets_the_iterations_its_horizon_needs() -> None:
                     np.where(up[1], 54.305284491882055, -54.305284491882055)], axis=1)
     res = JointSpaceMPC(robot, cfg).step(x, ref)
     assert res.joint_status[0] == "solved" and res.joint_iterations[0] > 100
+
+
+@pytest.mark.parametrize("bad", [np.nan, 1e300, -1e300])
+def test_a_first_input_corrupted_after_the_clip_is_never_applied(bad: float) -> None:
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4))
+    stage = mpc._check_plans
+
+    def corrupted(*args: Any) -> Any:
+        u, status, viol = stage(*args)
+        u = np.array(u, dtype=float)
+        u[2] = bad
+        return u, status, viol
+
+    mpc._check_plans = corrupted  # type: ignore[method-assign]
+    x = np.zeros(2 * LIM.n)
+    x[LIM.n + 2] = 0.5 * LIM.v_max[2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = mpc.step(x, np.full((N, LIM.n), 1.0))
+    assert res.joint_status[2] == "guard" and res.joint_fallback[2] and res.fallback
+    assert res.u[2] == mpc.braking_law(x)[2]
+    lo, hi = mpc.bounds.acceleration_box(x)  # type: ignore[union-attr]
+    assert np.all((res.u >= lo) & (res.u <= hi))
+    assert all(s in ("solved", "screened") for i, s in enumerate(res.joint_status) if i != 2)

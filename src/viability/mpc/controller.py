@@ -86,7 +86,8 @@ class StepResult:
             ``"failed"``, ``"error"`` (the backend raised), ``"invalid"`` (its answer was
             malformed: wrong type, dtype or shape, unknown status), ``"plan_check"`` (a plan
             the solver called solved broke a row, or was NaN, inf or huge), ``"outside"``,
-            ``"braking"``.
+            ``"guard"`` (the first input, after the clip, failed the last check against its
+            exact admissible interval: a fault between the clip and the output), ``"braking"``.
         iterations: Largest solver iteration count of the step.
         joint_iterations: Solver iterations per joint, shape (n,).
         step_time_s: Wall time of the whole step [s].
@@ -252,7 +253,7 @@ class JointSpaceMPC:
         vec = self.qp.vectors(x, ref, first)                          # 1. build
         sol, error = self._solve(first, vec)                          # 2. solve
         u, joint_status, viol = self._check_plans(sol, first, vec)    # 3. check
-        return self._finish(t0, x, u, joint_status, viol, sol, error)  # 4. fall back
+        return self._finish(t0, x, u, joint_status, viol, sol, error, first)  # 4. fall back
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         n = self.n
@@ -345,9 +346,21 @@ class JointSpaceMPC:
 
     def _finish(self, t0: float, x: NDArray[np.float64], u: NDArray[np.float64],
                 joint_status: list[str], viol: NDArray[np.float64], sol: BatchSolution,
-                error: str | None) -> StepResult:
-        """Fall back where needed and report (the prediction is made when first read)."""
+                error: str | None,
+                first: tuple[NDArray[np.float64], NDArray[np.float64]]) -> StepResult:
+        """Fall back where needed and report (the prediction is made when first read).
+
+        The last guard: a first input that is not inside its exact admissible interval
+        ``first`` (NaN included) is never applied, whatever happened after the clip; its
+        joint falls back (``"guard"``).
+        """
         n = self.n
+        lo, hi = first
+        with np.errstate(invalid="ignore"):
+            held = (u >= lo) & (u <= hi)
+        if not held.all():
+            joint_status = ["guard" if (s == "solved" or s == "screened") and not h else s
+                            for s, h in zip(joint_status, held.tolist(), strict=True)]
         infeasible = np.array([s == "infeasible" for s in joint_status])
         any_infeasible = "infeasible" in joint_status
         if any_infeasible and not self.viable:
