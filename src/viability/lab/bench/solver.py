@@ -215,7 +215,8 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     Args:
         stress_steps: Steps of the stress run.
         paper: The paper's runs measured beside it.
-        cap: The iteration cap to bound (default :data:`viability.mpc.daqp_.ITER_LIMIT`).
+        cap: The iteration cap to bound (default: the shipped cap at the paper's horizon,
+            ``max(ITER_LIMIT, ITER_PER_STAGE × N)`` of :mod:`viability.mpc.daqp_`).
 
     Returns:
         JSON-ready: ``timing`` (scenario -> variant -> step times and ratios to the default),
@@ -225,7 +226,8 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
     """
     from viability.mpc import daqp_
 
-    cap = daqp_.ITER_LIMIT if cap is None else cap
+    shipped = max(daqp_.ITER_LIMIT, daqp_.ITER_PER_STAGE * MPC_HORIZON)
+    cap = shipped if cap is None else cap
     timed, _ = scenario_runs(stress_steps, paper)
     _, logs = scenario_runs(stress_steps, paper, record=True)
     fit, its = _pooled_fit(logs)
@@ -253,7 +255,7 @@ def bench_solver(stress_steps: int = 1500, paper: Sequence[tuple[str, str]] = PA
         "screen_speedup": screen_gain,
         "bounds_by_cap": {str(c): fb["p99_s"] + n * (a_p99 + c * c_iter)
                           for c in (50, 100, 150, 200, 300, 500)},
-        "recommendation": {"iter_limit": recommend_cap(worst), "shipped": daqp_.ITER_LIMIT,
+        "recommendation": {"iter_limit": recommend_cap(worst), "shipped": shipped,
                            "iter_limit_bound_s": fb["p99_s"] + n * (
                                a_p99 + recommend_cap(worst) * c_iter),
                            "screen_beats_solver_everywhere":
