@@ -2,28 +2,28 @@
 
 Run: `python benchmarks/range_sweep.py [--cases N] [--seed S] [--h H] [--json FILE]`.
 
-Draws random limits over the whole supported range (log-uniform magnitudes, offsets up to the
-largest supported position, short and asymmetric joints), periods log-uniform in 1e-6..10 s,
-2..50 sides and both integration schemes; builds the sampled polygon (or records the refusal
-and its CPU time); probes the admissible interval of states on the boundary of the certified
-set (vertices and edge points of ``A x ≤ b + 2h``) at both ends and the midpoint; and runs
-closed loops of ``safe_input`` with random wishes. Every judgement is exact
-(``tests/range_oracle.py``).
+Draws random limits over the whole supported range as the campaign does
+(:func:`viability.lab.campaign.cases.draw_limits`: log-uniform magnitudes, offsets up to the
+largest supported position, ranges down to 2^20 ulps, short and asymmetric joints), periods
+log-uniform in 1e-6..10 s (``draw_period``), 2..50 sides and both integration schemes; builds
+the sampled polygon (or records the refusal and its CPU time); probes the admissible interval
+of states on the boundary of the certified set (vertices and edge points of ``A x ≤ b + 2h``)
+at both ends and the midpoint; and runs closed loops of ``safe_input`` with random wishes
+(:mod:`viability.lab.campaign.sweep`). Every judgement is exact
+(:mod:`viability.lab.campaign.oracle`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from tests.range_oracle import Counts, check_case, draw_limits, draw_period
+from viability.lab.campaign.cases import draw_limits, draw_period
+from viability.lab.campaign.sweep import Counts, check_case
 
 
 def main() -> None:

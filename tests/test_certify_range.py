@@ -3,8 +3,9 @@
 The certificate, the runtime interval, the braking law and :class:`StepBounds` share one kernel
 evaluated in the set's frame (:mod:`viability.certify.kernels`); the supported range is the
 limits of :data:`viability.limits.SUPPORTED`, the periods, and the room the allowance needs at
-that period (:func:`viability.certify.tolerance.room_error`). The oracle
-(``tests/range_oracle.py``) judges in rational arithmetic.
+that period (:func:`viability.certify.tolerance.room_error`). The oracle is the campaign's
+(:mod:`viability.lab.campaign.oracle`), the sweep :mod:`viability.lab.campaign.sweep`: both
+judge in rational arithmetic.
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from tests.range_oracle import Judge, boundary_states, check_case, draw_limits, draw_period
 from viability.certify import (
     StepBounds,
     admissible_interval,
@@ -29,6 +29,9 @@ from viability.certify.intervals import polygon_interval
 from viability.certify.kernels import offset_vertices
 from viability.certify.tolerance import CERT_STATES, allowance, room_error
 from viability.errors import SetError
+from viability.lab.campaign.cases import draw_limits, draw_period
+from viability.lab.campaign.oracle import ExactJoint, ExactSet, judge_input
+from viability.lab.campaign.sweep import check_case, probe_states
 from viability.limits import JointLimits, RobotLimits
 
 F = Fraction
@@ -153,10 +156,10 @@ def test_the_polygon_interval_has_one_kernel_for_any_number_of_rows() -> None:
     assert poly.n_edges > 48
     x = np.asarray(poly.vertices)[::7] * (1 - 1e-13)
     lo, hi = polygon_interval(poly, x, T)
-    judge = Judge(np.asarray(poly.A), np.asarray(poly.b), lim, T, "acceleration", relax=0.0)
+    joint = ExactJoint(lim, T, "acceleration")
     for (q, v), a, bb in zip(x.tolist(), lo.tolist(), hi.tolist(), strict=True):
         for u in (a, bb):  # each end lands on the polygon to round-off, the other rows hold
-            nq, nv = judge.step(q, v, u)
+            nq, nv = joint.step(q, v, u)
             worst = max(float(F(float(r[0])) * nq + F(float(r[1])) * nv - F(float(bi)))
                         for r, bi in zip(poly.A, poly.b, strict=True))
             assert abs(worst) <= 64 * np.spacing(5e8)
@@ -185,12 +188,14 @@ def test_a_sweep_slice_over_the_supported_range_has_no_violation_and_no_slow_ref
 def test_boundary_states_are_exactly_in_the_certified_set_and_safe_input_keeps_them() -> None:
     lim, h, T = FAR[2]
     poly = sampled_polygon(lim, h, T)
-    judge = Judge(np.asarray(poly.A), np.asarray(poly.b), lim, T, "acceleration")
-    states = boundary_states(judge, np.random.default_rng(0))
+    joint, cert = ExactJoint(lim, T, "acceleration"), ExactSet(poly, lim, T)
+    states = probe_states(poly, lim, T, np.random.default_rng(0), max_states=10**6)
     assert len(states) >= 2 * poly.n_edges - 4
+    assert all(cert.contains(q, v) for q, v in states)
     xs = np.array(states)  # on the boundary: the float predicate may go either way
     lo, hi = admissible_interval(poly, lim, xs, T)
     assert (lo <= hi).all()
     for wish in (lim.a_min * 3, lim.a_max * 3):
         u = safe_input(poly, lim, xs, T, np.full(len(xs), wish))
-        assert all(judge.good(q, v, float(uu)) for (q, v), uu in zip(states, u, strict=True))
+        assert all(judge_input(joint, cert, q, v, float(uu))
+                   for (q, v), uu in zip(states, u, strict=True))

@@ -41,7 +41,10 @@ processes, and sums them up.
 
 Modules: :mod:`~viability.lab.campaign.cases` (what is drawn),
 :mod:`~viability.lab.campaign.oracle` (the exact judge), :mod:`~viability.lab.campaign.runs`
-(the runs), :mod:`~viability.lab.campaign.summary` (what ``viability campaign`` prints).
+(the runs), :mod:`~viability.lab.campaign.summary` (what ``viability campaign`` prints),
+:mod:`~viability.lab.campaign.sweep` (the range sweep: every vertex and edge point of a
+certified set, both interval ends and the midpoint, judged by the same oracle;
+``benchmarks/range_sweep.py``).
 ``viability campaign`` (or ``python -m viability.lab.campaign``, the same command) runs the
 long campaign.
 """
@@ -53,9 +56,11 @@ from viability.lab.campaign.cases import (
     STARTS,
     Case,
     boundary_state,
+    boundary_states,
     certified_vertices,
     draw_case,
     draw_limits,
+    draw_period,
     inject,
     reference,
     start_state,
@@ -65,6 +70,7 @@ from viability.lab.campaign.oracle import (
     ExactSet,
     exact_excess,
     excursion,
+    judge_input,
     plant_step,
     violation,
 )
@@ -100,14 +106,17 @@ __all__ = [
     "FaultyBackend",
     "Outcome",
     "boundary_state",
+    "boundary_states",
     "campaign_report",
     "certified_vertices",
     "corrupt_after_clip",
     "draw_case",
     "draw_limits",
+    "draw_period",
     "exact_excess",
     "excursion",
     "inject",
+    "judge_input",
     "mpc_campaign",
     "mpc_run",
     "one_step_run",

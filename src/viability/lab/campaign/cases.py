@@ -9,6 +9,7 @@ reference and the faults).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -23,8 +24,8 @@ from viability.lab.campaign.oracle import ExactSet
 from viability.limits import SUPPORTED, JointLimits
 
 __all__ = ["FAULTS", "HUGE_WISH", "MAX_CAMPAIGN_SIDES", "REFERENCES", "STARTS", "Case",
-           "boundary_state", "certified_vertices", "draw_case", "draw_limits", "inject",
-           "reference", "start_state"]
+           "boundary_state", "boundary_states", "certified_vertices", "draw_case",
+           "draw_limits", "draw_period", "inject", "reference", "start_state"]
 
 #: Reference kinds of :func:`reference`.
 REFERENCES: tuple[str, ...] = ("steps", "sine", "ramp", "bang")
@@ -121,6 +122,11 @@ def draw_limits(rng: np.random.Generator) -> JointLimits:
     raise AssertionError("unreachable: a range of 2^64 times the floor always fits")
 
 
+def draw_period(rng: np.random.Generator) -> float:
+    """A period [s] log-uniform over the supported range (``MIN_PERIOD`` … ``MAX_PERIOD``)."""
+    return _log_uniform(rng, MIN_PERIOD, MAX_PERIOD)
+
+
 def draw_case(rng: np.random.Generator, faults: bool = True) -> Case:
     """One random :class:`Case` (:mod:`viability.lab.campaign`).
 
@@ -130,7 +136,7 @@ def draw_case(rng: np.random.Generator, faults: bool = True) -> Case:
     """
     lim = draw_limits(rng)
     fault = str(rng.choice(FAULTS)) if faults and rng.uniform() < 0.5 else "none"
-    return Case(limits=lim, period=_log_uniform(rng, MIN_PERIOD, MAX_PERIOD),
+    return Case(limits=lim, period=draw_period(rng),
                 sides=int(rng.integers(2, MAX_CAMPAIGN_SIDES + 1)),
                 integration=str(rng.choice(["acceleration", "velocity"])),
                 reference=str(rng.choice(REFERENCES)), fault=fault,
@@ -209,7 +215,7 @@ def certified_vertices(poly: Any, limits: JointLimits, period: float,
 
 
 def boundary_state(poly: Any, limits: JointLimits, period: float, edge: int, t: float,
-                   tol: float = REL_TOL) -> NDArray[np.float64]:
+                   tol: float = REL_TOL, exact_only: bool = False) -> NDArray[np.float64]:
     """A state on edge ``edge`` of the certified set, at ``t`` in ``[0, 1]`` along it.
 
     The exact point, rounded to the nearest doubles, then moved towards the polygon's centre
@@ -218,18 +224,50 @@ def boundary_state(poly: Any, limits: JointLimits, period: float, edge: int, t: 
     the boundary of the certified set as far as doubles allow. Where another row cuts the
     point off (a relaxed row that no longer bounds the set), the last point of the segment
     from the centre to it that both accept, by bisection: on the boundary all the same.
+    With ``exact_only`` the exact membership alone decides, so the state may be one the float
+    predicate rejects (the range sweep probes those too, :mod:`viability.lab.campaign.sweep`).
+    """
+    return boundary_states(poly, limits, period, [(edge, t)], tol, exact_only)[0]
+
+
+def boundary_states(poly: Any, limits: JointLimits, period: float,
+                    where: list[tuple[int, float]], tol: float = REL_TOL,
+                    exact_only: bool = False) -> list[NDArray[np.float64]]:
+    """:func:`boundary_state` at each ``(edge, t)`` of ``where``, the set's vertices solved once.
+
+    Args:
+        poly: The polygon.
+        limits: The joint's limits.
+        period: Its period [s].
+        where: ``(edge, t)`` pairs: ``t = 0`` is vertex ``edge`` of the certified set.
+        tol: Relative tolerance of the allowance.
+        exact_only: Accept on the exact membership alone (see :func:`boundary_state`).
+
+    Returns:
+        One state ``(q, q̇)`` of shape (2,) per pair, in order.
     """
     W = certified_vertices(poly, limits, period, tol)
     m = len(W)
-    (q0, v0), (q1, v1) = W[edge % m], W[(edge + 1) % m]
-    tt = Fraction(float(t))
-    x = np.array([float(q0 + tt * (q1 - q0)), float(v0 + tt * (v1 - v0))])
     centre = np.asarray(poly.vertices, dtype=float).mean(axis=0)
     exact = ExactSet(poly, limits, period, tol)
 
     def accepted(y: NDArray[np.float64]) -> bool:
-        return bool(inside(poly, limits, y, period, tol=tol)) and exact.contains(y[0], y[1])
+        if not exact.contains(y[0], y[1]):
+            return False
+        return exact_only or bool(inside(poly, limits, y, period, tol=tol))
 
+    out = []
+    for edge, t in where:
+        (q0, v0), (q1, v1) = W[edge % m], W[(edge + 1) % m]
+        tt = Fraction(float(t))
+        x = np.array([float(q0 + tt * (q1 - q0)), float(v0 + tt * (v1 - v0))])
+        out.append(_settle(x, centre, accepted))
+    return out
+
+
+def _settle(x: NDArray[np.float64], centre: NDArray[np.float64],
+            accepted: Callable[[NDArray[np.float64]], bool]) -> NDArray[np.float64]:
+    """The first of ``x`` stepped towards ``centre`` ulp by ulp that is accepted, else bisection."""
     y = x
     for _ in range(64):
         if accepted(y):

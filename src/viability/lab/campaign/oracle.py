@@ -29,7 +29,8 @@ from viability.certify import joint_tolerance
 from viability.certify.tolerance import INSIDE, REL_TOL
 from viability.limits import JointLimits
 
-__all__ = ["ExactJoint", "ExactSet", "exact_excess", "excursion", "plant_step", "violation"]
+__all__ = ["ExactJoint", "ExactSet", "exact_excess", "excursion", "judge_input", "plant_step",
+           "violation"]
 
 _ZERO = Fraction(0)
 #: Relative rounding bound of a float row evaluation ``a·x - b - 2h`` (generous): rows whose
@@ -102,23 +103,37 @@ class ExactJoint:
             return None
         F = Fraction
         fq, fv, fu, fq1, fv1 = F(q), F(v), F(u), F(q1), F(v1)
-        T = self.T
-        v_end = fv + T * fu
-        if self.integration == "velocity":
-            end = fq + T * v_end
-            hi, lo = max(fq, end), min(fq, end)
-        else:
-            end = fq + T * fv + self.half_T2 * fu
-            hi, lo = max(fq, end), min(fq, end)
-            if fu != 0:
-                ts = -fv / fu
-                if 0 < ts < T:
-                    peak = fq - fv * fv / (2 * fu)
-                    hi, lo = max(hi, peak), min(lo, peak)
-        hi, lo = max(hi, fq1), min(lo, fq1)
+        end, v_end = self._step(fq, fv, fu)
+        hi, lo = max(fq, end, fq1), min(fq, end, fq1)
+        if self.integration == "acceleration" and fu != 0:
+            ts = -fv / fu
+            if 0 < ts < self.T:
+                peak = fq - fv * fv / (2 * fu)
+                hi, lo = max(hi, peak), min(lo, peak)
         return max(_ZERO, hi - self.q_max, self.q_min - lo,
                    max(fv, v_end, fv1) - self.v_max, self.v_min - min(fv, v_end, fv1),
                    fu - self.a_max, self.a_min - fu)
+
+    def _step(self, fq: Fraction, fv: Fraction, fu: Fraction) -> tuple[Fraction, Fraction]:
+        """:meth:`step` on rationals."""
+        v_end = fv + self.T * fu
+        if self.integration == "velocity":
+            return fq + self.T * v_end, v_end
+        return fq + self.T * fv + self.half_T2 * fu, v_end
+
+    def step(self, q: float, v: float, u: float) -> tuple[Fraction, Fraction]:
+        """The exact next state of the scheme from doubles (no rounding anywhere).
+
+        Args:
+            q: Position at the sample [rad].
+            v: Velocity at the sample [rad/s].
+            u: The input applied over the period [rad/s²].
+
+        Returns:
+            ``(q⁺, q̇⁺)`` as :class:`~fractions.Fraction`: ``q + T q̇ + T² u / 2`` (acceleration
+            scheme) or ``q + T (q̇ + T u)`` (velocity scheme), and ``q̇ + T u``.
+        """
+        return self._step(Fraction(q), Fraction(v), Fraction(u))
 
 
 def exact_excess(lim: JointLimits, q: float, v: float, u: float, T: float,
@@ -182,6 +197,32 @@ class ExactSet:
         """Whether ``(q, q̇)`` is in the certified set, exactly (False when not finite)."""
         if not (math.isfinite(q) and math.isfinite(v)):
             return False
+        return self._holds(q, v, Fraction(q), Fraction(v))
+
+    def contains_exact(self, q: Fraction, v: Fraction) -> bool:
+        """Whether the rational point ``(q, q̇)`` is in the certified set, exactly.
+
+        For a state no double holds, such as the exact next state of
+        :meth:`ExactJoint.step`: the rows are screened at its nearest doubles (the bound
+        :data:`_ROUND` covers that rounding too), the rest decided in rationals.
+
+        Args:
+            q: Position [rad].
+            v: Velocity [rad/s].
+
+        Returns:
+            Membership of ``{A x <= b + 2h}``; False beyond the range of doubles.
+        """
+        try:
+            qf, vf = float(q), float(v)
+        except OverflowError:
+            return False
+        if not (math.isfinite(qf) and math.isfinite(vf)):
+            return False
+        return self._holds(qf, vf, Fraction(q), Fraction(v))
+
+    def _holds(self, q: float, v: float, fq: Fraction, fv: Fraction) -> bool:
+        """Rows screened in floats at ``(q, v)``, the undecided ones judged at ``(fq, fv)``."""
         with np.errstate(over="ignore", invalid="ignore"):
             r = self.A[:, 0] * q + self.A[:, 1] * v - self.b - self._h
             bound = _ROUND * (np.abs(self.A[:, 0] * q) + np.abs(self.A[:, 1] * v)
@@ -191,9 +232,38 @@ class ExactSet:
         near = np.nonzero(~(r < -bound))[0]
         if near.size == 0:
             return True
-        fq, fv = Fraction(q), Fraction(v)
         for i in near.tolist():
             a, c = self._rows[i]
             if a * fq + c * fv > self.rhs[i]:
                 return False
         return True
+
+
+def judge_input(joint: ExactJoint, cert: ExactSet, q: float, v: float, u: float) -> bool:
+    """Whether the input ``u`` from ``(q, q̇)`` keeps the one-step guarantee, exactly.
+
+    What one end (or any point) of an admissible interval must do: ``u`` finite, no excess
+    over a limit (:meth:`ExactJoint.excess`: the input, the state at the sample, the position
+    over the period with the parabola's extreme, the next velocity, and the exact next state
+    rounded to the nearest doubles as the plant's), and the exact next state
+    (:meth:`ExactJoint.step`) in the certified set (:meth:`ExactSet.contains_exact`).
+
+    Args:
+        joint: The joint's limits, period and scheme as rationals.
+        cert: Its certified set.
+        q: Position at the sample [rad].
+        v: Velocity at the sample [rad/s].
+        u: The input [rad/s²].
+
+    Returns:
+        True when every check holds.
+    """
+    if not (math.isfinite(q) and math.isfinite(v) and math.isfinite(u)):
+        return False
+    q1, v1 = joint.step(q, v, u)
+    try:
+        fq1, fv1 = float(q1), float(v1)
+    except OverflowError:
+        return False
+    excess = joint.excess(q, v, u, fq1, fv1)
+    return excess is not None and excess == 0 and cert.contains_exact(q1, v1)
