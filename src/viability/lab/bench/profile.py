@@ -71,7 +71,7 @@ def profile_step(mpc: Any, timer: TimingBackend, x: NDArray[np.float64],
     t4 = perf_counter()
     u, status, viol = mpc._check_plans(sol, first, vec)
     t5 = perf_counter()
-    res = mpc._finish(t0, xx, u, status, viol, sol, err)
+    res = mpc._finish(t0, xx, u, status, viol, sol, err, first)
     t6 = perf_counter()
     inner = timer.last_s
     return res, {"check": t1 - t0, "step_bounds": t2 - t1, "vectors": t3 - t2,
