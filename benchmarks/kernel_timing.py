@@ -1,9 +1,10 @@
 """Timing of the one-step kernel's users, two source trees interleaved (ratios of medians).
 
-Run: `python benchmarks/kernel_timing.py OLD_SRC NEW_SRC [BATCHES]` (each a directory holding
-the `viability` package). One long-lived interpreter per tree; the parent asks them in turn,
-old then new, for one batch of each measurement, so that both see the same machine load. Each
-figure is the median over the batches of the per-call time of a batch.
+Run: `python benchmarks/kernel_timing.py OLD_SRC NEW_SRC [BATCHES] [--quick] [--json FILE]`
+(each a directory holding the `viability` package). One long-lived interpreter per tree; the
+parent asks them in turn, old then new, for one batch of each measurement, so that both see
+the same machine load. Each figure is the median over the batches of the per-call time of a
+batch.
 Measured: `StepBounds.acceleration_box` for the UR10 (4 sides, 8 ms), one-joint
 `admissible_interval` and `safe_input`, `certify_polygon` at h = 4 and 50, and
 `sampled_polygon` builds (cache cleared) at h = 4 and 50, for a UR10 joint and for a
@@ -12,10 +13,12 @@ reduced-speed joint (|q̇| ≤ 0.05 rad/s, 20 rad/s²).
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -78,8 +81,15 @@ def ask(p: subprocess.Popen[str], job: str) -> float:
 
 
 def main() -> None:
-    old_src, new_src = sys.argv[1], sys.argv[2]
-    batches = int(sys.argv[3]) if len(sys.argv) > 3 else 15
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("old_src", help="directory holding the old `viability` package")
+    ap.add_argument("new_src", help="directory holding the new `viability` package")
+    ap.add_argument("batches", nargs="?", type=int, default=15, help="rounds (default 15)")
+    ap.add_argument("--quick", action="store_true", help="3 rounds")
+    ap.add_argument("--json", type=str, default="", help="also write the medians to this file")
+    args = ap.parse_args()
+    old_src, new_src = args.old_src, args.new_src
+    batches = 3 if args.quick else args.batches
     (old, jobs), (new, _) = start(old_src), start(new_src)
     times: dict[str, dict[str, list[float]]] = {k: {"old": [], "new": []} for k in jobs}
     for _ in range(batches):
@@ -90,9 +100,13 @@ def main() -> None:
         assert p.stdin is not None
         p.stdin.close()
         p.wait()
+    out = {}
     for k in jobs:
         o, n = float(np.median(times[k]["old"])), float(np.median(times[k]["new"]))
+        out[k] = {"old_s": o, "new_s": n, "ratio": n / o}
         print(f"{k:15s} old {o * 1e6:11.1f} us   new {n * 1e6:11.1f} us   new/old {n / o:.3f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
 
 
 if __name__ == "__main__":

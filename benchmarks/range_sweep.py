@@ -1,6 +1,6 @@
 """The one-step guarantee over the whole supported numeric range, judged exactly.
 
-Run: `python benchmarks/range_sweep.py [--cases N] [--seed S] [--h H] [--json FILE]`.
+Run: `python benchmarks/range_sweep.py [--quick] [--cases N] [--seed S] [--h H] [--json FILE]`.
 
 Draws random limits over the whole supported range as the campaign does
 (:func:`viability.lab.campaign.cases.draw_limits`: log-uniform magnitudes, offsets up to the
@@ -32,8 +32,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--h", type=int, default=0, help="fixed sides (0: random 2..50)")
     ap.add_argument("--steps", type=int, default=200)
-    ap.add_argument("--json", type=str, default="")
+    ap.add_argument("--quick", action="store_true", help="10 cases of 50 steps")
+    ap.add_argument("--json", type=str, default="", help="also write the counts to this file")
     args = ap.parse_args()
+    if args.quick:
+        args.cases, args.steps = 10, 50
     total = Counts()
     t0 = time.time()
     for i in range(args.cases):
