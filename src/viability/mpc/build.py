@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds, certify_polygon, sampled_polygon
 from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK, tolerance
+from viability.certify.trust import record_certified
 from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.mpc.config import MPCConfig
@@ -199,6 +200,7 @@ def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | 
             raise SetError(f"joint {i} ({j.name or 'unnamed'}): the {what} is not viable at "
                            f"T = {T:g} s ({reason}); use position_mode='polygon' with "
                            f"polygon_kind='sampled' (sampled_polygon) instead")
+        record_certified(s, j, T, "acceleration", rho)  # StepBounds trusts it, not re-certifies
     return tuple(sets)
 
 
