@@ -2,8 +2,14 @@ r"""Pure construction of the condensed, per-joint QP of the paper's Eq. 34 (no s
 
 Each joint is a double integrator sampled at ``T`` with the acceleration held over a period;
 the joints are decoupled, so each has its own QP. The decision of joint ``i`` is its ``N``
-accelerations, scaled to ``z = u / a_s`` (``a_s = max(|q̈_min|, q̈_max)``, so the simple
-bounds are of order one); the states are eliminated (*condensed*):
+accelerations, scaled to ``z = u / a_s`` with ``a_s = min(max(|q̈_min|, q̈_max), V_s / T,
+R / T²)`` (``V_s = max(|q̇_min|, q̇_max)``, ``R`` the position range): the largest
+acceleration that one period can use before a velocity or position row binds, so that the
+feasible set spans an order of one in ``z`` whatever the limits and the period (where the
+acceleration limit binds first, the simple bounds are of order one; on a joint that one
+period at full acceleration would carry 1e11 times across its range, ``z`` is not squeezed
+into a sliver of 1e-11 that the solver's absolute tolerances cannot resolve); the states are
+eliminated (*condensed*):
 
 .. math::
 
@@ -64,7 +70,8 @@ from viability.sets.polygon import optimal_polygon
 # FREE, QPVectors and shift_map live in viability.mpc.qp (shared with the jerk MPC); they are
 # still importable from here.
 __all__ = [
-    "FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "joint_sets", "shift_map",
+    "FREE", "CondensedQP", "QPVectors", "build_qp", "horizon_maps", "input_scale", "joint_sets",
+    "shift_map",
 ]
 
 
@@ -265,7 +272,7 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
     N, T = config.horizon, config.period
     Gq, Gv, t = horizon_maps(T, N)
     per = [_joint_rows(limits, config, i, s, Gq, Gv, t) for i, s in enumerate(sets)]
-    a_s = np.maximum(-limits.a_min, limits.a_max)
+    a_s = input_scale(limits, T)
     blk = stack_rows(per, a_s, N, 2)
     base = Gq.T @ Gq + config.lam * np.eye(N)
     # The cost divided by its Hessian's largest diagonal entry, which moves no minimiser:
@@ -280,6 +287,24 @@ def build_qp(limits: RobotLimits, config: MPCConfig,
                        cv=np.ascontiguousarray(blk.C[:, :, 1]), rows=blk.rows, a_scale=a_s,
                        z_lo=limits.a_min / a_s, z_hi=limits.a_max / a_s, Gq=Gq, Gv=Gv, t=t,
                        K=K, shift=blk.shift)
+
+
+def input_scale(limits: RobotLimits, period: float) -> NDArray[np.float64]:
+    """The scale ``a_s`` of each joint's inputs (module docstring) [rad/s²], shape (n,).
+
+    Examples:
+        >>> from viability.limits import JointLimits
+        >>> fast = JointLimits.symmetric(q=1.0, v=2.0, a=3.0)   # a T < V, a T² < R
+        >>> thin = JointLimits.symmetric(q=1e-8, v=0.05, a=30.0)  # R / T² rules
+        >>> [float(f"{s:.3g}") for s in input_scale(RobotLimits.from_joints([fast, thin]), 0.01)]
+        [3.0, 0.0002]
+    """
+    T = float(period)
+    a_s = np.maximum(-limits.a_min, limits.a_max)
+    v_s = np.maximum(-limits.v_min, limits.v_max)
+    scale: NDArray[np.float64] = np.minimum(a_s, np.minimum(v_s / T, (limits.q_max - limits.q_min)
+                                                             / (T * T)))
+    return scale
 
 
 def first_bounds(step: StepBounds | None, limits: RobotLimits, x0: ArrayLike
