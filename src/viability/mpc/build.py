@@ -57,7 +57,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds, certify_polygon, sampled_polygon
-from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK, tolerance
+from viability.certify.tolerance import (
+    RUN_LAND,
+    RUN_LIMIT,
+    SHRINK,
+    allowance,
+    room_error,
+    tolerance,
+)
 from viability.certify.trust import record_certified
 from viability.errors import SetError
 from viability.limits import RobotLimits
@@ -182,6 +189,9 @@ def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | 
     ``4 ε`` inside the limits where they are ours, and every set is certified for the
     period with the round-off allowance: one that is not is a :class:`SetError` naming the
     joint and the witness, here, at construction — never a silently infeasible QP later.
+    A joint whose allowance leaves no room at the period
+    (:func:`~viability.certify.tolerance.room_error`) is refused before any set is searched
+    for, so a refusal costs milliseconds, not the other joints' searches.
     """
     mode = config.position_mode
     if mode in ("none", "box"):
@@ -193,6 +203,11 @@ def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | 
                            f"{len(config.polygons)}")
         sets = list(config.polygons)
     elif mode == "polygon" and config.polygon_kind == "sampled":
+        for i, j in enumerate(limits):  # refused before any joint's search, not after it
+            room = room_error(j, T, allowance(j, T, rho))
+            if room is not None:
+                raise SetError(f"joint {i} ({j.name or 'unnamed'}): no polygon can be "
+                               f"certified at T = {T:g} s: {room}")
         return tuple(sampled_polygon(j, config.sides, T, tol=rho) for j in limits)
     else:
         inner = [tolerance(j, T, rho).inset(j, SHRINK) for j in limits]
