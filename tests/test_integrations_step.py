@@ -143,16 +143,32 @@ def test_step_bounds_project_brakes_a_joint_outside_its_set(scheme: str) -> None
 def test_step_bounds_project_names_a_bad_input() -> None:
     sb = _bounds("velocity")
     x = np.zeros(12)
-    with pytest.raises(SetError, match=r"^u must be a finite array of shape \(6,\), got "
+    with pytest.raises(SetError, match=r"^u must be an array of shape \(6,\), got "
                                        r"shape \(5,\)$"):
         sb.project_acceleration(x, np.zeros(5))
-    with pytest.raises(SetError, match=r"^v_next must be a finite array of shape \(6,\), "
-                                       r"got \[nan, 0.0"):
-        sb.project_velocity(x, np.r_[np.nan, np.zeros(5)])
     with pytest.raises(SetError, match=r"^u must be an array of 6 real numbers, got"):
         sb.project_acceleration(x, np.full(6, 1j))
     with pytest.raises(SetError, match=r"^x must be the stacked state"):
         sb.project_acceleration(np.zeros(6), np.zeros(6))
+
+
+@pytest.mark.parametrize("scheme", ["acceleration", "velocity"])
+def test_step_bounds_project_brakes_the_joints_of_a_failed_solve(scheme: str) -> None:
+    sb = _bounds(scheme)
+    x = np.r_[np.linspace(-1.0, 1.0, 6), np.linspace(-0.5, 0.5, 6)]
+    stop = sb.braking(x)
+    for project, box, safe in ((sb.project_acceleration, sb.acceleration_box, stop),
+                               (sb.project_velocity, sb.velocity_box, x[6:] + DT * stop)):
+        lo, hi = box(x)
+        mid = 0.5 * (lo + hi)
+        w = mid.copy()
+        w[[1, 4]] = [np.nan, -np.inf]
+        out, moved, braked = project(x, w)
+        assert braked.tolist() == [False, True, False, False, True, False]
+        assert moved == np.inf
+        np.testing.assert_array_equal(out[[1, 4]], safe[[1, 4]])
+        assert ((lo <= out) & (out <= hi)).all()  # the braking law is admissible inside
+        np.testing.assert_array_equal(out[[0, 2, 3, 5]], mid[[0, 2, 3, 5]])
 
 
 def test_velocity_step_project_reuses_the_box_of_the_rows_and_no_more() -> None:
@@ -180,3 +196,17 @@ def test_velocity_step_project_reuses_the_box_of_the_rows_and_no_more() -> None:
     with pytest.raises(IntegrationError, match=r"^velocity must be a finite array of shape "
                                                r"\(8,\)"):
         step.project(q2, np.zeros(6))
+
+
+def test_velocity_step_project_turns_a_failed_solve_into_braking() -> None:
+    rc = _ur10()
+    step = VelocityStep(rc, _layout(rc), velocity=np.full(8, 0.1))
+    q = np.linspace(-1, 1, 8)
+    step.inequalities(q, DT)
+    v, moved = step.project(q, np.full(8, np.nan))
+    idx = np.arange(6)[::-1] + 2
+    x = step.state(q)
+    np.testing.assert_array_equal(v[idx], x[6:] + DT * step.bounds.braking(x))
+    lo, hi = step.bounds.velocity_box(x)
+    assert ((lo <= v[idx]) & (v[idx] <= hi)).all()
+    assert v[:2].tolist() == [0.0, 0.0] and moved == np.inf  # no rows: stopped

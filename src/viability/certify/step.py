@@ -292,11 +292,13 @@ class StepBounds:
             ``(u_safe, moved, braked)``: ``u_safe`` [rad/s²], shape (n,), each joint's
             ``u`` clipped to its ``[u_lo, u_hi]``; ``moved`` = ``max |u_safe - u|``
             [rad/s²] (the ∞-norm, 0.0 when ``u`` was already in the box); ``braked``, shape
-            (n,), True for the joints outside their certified set (empty box), whose
-            ``u_safe`` is the braking law's input (:meth:`braking`) instead.
+            (n,), True for the joints outside their certified set (empty box) and those
+            whose ``u`` is not finite (a failed solve: NaN or ±inf), whose ``u_safe`` is the
+            braking law's input (:meth:`braking`) instead; ``moved`` is ``inf`` when any
+            ``u`` was not finite.
 
         Raises:
-            SetError: ``x`` or ``u`` of the wrong shape, or ``u`` not finite real numbers.
+            SetError: ``x`` or ``u`` of the wrong shape, or ``u`` not real numbers.
         """
         lo, hi = self.acceleration_box(x)
         return self._clip_to(x, u, "u", lo, hi, velocity=False)
@@ -319,11 +321,12 @@ class StepBounds:
             ``(v_safe, moved, braked)``: ``v_safe`` [rad/s], shape (n,), each joint's ``v⁺``
             clipped to its ``[v⁺_lo, v⁺_hi]``; ``moved`` = ``max |v_safe - v_next|`` [rad/s]
             (the ∞-norm); ``braked``, shape (n,), True for the joints outside their certified
-            set, whose ``v_safe`` is ``q̇ + T u`` with ``u`` the braking law's input.
+            set and those whose ``v⁺`` is not finite (a failed solve), whose ``v_safe`` is
+            ``q̇ + T u`` with ``u`` the braking law's input; ``moved`` is ``inf`` when any
+            ``v⁺`` was not finite.
 
         Raises:
-            SetError: ``x`` or ``v_next`` of the wrong shape, or ``v_next`` not finite real
-                numbers.
+            SetError: ``x`` or ``v_next`` of the wrong shape, or ``v_next`` not real numbers.
         """
         lo, hi = self.velocity_box(x)
         return self._clip_to(x, v_next, "v_next", lo, hi, velocity=True)
@@ -339,16 +342,18 @@ class StepBounds:
         except (TypeError, ValueError) as e:
             raise SetError(f"{name} must be an array of {self._n} real numbers, got "
                            f"{w!r:.60}") from e
-        if ws.shape != (self._n,) or not np.isfinite(ws).all():
-            raise SetError(f"{name} must be a finite array of shape ({self._n},), got "
-                           + (f"shape {ws.shape}" if ws.shape != (self._n,)
-                              else f"{ws.tolist()!r:.80}"))
+        if ws.shape != (self._n,):
+            raise SetError(f"{name} must be an array of shape ({self._n},), got shape "
+                           f"{ws.shape}")
+        failed = ~np.isfinite(ws)  # a failed solve: its joints brake
         out = np.minimum(np.maximum(ws, lo), hi)
-        braked = np.asarray(~(lo <= hi))
+        braked = np.asarray(~(lo <= hi) | failed)
         if braked.any():
             stop = self.braking(x)
             if velocity:
                 stop = np.asarray(x, dtype=float)[self._n:] + self.period * stop
             out = np.where(braked, stop, out)
+        if failed.any():
+            return out, math.inf, braked
         moved = float(np.max(np.abs(out - ws))) if self._n else 0.0
         return out, moved, braked

@@ -153,11 +153,16 @@ def mujoco_layout(constraints: RobotConstraints, model: Any) -> JointLayout:
                        nq=int(model.nq), nv=int(model.nv))
 
 
-def check_velocity(velocity: Any, nv: int, what: str = "velocity") -> NDArray[np.float64]:
-    """``velocity`` as a finite float array of shape (nv,), else an IntegrationError."""
+def check_velocity(velocity: Any, nv: int, what: str = "velocity", *,
+                   finite: bool = True) -> NDArray[np.float64]:
+    """``velocity`` as a float array of shape (nv,), else an IntegrationError.
+
+    With ``finite`` (the default) its entries must be finite too; without, NaN and ±inf pass
+    (a failed solve, for :meth:`~viability.integrations.step.VelocityStep.project`).
+    """
     arr = np.array(check_reals(what, velocity, f"an array of numbers of shape ({nv},)",
                                IntegrationError))
-    if arr.shape != (nv,) or not np.isfinite(arr).all():
+    if arr.shape != (nv,) or (finite and not np.isfinite(arr).all()):
         raise IntegrationError(f"{what} must be a finite array of shape ({nv},) (the "
                                f"tangent velocity), got shape {arr.shape}"
                                + ("" if arr.shape != (nv,) else " with non-finite entries"))

@@ -134,10 +134,12 @@ class StepLimit:
 
         Returns:
             ``(velocity, moved)``: the clipped velocity, a new array of shape (nv,) in the
-            stack's tangent layout, and ``moved`` [rad/s], the ∞-norm of the change.
+            stack's tangent layout, and ``moved`` [rad/s], the ∞-norm of the change (``inf``
+            when the solver's velocity had NaN or infinite entries: those of constrained
+            joints become their braking velocity, the others 0).
 
         Raises:
-            IntegrationError: ``velocity`` of the wrong shape or not finite.
+            IntegrationError: ``velocity`` of the wrong shape or not real numbers.
             StaleVelocityError: The configuration moved since the last step without
                 :meth:`set_last_integration`.
         """

@@ -280,17 +280,20 @@ class VelocityStep:
             q: The stack's configuration the rows were built at, shape (nq,).
             velocity: The solver's tangent velocity [rad/s] (m/s for a slide), shape (nv,).
 
+        An entry that is not finite (a failed solve: NaN, ±inf) is replaced by the joint's
+        braking velocity, or by 0 where the entry has no rows, and ``moved`` is then ``inf``:
+        what comes back can always be integrated.
+
         Returns:
             ``(velocity, moved)``: the clipped velocity, a new array of shape (nv,), and
             ``moved = max |clipped - velocity|`` [rad/s], the ∞-norm (0.0 when it was in the
-            box).
+            box, ``inf`` when an entry was not finite).
 
         Raises:
-            IntegrationError: ``q`` or ``velocity`` of the wrong shape, ``velocity`` not
-                finite.
+            IntegrationError: ``q`` or ``velocity`` of the wrong shape or not real numbers.
             StaleVelocityError: As :meth:`velocity_box`.
         """
-        v = check_velocity(velocity, self.layout.nv)
+        v = check_velocity(velocity, self.layout.nv, finite=False)
         box = self._box
         if (box is None or self._told or self._q_seen is None
                 or bool((self.state(q)[:self.layout.n] != self._q_seen).any())):
@@ -298,7 +301,14 @@ class VelocityStep:
         idx = self.layout.v_index
         out = v.copy()
         out[idx] = np.minimum(np.maximum(v[idx], box[0]), box[1])
-        return out, float(np.max(np.abs(out[idx] - v[idx])))
+        failed = ~np.isfinite(v)
+        if not failed.any():
+            return out, float(np.max(np.abs(out[idx] - v[idx])))
+        x = self.state(q)  # a failed solve: its joints brake, entries without rows stop
+        stop = x[self.layout.n:] + self.period * self.bounds.braking(x)
+        out[idx] = np.where(failed[idx], stop, out[idx])
+        out[~np.isfinite(out)] = 0.0
+        return out, math.inf
 
     def inequalities(self, q: ArrayLike, dt: float
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
