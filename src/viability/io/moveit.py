@@ -1,14 +1,21 @@
-"""Limit overrides from a MoveIt ``joint_limits.yaml``, parsed with :func:`yaml.safe_load`.
+"""Limit overrides from a ``joint_limits.yaml`` (MoveIt or ros2_control), parsed with PyYAML.
 
-The file holds a mapping ``joint_limits: {joint_name: {key: value}}`` (at the top level, or
-under ``robot_description_planning`` as in MoveIt 2 parameter files). Per joint, the keys
-read are MoveIt's, with MoveIt's meaning (a value given here replaces the URDF's):
+The file holds a mapping ``joint_limits: {joint_name: {key: value}}``: at the top level; under
+``robot_description_planning`` (MoveIt 2 parameter files); or in the ROS 2 parameter shape
+``NODE: {ros__parameters: {joint_limits: ...}}``, where ``NODE`` is ``/**`` or a node name
+(the ``ros__parameters`` level may also come alone, and ``robot_description_planning`` may sit
+inside it). Per joint, every key of ros2_control's joint-limits schema is read, with its meaning
+(a value given here replaces the URDF's):
 
 =========================== ==============================================================
 ``max_velocity``            speed limit, ``-max_velocity <= q̇ <= max_velocity`` [rad/s]
 ``has_velocity_limits``     ``false`` drops this file's velocity limit (the URDF's stays)
 ``max_acceleration``        ``-max_acceleration <= q̈ <= max_acceleration`` [rad/s²]
 ``has_acceleration_limits`` ``false`` means the joint has no acceleration limit here
+``max_deceleration``        ``|q̈| <= max_deceleration`` while slowing down [rad/s²]
+                            (``has_deceleration_limits`` as for acceleration); the sets use
+                            ``min(max_acceleration, max_deceleration)`` both ways, which is
+                            conservative (:mod:`viability.io.merge`)
 ``min_position``,           position limits replacing the URDF's ``lower``/``upper``
 ``max_position``            (revolute and prismatic joints only)
 ``has_position_limits``     ``true`` or absent: the position keys apply; ``false`` makes the
@@ -16,18 +23,25 @@ read are MoveIt's, with MoveIt's meaning (a value given here replaces the URDF's
                             band of a continuous joint
 ``max_effort``              effort limit [N m] or [N] (``has_effort_limits: false`` drops it),
                             used only to derive accelerations (:mod:`viability.io.torque`)
+``soft_lower_limit``,       the soft position range (``has_soft_limits: false`` drops it);
+``soft_upper_limit``        used when the position limits are asked ``"soft"``
+``has_jerk_limits``,        read into :attr:`LimitOverride.j_min` / ``j_max`` for the jerk
+``max_jerk``                sets and the trajectory check; the second-order sets do not use it
+``k_position``,             soft-limit gains of ros2_control's limiter: read, checked, not
+``k_velocity``,             used; ``angle_wraparound`` likewise
+``angle_wraparound``
 =========================== ==============================================================
 
+What a key that is read but not used becomes is reported per joint (the ``ignored`` of
+``viability robot --json``), never dropped in silence: see :data:`IGNORED_KEYS`.
+
 As in MoveIt, giving ``max_velocity`` / ``max_acceleration`` without the matching ``has_*``
-flag turns the limit on, and ``has_*: true`` without the value is an error. Two extra keys,
-not MoveIt's, carry asymmetric limits: ``min_velocity`` (< 0) and ``min_acceleration``
-(< 0); each needs its ``max_*``. The jerk keys (``has_jerk_limits``, ``max_jerk``
-[rad/s³], by the same rules) are read into :attr:`LimitOverride.j_min` / ``j_max`` for the
-jerk-limited sets (:class:`~viability.limits.JerkLimits`); the second-order sets do not use
-them. ``angle_wraparound`` is accepted and ignored, as are
-top-level keys other than ``joint_limits`` (``default_velocity_scaling_factor`` scales
-planned motions, not the robot's limits, so it is not applied). Any other per-joint key is
-an error, so that a misspelt key is not silently dropped.
+flag turns the limit on, and ``has_*: true`` without the value is an error (the same holds for
+deceleration, jerk and the soft limits). Two extra keys, not MoveIt's, carry asymmetric
+limits: ``min_velocity`` (< 0) and ``min_acceleration`` (< 0); each needs its ``max_*``.
+Top-level keys other than ``joint_limits`` are ignored (``default_velocity_scaling_factor``
+scales planned motions, not the robot's limits, so it is not applied). Any other per-joint key
+is an error, so that a misspelt key is not silently dropped.
 
 Values may carry the ``!degrees`` / ``!radians`` tags of ROS 2 description packages
 (``max_position: !degrees 360.0`` is 2π), as xacro's ``load_yaml`` reads them. Reading YAML
@@ -47,21 +61,30 @@ Examples:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from viability.errors import DescriptionError
 from viability.limits import JerkLimits, JointLimits
 
-__all__ = ["KNOWN_KEYS", "LimitOverride", "parse_joint_limits_yaml", "read_joint_limits_yaml"]
+__all__ = ["IGNORED_KEYS", "KNOWN_KEYS", "ROS2_KEYS", "SOFT_KEYS", "LimitOverride",
+           "parse_joint_limits_yaml", "read_joint_limits_yaml"]
 
-_USED = ("has_position_limits", "min_position", "max_position", "has_velocity_limits",
-         "max_velocity", "min_velocity", "has_acceleration_limits", "max_acceleration",
-         "min_acceleration", "has_effort_limits", "max_effort", "has_jerk_limits", "max_jerk")
-_IGNORED = ("angle_wraparound",)
-#: Per-joint keys accepted in ``joint_limits.yaml``.
-KNOWN_KEYS: tuple[str, ...] = _USED + _IGNORED
+#: ros2_control's joint-limits schema, every key (``joint_limits_rosparam.hpp``).
+ROS2_KEYS: tuple[str, ...] = (
+    "has_position_limits", "min_position", "max_position", "has_velocity_limits",
+    "max_velocity", "has_acceleration_limits", "max_acceleration", "has_deceleration_limits",
+    "max_deceleration", "has_jerk_limits", "max_jerk", "has_effort_limits", "max_effort",
+    "angle_wraparound", "has_soft_limits", "k_position", "k_velocity", "soft_lower_limit",
+    "soft_upper_limit")
+#: Keys the viable sets never use (read and checked, reported as ``ignored``).
+IGNORED_KEYS: tuple[str, ...] = ("angle_wraparound", "k_position", "k_velocity",
+                                 "has_jerk_limits", "max_jerk")
+#: Keys used only when the position limits are asked ``"soft"`` (else reported ``ignored``).
+SOFT_KEYS: tuple[str, ...] = ("has_soft_limits", "soft_lower_limit", "soft_upper_limit")
+#: Per-joint keys accepted in ``joint_limits.yaml``: ros2_control's, and our two ``min_*``.
+KNOWN_KEYS: tuple[str, ...] = ROS2_KEYS + ("min_velocity", "min_acceleration")
 
 
 @dataclass(frozen=True)
@@ -80,6 +103,10 @@ class LimitOverride:
         effort: ``max_effort`` [N m] or [N].
         j_min: ``-max_jerk`` [rad/s³].
         j_max: ``max_jerk`` [rad/s³].
+        d_max: ``max_deceleration`` [rad/s²], > 0.
+        soft_lower: ``soft_lower_limit`` [rad] or [m].
+        soft_upper: ``soft_upper_limit`` [rad] or [m].
+        keys: The keys the entry gives, in file order (for the ``ignored`` report).
     """
 
     name: str
@@ -93,6 +120,10 @@ class LimitOverride:
     effort: float | None = None
     j_min: float | None = None
     j_max: float | None = None
+    d_max: float | None = None
+    soft_lower: float | None = None
+    soft_upper: float | None = None
+    keys: tuple[str, ...] = field(default=(), compare=False)
 
     def jerk_limits(self, joint: JointLimits) -> JerkLimits | None:
         """``joint``'s limits with this entry's jerk limits, or None when it gives none.
@@ -159,6 +190,8 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
     effort = _value(src, joint, entry, "max_effort", float) if effort_on else None
     if effort is not None and effort <= 0:
         raise DescriptionError(f"{src}: joint {joint!r}: max_effort must be > 0, got {effort!r}")
+    d_max = _pair(src, joint, entry, "deceleration")[1]
+    soft = _soft(src, joint, entry)
     off = _value(src, joint, entry, "has_position_limits", bool) is False
     q_min = None if off else _value(src, joint, entry, "min_position", float)
     q_max = None if off else _value(src, joint, entry, "max_position", float)
@@ -167,7 +200,47 @@ def _override(src: str, joint: str, entry: Any) -> LimitOverride:
                                f"got {q_min!r} and {q_max!r}")
     return LimitOverride(name=joint, q_min=q_min, q_max=q_max, v_min=v_min, v_max=v_max,
                          a_min=a_min, a_max=a_max, position_limits_off=off, effort=effort,
-                         j_min=j_min, j_max=j_max)
+                         j_min=j_min, j_max=j_max, d_max=d_max, soft_lower=soft[0],
+                         soft_upper=soft[1], keys=tuple(str(k) for k in entry))
+
+
+def _soft(src: str, joint: str, entry: dict[str, Any]) -> tuple[float | None, float | None]:
+    """``(soft_lower_limit, soft_upper_limit)``; the gains are checked, not kept."""
+    on = _value(src, joint, entry, "has_soft_limits", bool)
+    lo, hi = (_value(src, joint, entry, k, float) for k in ("soft_lower_limit",
+                                                             "soft_upper_limit"))
+    for gain in ("k_position", "k_velocity"):
+        _value(src, joint, entry, gain, float)
+    if on is False:
+        return None, None
+    if on and lo is None and hi is None:
+        raise DescriptionError(f"{src}: joint {joint!r}: has_soft_limits is true but "
+                               f"soft_lower_limit and soft_upper_limit are missing")
+    if lo is not None and hi is not None and not lo < hi:
+        raise DescriptionError(f"{src}: joint {joint!r}: soft_lower_limit must be < "
+                               f"soft_upper_limit, got {lo!r} and {hi!r}")
+    return lo, hi
+
+
+def _table(doc: Any, source: str) -> Any:
+    """The ``joint_limits`` mapping, under the MoveIt 2 or ROS 2 parameter levels if any."""
+    node = doc
+    for _ in range(4):  # NODE, ros__parameters, robot_description_planning, joint_limits
+        if not isinstance(node, dict):
+            return None
+        if "joint_limits" in node:
+            return node["joint_limits"]
+        inner = [k for k in ("ros__parameters", "robot_description_planning") if k in node]
+        if inner:
+            node = node[inner[0]]
+            continue
+        nodes = [k for k, v in node.items() if isinstance(v, dict) and "ros__parameters" in v
+                 and _table(v, source) is not None]
+        if len(nodes) > 1:
+            raise DescriptionError(f"{source}: joint_limits are given for several nodes "
+                                   f"({', '.join(map(str, nodes))}); keep one per file")
+        node = node[nodes[0]] if nodes else None
+    return None
 
 
 def _yaml(source: str) -> Any:
@@ -211,7 +284,8 @@ def parse_joint_limits_yaml(text: str, source: str = "<string>") -> dict[str, Li
         Joint name -> its overrides, in file order.
 
     Raises:
-        DescriptionError: Malformed YAML, no ``joint_limits`` mapping, or a bad entry.
+        DescriptionError: Malformed YAML, no ``joint_limits`` mapping (or one for several
+            nodes), or a bad entry.
     """
     yaml = _yaml(source)
     try:
@@ -219,9 +293,7 @@ def parse_joint_limits_yaml(text: str, source: str = "<string>") -> dict[str, Li
     except yaml.YAMLError as e:
         first = str(e).replace("\n", " ")
         raise DescriptionError(f"{source}: malformed YAML: {first}") from e
-    if isinstance(doc, dict) and "joint_limits" not in doc:
-        doc = doc.get("robot_description_planning", doc)
-    table = doc.get("joint_limits") if isinstance(doc, dict) else None
+    table = _table(doc, source)
     if not isinstance(table, dict):
         raise DescriptionError(f"{source}: expected a top-level 'joint_limits' mapping of "
                                f"joint names to limits")

@@ -20,8 +20,17 @@ default can still complete or drop it before it is validated (in
 
 A xacro file (namespace ``http://www.ros.org/wiki/xacro`` or ``http://wiki.ros.org/xacro``,
 or a name ending in ``.xacro``) is expanded by :func:`~viability.io.xacro.expand_xacro` when
-the ``xacro`` extra is installed. ``<safety_controller>`` soft limits are not used. URDF has
-no acceleration limits: see :mod:`viability.io.moveit` and :mod:`viability.io.torque`.
+the ``xacro`` extra is installed. The ROS 2 additions are read too, as written, for
+:mod:`viability.io.merge` to use or report (see the ROS 2 page of the documentation):
+
+* ``<limit acceleration deceleration jerk>`` [rad/s², rad/s², rad/s³] (ros2_control's URDF
+  extension; each kept as None when absent);
+* ``<safety_controller soft_lower_limit soft_upper_limit k_position k_velocity>``;
+* the ``<ros2_control>`` tags' ``<joint><command_interface name="position|velocity|
+  acceleration|effort"><param name="min|max">`` bounds (:attr:`URDFJoint.interfaces`).
+
+Plain URDF has no acceleration limits: see :mod:`viability.io.moveit` and
+:mod:`viability.io.torque`.
 
 Examples:
     >>> model = parse_urdf('''<robot name="r">
@@ -38,16 +47,23 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from viability.errors import DescriptionError
 
-__all__ = ["BOUNDED_TYPES", "JOINT_TYPES", "XACRO_NAMESPACES", "URDFJoint", "URDFModel",
+__all__ = ["BOUNDED_TYPES", "JOINT_TYPES", "LIMIT_ATTRIBUTES", "SAFETY_ATTRIBUTES",
+           "XACRO_NAMESPACES", "URDFJoint", "URDFModel",
            "is_xacro", "parse_urdf", "read_urdf"]
 
 #: Joint types that have position limits.
 BOUNDED_TYPES: tuple[str, ...] = ("revolute", "prismatic")
+#: ``<limit>`` attributes read (the last three are ros2_control's extension of URDF).
+LIMIT_ATTRIBUTES: tuple[str, ...] = ("lower", "upper", "velocity", "effort", "acceleration",
+                                     "deceleration", "jerk")
+#: ``<safety_controller>`` attributes read.
+SAFETY_ATTRIBUTES: tuple[str, ...] = ("soft_lower_limit", "soft_upper_limit", "k_position",
+                                      "k_velocity")
 #: Every joint type of the URDF spec.
 JOINT_TYPES: tuple[str, ...] = ("revolute", "prismatic", "continuous", "fixed", "floating",
                                 "planar")
@@ -67,6 +83,14 @@ class URDFJoint:
         velocity: Symmetric speed limit [rad/s] or [m/s] as written (possibly 0), or None.
         effort: Effort limit [N m] or [N], or None when not given.
         has_limit: Whether the joint has a ``<limit>`` element at all.
+        acceleration: ``<limit acceleration>`` [rad/s²] (ros2_control's extension), or None.
+        deceleration: ``<limit deceleration>`` [rad/s²], or None.
+        jerk: ``<limit jerk>`` [rad/s³], or None.
+        safety: ``<safety_controller>`` attributes as written (``soft_lower_limit``,
+            ``soft_upper_limit``, ``k_position``, ``k_velocity``), in that order; empty
+            without the element.
+        interfaces: ``(interface, min, max)`` per ``<command_interface>`` of the joint in a
+            ``<ros2_control>`` tag that gives a ``min`` or ``max`` param (None where absent).
     """
 
     name: str
@@ -76,6 +100,22 @@ class URDFJoint:
     velocity: float | None
     effort: float | None = None
     has_limit: bool = True
+    acceleration: float | None = None
+    deceleration: float | None = None
+    jerk: float | None = None
+    safety: tuple[tuple[str, float], ...] = ()
+    interfaces: tuple[tuple[str, float | None, float | None], ...] = ()
+
+    def safety_value(self, key: str) -> float | None:
+        """The ``<safety_controller>`` attribute ``key``, or None when not written."""
+        return dict(self.safety).get(key)
+
+    def interface(self, name: str) -> tuple[float | None, float | None]:
+        """``(min, max)`` of the ``<ros2_control>`` command interface ``name`` (Nones if none)."""
+        for iface, lo, hi in self.interfaces:
+            if iface == name:
+                return lo, hi
+        return None, None
 
     @property
     def bounded(self) -> bool:
@@ -123,6 +163,10 @@ class URDFModel:
 
 def _number(source: str, joint: str, limit: ET.Element, attr: str) -> float | None:
     raw = limit.get(attr)
+    return _finite(source, joint, raw, f"<{limit.tag} {attr}=\"{raw}\">")
+
+
+def _finite(source: str, joint: str, raw: str | None, what: str) -> float | None:
     if raw is None:
         return None
     try:
@@ -130,8 +174,7 @@ def _number(source: str, joint: str, limit: ET.Element, attr: str) -> float | No
     except ValueError:
         val = math.nan
     if not math.isfinite(val):
-        raise DescriptionError(f"{source}: joint {joint!r}: <limit {attr}=\"{raw}\"> must be "
-                               f"a finite number")
+        raise DescriptionError(f"{source}: joint {joint!r}: {what} must be a finite number")
     return val
 
 
@@ -152,11 +195,34 @@ def _joint(source: str, elem: ET.Element) -> URDFJoint | str:
     if limit is None:
         return URDFJoint(name=name, type=jtype, lower=None, upper=None, velocity=None,
                          has_limit=False)
-    vals = {a: _number(source, name, limit, a) for a in ("lower", "upper", "velocity", "effort")}
+    vals = {a: _number(source, name, limit, a) for a in LIMIT_ATTRIBUTES}
     bounded = jtype in BOUNDED_TYPES
+    safety = elem.find("safety_controller")
+    found = [] if safety is None else [(k, _number(source, name, safety, k))
+                                       for k in SAFETY_ATTRIBUTES]
     return URDFJoint(name=name, type=jtype, lower=vals["lower"] if bounded else None,
                      upper=vals["upper"] if bounded else None, velocity=vals["velocity"],
-                     effort=vals["effort"])
+                     effort=vals["effort"], acceleration=vals["acceleration"],
+                     deceleration=vals["deceleration"], jerk=vals["jerk"],
+                     safety=tuple((k, v) for k, v in found if v is not None))
+
+
+def _interfaces(source: str, root: ET.Element,
+                ) -> dict[str, list[tuple[str, float | None, float | None]]]:
+    """Joint name -> ``(interface, min, max)`` from every ``<ros2_control>`` tag's joints."""
+    out: dict[str, list[tuple[str, float | None, float | None]]] = {}
+    for joint in root.findall("ros2_control/joint"):
+        name = str(joint.get("name"))
+        for iface in joint.findall("command_interface"):
+            params = {str(p.get("name")): p.text for p in iface.findall("param")}
+            kind = str(iface.get("name"))
+            lo, hi = (_finite(source, name, (params[k] or "").strip(),
+                              f'<command_interface name="{kind}"> param {k} '
+                              f'"{(params[k] or "").strip()}"') if k in params else None
+                      for k in ("min", "max"))
+            if lo is not None or hi is not None:
+                out.setdefault(name, []).append((kind, lo, hi))
+    return out
 
 
 def is_xacro(root: ET.Element) -> bool:
@@ -185,6 +251,9 @@ def _model(root: ET.Element, source: str, text: str, fmt: str = "urdf") -> URDFM
             joints.append(item)
         else:
             skipped[name] = item
+    bounds = _interfaces(source, root)
+    joints = [replace(j, interfaces=tuple(bounds[j.name])) if j.name in bounds else j
+              for j in joints]
     return URDFModel(name=root.get("name", ""), source=source, joints=tuple(joints),
                      skipped=skipped, format=fmt, text=text)
 
