@@ -1,9 +1,10 @@
 """``viability robot``: certified viable constraints for every joint of a robot description.
 
 Reads ``--urdf FILE`` (URDF, xacro or MJCF; or the shipped ``--example ur10``) and an optional
-MoveIt ``--limits joint_limits.yaml``, selects joints (``--joints``, ``--exclude``), fills
-missing limits (``--default-acceleration``, ``--default-velocity``, ``--accel-from-torque``),
-builds each joint's polygon for ``--sides H`` (a velocity band for a continuous joint),
+MoveIt or ros2_control ``--limits joint_limits.yaml``, selects joints (``--joints``,
+``--exclude``), fills missing limits (``--default-acceleration``, ``--default-velocity``,
+``--accel-from-torque``), takes the hard or soft position range (``--position-limits``), builds
+each joint's polygon for ``--sides H`` (a velocity band for a continuous joint),
 certifies it for the sampling period (``--period``, default 8 ms, or ``--continuous``) and the
 controller's integration scheme (``--integration``: ``acceleration``, constant acceleration per
 period, for an MPC or an acceleration-level QP; ``velocity``, ``q⁺ = q + T v⁺``, for pink and
@@ -30,6 +31,7 @@ from viability.errors import DescriptionError
 from viability.io import EXAMPLES, RobotConstraints, example_path, robot_constraints
 from viability.io.describe import parse_defaults
 from viability.io.export import save_json, save_npz
+from viability.io.merge import POSITION_LIMITS
 from viability.sets import MAX_SIDES
 
 __all__ = ["robot"]
@@ -96,6 +98,10 @@ def _notes(rc: RobotConstraints) -> list[str]:
                      f"{t.margin:g}; envelope growth over the second half {t.convergence:.3g}, "
                      f"worst torque ratio on fresh samples {t.check_ratio:.3g}): "
                      f"{t.guarantee}")
+    for j in rc.joints:
+        lines += [f"note {j.name}: {note}" for note in j.spec.notes]
+        if j.spec.ignored:
+            lines.append(f"ignored {j.name} (read, not used): {', '.join(j.spec.ignored)}")
     for name, why in d.skipped.items():
         lines.append(f"skipped {name}: {why}")
     m, k = rc.A.shape
@@ -175,6 +181,9 @@ def _greedy(*names: str, **kw: Any) -> Callable[[_F], _F]:
 @_greedy("--exclude", metavar="PATTERN", help="Do not constrain these joints (names or globs).")
 @click.option("--strict", is_flag=True,
               help="Make a joint that would be skipped for a missing limit an error.")
+@click.option("--position-limits", type=click.Choice(POSITION_LIMITS), default="hard",
+              show_default=True, help="Build the sets on the hard position limits, or on the "
+              "soft range (soft_lower/upper_limit, <safety_controller>) inside them.")
 @click.option("--order", type=click.Choice(["urdf", "pinocchio"]), default="urdf",
               show_default=True, help="Joint order of the rows: the file's, or pinocchio's "
               "model order (needs the torque extra).")
@@ -191,8 +200,8 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
           default_acceleration: tuple[str, ...],
           default_velocity: tuple[str, ...], accel_from_torque: bool, torque_samples: int,
           torque_margin: float, joints: tuple[str, ...], exclude: tuple[str, ...],
-          strict: bool, order: str, xacro_args: tuple[str, ...], packages: tuple[str, ...],
-          as_json: bool, npz: str | None) -> None:
+          strict: bool, position_limits: str, order: str, xacro_args: tuple[str, ...],
+          packages: tuple[str, ...], as_json: bool, npz: str | None) -> None:
     """Certified viable constraints A x <= b for every joint of a URDF, xacro or MJCF.
 
     x = (q_1..q_n, qd_1..qd_n), joints in file order (or --order pinocchio); a continuous
@@ -210,7 +219,8 @@ def robot(ctx: click.Context, urdf: str | None, example: str | None, limits: str
         joints=list(joints) or None, exclude=list(exclude) or None, strict=strict,
         accel_from_torque=accel_from_torque, xacro_args=_pairs("'--xacro-arg'", xacro_args),
         packages=_pairs("'--package'", packages),
-        torque_options={"samples": torque_samples, "margin": torque_margin})
+        torque_options={"samples": torque_samples, "margin": torque_margin},
+        position_limits=position_limits)
     if order == "pinocchio":
         from viability.io.pinocchio import build_model, pinocchio_order
 

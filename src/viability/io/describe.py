@@ -19,8 +19,10 @@ decides for every movable joint one of three things:
   :class:`JointProblems` error, one line per kind, each naming the file and the fix.
 
 Where each limit comes from, first match wins: position — YAML, description; velocity — YAML,
-description (> 0), ``default_velocity``; acceleration — YAML, torque limits
-(``accel_from_torque``, :mod:`viability.io.torque`), ``default_acceleration``.
+description (> 0), ``default_velocity``; acceleration — YAML, description (ros2_control's
+``<limit acceleration>``), torque limits (``accel_from_torque``, :mod:`viability.io.torque`),
+``default_acceleration``; a deceleration limit tightens the acceleration limits (see
+:mod:`viability.io.merge`, which also gives the ROS 2 details and the soft range).
 
 Per-joint defaults are ``PATTERN=VALUE`` pairs (:func:`parse_defaults`): the first pattern
 (an exact name or an :mod:`fnmatch` glob) that matches a joint gives its value, so put
@@ -35,7 +37,14 @@ from typing import Any
 
 from viability.errors import DescriptionError
 from viability.io.defaults import Defaults, match_names, parse_defaults
-from viability.io.merge import NO_VELOCITY, Kinematic, accelerations, joint_spec, kinematic
+from viability.io.merge import (
+    NO_VELOCITY,
+    POSITION_LIMITS,
+    Kinematic,
+    accelerations,
+    joint_spec,
+    kinematic,
+)
 from viability.io.moveit import LimitOverride, read_joint_limits_yaml
 from viability.io.spec import JointProblems, JointSpec, RobotDescription
 from viability.io.urdf import URDFJoint, URDFModel, read_urdf
@@ -138,7 +147,8 @@ def describe_robot(urdf: str | Path | URDFModel,
                    accel_from_torque: bool = False,
                    xacro_args: Mapping[str, str] | None = None,
                    packages: Mapping[str, str | Path] | None = None,
-                   torque_options: Mapping[str, Any] | None = None) -> RobotDescription:
+                   torque_options: Mapping[str, Any] | None = None,
+                   position_limits: str = "hard") -> RobotDescription:
     """Merge a description's limits with a ``joint_limits.yaml``, a selection and defaults.
 
     Args:
@@ -160,6 +170,9 @@ def describe_robot(urdf: str | Path | URDFModel,
         packages: ROS package name -> folder, for a xacro file's ``$(find pkg)``.
         torque_options: Keyword arguments of :func:`~viability.io.torque.torque_accelerations`
             (``samples``, ``margin``, ``seed``).
+        position_limits: ``"hard"`` (the position limits) or ``"soft"``: the soft range
+            (YAML ``soft_lower_limit``/``soft_upper_limit``, else the URDF's
+            ``<safety_controller>``) clipped inside the hard range, for joints that have one.
 
     Returns:
         The merged description (joints in document order).
@@ -171,6 +184,9 @@ def describe_robot(urdf: str | Path | URDFModel,
         DescriptionError: Unreadable or malformed files, a pattern matching no joint, no
             joint left to constrain.
     """
+    if position_limits not in POSITION_LIMITS:
+        raise DescriptionError(f"position_limits must be one of {', '.join(POSITION_LIMITS)}, "
+                               f"got {position_limits!r}")
     model = read_description(urdf, xacro_args, packages)
     default_a = parse_defaults("default_acceleration", default_acceleration)
     default_v = parse_defaults("default_velocity", default_velocity)
@@ -182,7 +198,7 @@ def describe_robot(urdf: str | Path | URDFModel,
     selected, explicit = _selection(model, joints, exclude, skipped)
     kin = [k for j in selected
            if (k := _judge(model, j, overrides, ysrc, default_v, strict or j.name in explicit,
-                           skipped, problems)) is not None]
+                           skipped, problems, position_limits)) is not None]
     accel, torque = accelerations(kin, overrides, default_a, ysrc, model, accel_from_torque,
                                   torque_options, problems)
     if problems.items:
@@ -208,13 +224,14 @@ def _unknown_overrides(model: URDFModel, overrides: Mapping[str, LimitOverride],
 
 def _judge(model: URDFModel, j: URDFJoint, overrides: Mapping[str, LimitOverride], ysrc: str,
            default_v: Sequence[tuple[str, float]], must: bool, skipped: dict[str, str],
-           problem: _Problems) -> Kinematic | None:
+           problem: _Problems, position_limits: str = "hard") -> Kinematic | None:
     """One selected joint's kinematic limits, or None after recording its skip or problem.
 
     ``must``: the joint may not be skipped (``strict``, or named exactly in ``joints=``).
     """
     src = model.source
-    k = kinematic(j, overrides.get(j.name) or LimitOverride(j.name), src, ysrc, default_v)
+    k = kinematic(j, overrides.get(j.name) or LimitOverride(j.name), src, ysrc, default_v,
+                  position_limits)
     if isinstance(k, Kinematic):
         return k
     if model.format == "mjcf" and k.startswith(NO_VELOCITY):

@@ -1,9 +1,26 @@
-"""One joint's limits: position, velocity, then acceleration, each from its first source.
+"""One joint's limits: each quantity from its first source, as ros2_control merges them.
 
-Position — YAML, description; velocity — YAML, description (> 0), ``default_velocity``;
-acceleration — YAML, torque limits, ``default_acceleration``. A joint that cannot be
-constrained gets the reason instead (a string), which :mod:`viability.io.describe` turns
-into a skip or a problem.
+Precedence, first match wins (a ``joint_limits.yaml`` over the description, as ros2_control
+does; within the description, the tighter of ``<limit>`` and the ``<ros2_control>`` command
+interface's ``min``/``max``):
+
+* position — YAML ``min/max_position``; URDF ``lower``/``upper`` ∩ the ``position``
+  interface. With ``position_limits="soft"``, the soft range (YAML ``soft_*_limit``, else
+  ``<safety_controller>``) clipped inside that hard range;
+* velocity — YAML; URDF ``velocity`` (> 0) ∩ the ``velocity`` interface; ``default_velocity``;
+* acceleration — YAML; URDF ``<limit acceleration>`` ∩ the ``acceleration`` interface; torque
+  limits; ``default_acceleration``;
+* deceleration — YAML ``max_deceleration``; URDF ``<limit deceleration>``. ros2_control bounds
+  ``|q̈|`` by the acceleration limit while speeding up and by the deceleration limit while
+  slowing down; the sets here carry one bound per direction, so the joint gets
+  ``min(a, d)`` both ways — a subset of what the limits admit, so every certificate holds
+  for the real limits too (a per-joint note says so);
+* jerk — YAML ``max_jerk``; URDF ``<limit jerk>`` (kept on the spec for the trajectory check;
+  the second-order sets do not use it, so it is also reported ``ignored``).
+
+Every key read but not used is listed in :attr:`~viability.io.JointSpec.ignored`. A joint that
+cannot be constrained gets the reason instead (a string), which :mod:`viability.io.describe`
+turns into a skip or a problem.
 """
 
 from __future__ import annotations
@@ -13,12 +30,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from viability.io.defaults import lookup_default
-from viability.io.moveit import LimitOverride
+from viability.io.moveit import IGNORED_KEYS, SOFT_KEYS, LimitOverride
 from viability.io.spec import JointSpec
 from viability.io.urdf import URDFJoint, URDFModel
 
 #: The start of the reason of a joint without a velocity limit (an MJCF's are problems).
 NO_VELOCITY = "has no velocity limit"
+#: How the position range is chosen: the hard limits, or the soft ones inside them.
+POSITION_LIMITS: tuple[str, ...] = ("hard", "soft")
+#: ``<ros2_control>`` command interfaces whose ``min``/``max`` bound a quantity used here.
+INTERFACES: tuple[str, ...] = ("position", "velocity", "acceleration", "effort")
 
 
 @dataclass(frozen=True)
@@ -32,22 +53,35 @@ class Kinematic:
     v_min: float
     where: dict[str, str]
     effort: float | None
+    decel: tuple[float, str] | None = None
+    jerk: tuple[float, float] | None = None
+    hard: tuple[float, float] | None = None
+    ignored: tuple[str, ...] = ()
 
 
 def _attr(val: float | None) -> str:
     return "absent" if val is None else f'"{val:g}"'
 
 
+def _tighter(lo: float | None, hi: float | None,
+             iface: tuple[float | None, float | None]) -> tuple[float | None, float | None]:
+    """``[lo, hi]`` intersected with an interface's ``(min, max)`` (None: no bound)."""
+    ilo, ihi = iface
+    return (ilo if lo is None else lo if ilo is None else max(lo, ilo),
+            ihi if hi is None else hi if ihi is None else min(hi, ihi))
+
+
 def _position(j: URDFJoint, o: LimitOverride, src: str,
               ysrc: str) -> tuple[float | None, float | None, str] | str:
-    """``(q_min, q_max, origin)``, or why the joint has no range."""
+    """``(q_min, q_max, origin)`` of the hard range, or why the joint has no range."""
     if o.position_limits_off or not j.bounded:
         if not j.bounded and (o.q_min is not None or o.q_max is not None):
             return (f"is continuous in {src}, so min_position/max_position of {ysrc} cannot "
                     f"apply (declare it revolute to bound it)")
         return None, None, ysrc if o.position_limits_off else src
-    lower = o.q_min if o.q_min is not None else j.lower
-    upper = o.q_max if o.q_max is not None else j.upper
+    u_lo, u_hi = _tighter(j.lower, j.upper, j.interface("position"))
+    lower = o.q_min if o.q_min is not None else u_lo
+    upper = o.q_max if o.q_max is not None else u_hi
     if not j.has_limit and (lower is None or upper is None):
         return (f"is {j.type} without <limit> and not continuous: no position range (a passive "
                 f"joint?)")
@@ -65,8 +99,13 @@ def _velocity(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
     """``(v_min, v_max, origin)``, or why the joint has no velocity limit."""
     if o.v_max is not None and o.v_min is not None:
         return o.v_min, o.v_max, ysrc
+    ilo, ihi = j.interface("velocity")
     if j.velocity is not None and j.velocity > 0:
-        return -j.velocity, j.velocity, src
+        lo, hi = _tighter(-j.velocity, j.velocity, (ilo, ihi))
+        if lo is not None and hi is not None and lo < 0 < hi:
+            return lo, hi, src
+    elif ihi is not None and ihi > 0 and (ilo is None or ilo < 0):
+        return (-ihi if ilo is None else ilo), ihi, src
     found = lookup_default(defaults, j.name)
     if found is not None:
         return -found[0], found[0], found[1]
@@ -78,42 +117,120 @@ def _velocity(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
     return f'has velocity="{j.velocity:g}": it may not move; {fix}'
 
 
+def _soft(j: URDFJoint, o: LimitOverride, src: str, ysrc: str, lo: float, hi: float,
+          ) -> tuple[float, float, str] | str:
+    """The soft range clipped inside the hard ``[lo, hi]``, or why it is empty."""
+    yaml_off = "has_soft_limits" in o.keys and o.soft_lower is None and o.soft_upper is None
+    given = [(o.soft_lower, ysrc) if o.soft_lower is not None else
+             (None if yaml_off else j.safety_value("soft_lower_limit"), src),
+             (o.soft_upper, ysrc) if o.soft_upper is not None else
+             (None if yaml_off else j.safety_value("soft_upper_limit"), src)]
+    if given[0][0] is None and given[1][0] is None:
+        return lo, hi, ""
+    s_lo = lo if given[0][0] is None else max(lo, given[0][0])
+    s_hi = hi if given[1][0] is None else min(hi, given[1][0])
+    if not s_lo < s_hi:
+        return (f"has an empty soft range: [{s_lo:g}, {s_hi:g}] inside the hard range "
+                f"[{lo:g}, {hi:g}] (use the hard limits: position_limits='hard')")
+    origin = " + ".join(dict.fromkeys(w for v, w in given if v is not None))
+    return s_lo, s_hi, f"soft limits ({origin})"
+
+
+def _ignored(j: URDFJoint, o: LimitOverride, soft_used: bool) -> tuple[str, ...]:
+    """The keys and attributes read for the joint that its set does not use."""
+    unused = set(IGNORED_KEYS) | (set() if soft_used else set(SOFT_KEYS))
+    out = [k for k in o.keys if k in unused]
+    if j.jerk is not None:
+        out.append("<limit jerk>")
+    out += [f"<safety_controller {k}>" for k, _ in j.safety
+            if k.startswith("k_") or not soft_used]
+    out += [f"<ros2_control {name} min/max>" for name, _, _ in j.interfaces
+            if name not in INTERFACES]
+    return tuple(out)
+
+
 def kinematic(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
-               default_v: Sequence[tuple[str, float]]) -> Kinematic | str:
+              default_v: Sequence[tuple[str, float]],
+              position_limits: str = "hard") -> Kinematic | str:
     """A joint's position and velocity limits and effort, or why it cannot be constrained."""
     pos = _position(j, o, src, ysrc)
     if isinstance(pos, str):
         return pos
+    hard = None
+    if position_limits == "soft" and pos[0] is not None and pos[1] is not None:
+        soft = _soft(j, o, src, ysrc, pos[0], pos[1])
+        if isinstance(soft, str):
+            return soft
+        if soft[2]:
+            hard, pos = (pos[0], pos[1]), soft
     vel = _velocity(j, o, src, ysrc, default_v)
     if isinstance(vel, str):
         return vel
     where = {"position": pos[2], "velocity": vel[2]}
-    effort = o.effort if o.effort is not None else j.effort
+    effort = o.effort if o.effort is not None else _tighter(None, j.effort,
+                                                            j.interface("effort"))[1]
+    decel = ((o.d_max, ysrc) if o.d_max is not None else
+             (j.deceleration, src) if j.deceleration is not None and j.deceleration > 0 else None)
+    jerk = ((o.j_min, o.j_max) if o.j_min is not None and o.j_max is not None else
+            (-j.jerk, j.jerk) if j.jerk is not None and j.jerk > 0 else None)
     return Kinematic(j, pos[0], pos[1], vel[1], vel[0], where,
-                      effort if effort is not None and effort > 0 else None)
+                     effort if effort is not None and effort > 0 else None, decel, jerk, hard,
+                     _ignored(j, o, hard is not None))
 
 
 def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
-    """The merged joint, from its kinematic limits and ``(a_min, a_max, origin)``."""
-    where = {**k.where, "acceleration": a[2]}
-    keys = ("position", "velocity", "acceleration") if k.q_min is not None else ("velocity",
-                                                                                 "acceleration")
-    return JointSpec(name=k.joint.name, type=k.joint.type, q_min=k.q_min, q_max=k.q_max,
-                     v_min=k.v_min, v_max=k.v_max, a_min=a[0], a_max=a[1],
-                     sources=tuple((q, where[q]) for q in keys), effort=k.effort)
+    """The merged joint, from its kinematic limits and ``(a_min, a_max, origin)``.
 
+    A deceleration limit ``d`` makes the bounds ``max(a_min, -d)``, ``min(a_max, d)``.
+    """
+    where = {**k.where, "acceleration": a[2]}
+    keys = ["position", "velocity", "acceleration"] if k.q_min is not None else ["velocity",
+                                                                                 "acceleration"]
+    notes = []
+    if k.hard is not None:
+        notes.append(f"position: the soft range [{k.q_min:g}, {k.q_max:g}] inside the hard "
+                     f"range [{k.hard[0]:g}, {k.hard[1]:g}]")
+    a_min, a_max, given = a[0], a[1], None
+    if k.decel is not None:
+        d, origin = k.decel
+        where["deceleration"] = origin
+        keys.append("deceleration")
+        a_min, a_max = max(a_min, -d), min(a_max, d)
+        if (a_min, a_max) != (a[0], a[1]):
+            given = (a[0], a[1])
+        notes.append(f"deceleration {d:g} (from {origin}): the set uses min(acceleration, "
+                     f"deceleration) both ways, [{a_min:g}, {a_max:g}] (conservative: "
+                     f"the limits admit [{a[0]:g}, {a[1]:g}] speeding up, {d:g} slowing down)")
+    return JointSpec(name=k.joint.name, type=k.joint.type, q_min=k.q_min, q_max=k.q_max,
+                     v_min=k.v_min, v_max=k.v_max, a_min=a_min, a_max=a_max,
+                     sources=tuple((q, where[q]) for q in keys), effort=k.effort,
+                     deceleration=None if k.decel is None else k.decel[0],
+                     a_given=given, jerk=k.jerk, hard=k.hard, ignored=k.ignored,
+                     notes=tuple(notes))
+
+
+def _urdf_acceleration(j: URDFJoint) -> tuple[float, float] | None:
+    """``<limit acceleration>`` ∩ the ``acceleration`` interface, or None."""
+    a = j.acceleration if j.acceleration is not None and j.acceleration > 0 else None
+    lo, hi = _tighter(None if a is None else -a, a, j.interface("acceleration"))
+    if hi is None or hi <= 0:
+        return None
+    lo = -hi if lo is None else lo
+    return (lo, hi) if lo < 0 else None
 
 
 def accelerations(kin: Sequence[Kinematic], overrides: Mapping[str, LimitOverride],
                    defaults: Sequence[tuple[str, float]], ysrc: str, model: URDFModel,
                    from_torque: bool, options: Mapping[str, Any] | None,
                    problem: Any) -> tuple[dict[str, tuple[float, float, str]], Any]:
-    """Acceleration limits per joint name: YAML, then torque, then defaults."""
+    """Acceleration limits per joint name: YAML, description, torque, then defaults."""
     out: dict[str, tuple[float, float, str]] = {}
     for k in kin:
         o = overrides.get(k.joint.name)
         if o is not None and o.a_max is not None and o.a_min is not None:
             out[k.joint.name] = (o.a_min, o.a_max, ysrc)
+        elif (ua := _urdf_acceleration(k.joint)) is not None:
+            out[k.joint.name] = (ua[0], ua[1], model.source)
     torque = None
     if from_torque and kin:
         from viability.io.torque import torque_accelerations

@@ -84,7 +84,7 @@ IGNORED_KEYS: tuple[str, ...] = ("angle_wraparound", "k_position", "k_velocity",
 #: Keys used only when the position limits are asked ``"soft"`` (else reported ``ignored``).
 SOFT_KEYS: tuple[str, ...] = ("has_soft_limits", "soft_lower_limit", "soft_upper_limit")
 #: Per-joint keys accepted in ``joint_limits.yaml``: ros2_control's, and our two ``min_*``.
-KNOWN_KEYS: tuple[str, ...] = ROS2_KEYS + ("min_velocity", "min_acceleration")
+KNOWN_KEYS: tuple[str, ...] = (*ROS2_KEYS, "min_velocity", "min_acceleration")
 
 
 @dataclass(frozen=True)

@@ -143,7 +143,8 @@ class JointConstraints:
                 "area": None if poly is None else poly.area, "area_ratio": self.area_ratio,
                 "quarter_area_ratio": None if poly is None else quarter_area_ratio(poly),
                 "certified": self.certified, "certificate": self.certificate.to_dict(),
-                "sources": dict(self.spec.sources)}
+                "sources": dict(self.spec.sources), "notes": list(self.spec.notes),
+                "ignored": list(self.spec.ignored)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -289,6 +290,8 @@ class RobotConstraints:
                 "A": self.dense().tolist(), "b": self.b.tolist(),
                 "rows": [[r.start, r.stop] for r in self.rows],
                 "joints": [j.to_dict() for j in self.joints], "skipped": dict(d.skipped),
+                "ignored": {j.name: list(j.spec.ignored) for j in self.joints
+                            if j.spec.ignored},
                 **({} if d.torque is None else {"torque": d.torque.to_dict()})}
 
 
@@ -369,7 +372,7 @@ def robot_constraints(urdf_path: str | Path | URDFModel,
         integration: ``"acceleration"`` or ``"velocity"`` (see :func:`build_constraints`).
         **options: Keyword arguments of :func:`describe_robot` (``default_velocity``,
             ``joints``, ``exclude``, ``strict``, ``accel_from_torque``, ``xacro_args``,
-            ``packages``, ``torque_options``).
+            ``packages``, ``torque_options``, ``position_limits``).
 
     Returns:
         :class:`RobotConstraints`: ``A`` (sparse, (m, 2 n)), ``b`` (m,), per-joint sets and

@@ -42,6 +42,17 @@ class JointSpec:
             came from (a file path, ``"default"``, ``"default PATTERN"`` or ``"torque"``).
         effort: Effort limit [N m] or [N] (YAML ``max_effort``, else the description's), or
             None.
+        deceleration: ros2_control's deceleration limit ``d`` [rad/s²] (``|q̈| <= d`` while
+            slowing down), or None. When given, ``a_min``/``a_max`` are already
+            ``max(a_min, -d)``/``min(a_max, d)``, which the sets use both ways.
+        a_given: The acceleration limits as given (speeding up) [rad/s²], when the
+            deceleration limit tightened ``a_min``/``a_max``; else None.
+        jerk: ``(j_min, j_max)`` [rad/s³] as given (YAML ``max_jerk`` or URDF
+            ``<limit jerk>``), or None; used by the trajectory check, not by the sets.
+        hard: The hard position range ``(q_min, q_max)`` when ``q_min``/``q_max`` are the soft
+            range inside it; else None.
+        ignored: Keys and attributes read for the joint that its set does not use.
+        notes: How a limit was used, in words (the deceleration and soft-range choices).
     """
 
     name: str
@@ -54,6 +65,17 @@ class JointSpec:
     a_max: float
     sources: tuple[tuple[str, str], ...] = ()
     effort: float | None = None
+    deceleration: float | None = None
+    a_given: tuple[float, float] | None = None
+    jerk: tuple[float, float] | None = None
+    hard: tuple[float, float] | None = None
+    ignored: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+
+    @property
+    def acceleration(self) -> tuple[float, float]:
+        """``(a_min, a_max)`` while speeding up [rad/s²]: as given, before any deceleration."""
+        return self.a_given if self.a_given is not None else (self.a_min, self.a_max)
 
     @property
     def bounded(self) -> bool:
@@ -72,6 +94,12 @@ class JointSpec:
         """JSON-ready limits in :data:`~viability.limits.FIELDS` order (None for no limit)."""
         out: dict[str, Any] = {f: getattr(self, f) for f in FIELDS}
         out.update(name=self.name, effort=self.effort)
+        if self.deceleration is not None:
+            out["deceleration"] = self.deceleration
+        if self.jerk is not None:
+            out["j_min"], out["j_max"] = self.jerk
+        if self.hard is not None:
+            out["hard_q_min"], out["hard_q_max"] = self.hard
         return out
 
 
