@@ -7,7 +7,8 @@ bad value, so code that already catches ``ValueError`` keeps working.
 
 from __future__ import annotations
 
-__all__ = ["DescriptionError", "LimitsError", "SetError", "SolverError", "ViabilityError"]
+__all__ = ["DescriptionError", "LimitsError", "SetError", "SolverError", "TrajectoryError",
+           "ViabilityError"]
 
 
 class ViabilityError(Exception):
@@ -24,6 +25,14 @@ class DescriptionError(LimitsError):
     Raised by :mod:`viability.io`. The message names the file and, where one is at fault, the
     joint. It derives from :class:`LimitsError` (hence from ``ValueError`` and
     :class:`ViabilityError`), so the CLI reports it as one line, exit 2.
+    """
+
+
+class TrajectoryError(DescriptionError):
+    """A joint trajectory file is missing, malformed, or does not match the robot.
+
+    Raised by :mod:`viability.io.trajectory` and the trajectory check; the message names the
+    file, the field and the value.
     """
 
 

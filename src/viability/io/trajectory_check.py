@@ -1,0 +1,418 @@
+"""Check a joint trajectory against a robot's limits exactly, between its samples too.
+
+The samples are interpolated as ros2_controllers' JointTrajectoryController does, segment by
+segment, by the fields both ends of a segment give:
+
+============================= ================================================================
+positions only                linear: constant velocity, zero acceleration in the segment
+positions, velocities         cubic Hermite
+positions, velocities,        quintic Hermite (position, velocity and acceleration match at
+accelerations                 both ends)
+============================= ================================================================
+
+The check starts at the first point (the controller's blend from the robot's current state
+before it is not part of the file). Within each segment every quantity is a polynomial in
+time, so the check is exact: each segment is cut at the real roots of the derivatives of
+position (orders 1 to 4), of each quantity minus its limit, and of the stopping-position
+functions' derivatives; on each piece every quantity is monotone and every excess keeps its
+sign, so the worst value is at a cut. No dense sampling. Derivatives are those of each
+segment's polynomial: the jump of a linear interpolation's velocity at a sample (or of a
+cubic's acceleration) is not an excess of the next derivative.
+
+Kinds of finding, per joint:
+
+* ``position``: ``q`` outside ``[q_min, q_max]`` (joints with position limits);
+* ``velocity``: ``q̇`` outside ``[v_min, v_max]``;
+* ``acceleration``: ``q̈`` outside ``[a_min, a_max]`` while speeding up (``q̇ q̈ >= 0``), or
+  anywhere when the joint has no deceleration limit;
+* ``deceleration``: ``|q̈| > d`` while slowing down (``q̇ q̈ < 0``), for a joint with a
+  deceleration limit ``d`` (ros2_control's meaning);
+* ``jerk``: ``q⃛`` outside ``[j_min, j_max]`` (joints with a jerk limit);
+* ``not_viable``: the joint, braking at its braking bound (``d``, else the acceleration limit
+  against the motion) from this state, would stop beyond the position limit it moves towards:
+  ``q + q̇²/(2 b) > q_max`` for ``q̇ > 0``, ``q - q̇²/(2 b) < q_min`` for ``q̇ < 0`` — the
+  state is outside the maximal viable set.
+
+A contiguous excess of one kind, on one side, of one joint is one :class:`Finding` with its
+interval, its worst amount (how far beyond the limit: rad, rad/s, … for ``not_viable`` the
+overrun of the stopping position) and the time of that worst. An excess counts when it is
+larger than ``tol · max(1, |limit|)`` (default ``tol = 1e-9``: round-off of a trajectory that
+rides a limit is not a finding).
+
+Examples:
+    >>> from viability.io.trajectory import parse_trajectory
+    >>> traj = parse_trajectory('''
+    ... joint_names: [j]
+    ... points:
+    ... - {positions: [0.0], velocities: [0.0], time_from_start: {sec: 0, nanosec: 0}}
+    ... - {positions: [1.0], velocities: [0.0], time_from_start: {sec: 1, nanosec: 0}}
+    ... ''')
+    >>> lim = TrajectoryLimits("j", q_min=-2.0, q_max=2.0, v_min=-1.0, v_max=1.0,
+    ...                        a_min=-10.0, a_max=10.0)
+    >>> report = check_trajectory(traj, [lim])
+    >>> [(f.kind, f.time, round(f.amount, 6)) for f in report.findings]
+    [('velocity', 0.5, 0.5)]
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+from numpy.typing import NDArray
+
+from viability.errors import TrajectoryError
+from viability.io.spec import JointSpec, RobotDescription
+from viability.io.trajectory import JointTrajectory
+
+__all__ = ["KINDS", "Finding", "TrajectoryLimits", "TrajectoryReport", "check_trajectory",
+           "segment_coefficients"]
+
+#: The kinds of finding, in the order of the derivative they bound.
+KINDS: tuple[str, ...] = ("position", "velocity", "acceleration", "deceleration", "jerk",
+                          "not_viable")
+#: A polynomial's coefficients, ascending powers of the local time.
+_Poly = NDArray[Any]
+
+#: Interpolation of a segment by the fields both of its ends give.
+INTERPOLATIONS: tuple[str, ...] = ("linear", "cubic", "quintic")
+
+
+@dataclass(frozen=True)
+class TrajectoryLimits:
+    """One joint's limits as the check reads them (ros2_control's meaning).
+
+    Attributes:
+        name: Joint name.
+        q_min: Lower position limit [rad] or [m]; None for a joint without position limits.
+        q_max: Upper position limit; None likewise.
+        v_min: Lower velocity limit [rad/s], < 0.
+        v_max: Upper velocity limit [rad/s], > 0.
+        a_min: Lower acceleration limit while speeding up [rad/s²], < 0.
+        a_max: Upper acceleration limit while speeding up [rad/s²], > 0.
+        deceleration: ``|q̈|`` bound while slowing down [rad/s²], or None (then the
+            acceleration limits hold both ways).
+        j_min: Lower jerk limit [rad/s³], or None.
+        j_max: Upper jerk limit [rad/s³], or None.
+    """
+
+    name: str
+    q_min: float | None
+    q_max: float | None
+    v_min: float
+    v_max: float
+    a_min: float
+    a_max: float
+    deceleration: float | None = None
+    j_min: float | None = None
+    j_max: float | None = None
+
+    @classmethod
+    def from_spec(cls, spec: JointSpec) -> TrajectoryLimits:
+        """The limits of a merged joint: its acceleration as given, deceleration and jerk."""
+        a_min, a_max = spec.acceleration
+        j_min, j_max = spec.jerk if spec.jerk is not None else (None, None)
+        return cls(spec.name, spec.q_min, spec.q_max, spec.v_min, spec.v_max, a_min, a_max,
+                   spec.deceleration, j_min, j_max)
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One contiguous excess of one kind, on one side, of one joint.
+
+    Attributes:
+        joint: Joint name.
+        time: Time of the worst excess [s] (``time_from_start``).
+        kind: One of :data:`KINDS`.
+        amount: The worst excess beyond the limit, > 0, in the quantity's unit.
+        limit: The bound exceeded (signed: ``q_min`` is a lower bound).
+        value: The quantity at :attr:`time` (for ``not_viable``: the stopping position).
+        start: Start of the excess interval [s].
+        end: End of the excess interval [s] (equal to ``start`` for one sample).
+    """
+
+    joint: str
+    time: float
+    kind: str
+    amount: float
+    limit: float
+    value: float
+    start: float
+    end: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``joint``, ``time``, ``kind``, ``amount``, ``limit``, then the rest."""
+        return {"joint": self.joint, "time": self.time, "kind": self.kind,
+                "amount": self.amount, "limit": self.limit, "value": self.value,
+                "start": self.start, "end": self.end}
+
+
+@dataclass(frozen=True)
+class TrajectoryReport:
+    """The findings of :func:`check_trajectory`, sorted by time.
+
+    Attributes:
+        findings: Every excess, grouped per joint, kind, side and interval.
+        joints: The joints checked, in the trajectory's order.
+        interpolation: Per segment, ``"linear"``, ``"cubic"`` or ``"quintic"``.
+        duration: Time of the last point [s].
+    """
+
+    findings: tuple[Finding, ...]
+    joints: tuple[str, ...]
+    interpolation: tuple[str, ...]
+    duration: float
+
+    @property
+    def clean(self) -> bool:
+        """Whether there is no finding."""
+        return not self.findings
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"clean", "findings", "joints", "segments", "interpolation", "duration"}``."""
+        counts = {m: self.interpolation.count(m) for m in INTERPOLATIONS
+                  if m in self.interpolation}
+        return {"clean": self.clean, "findings": [f.to_dict() for f in self.findings],
+                "joints": list(self.joints), "segments": len(self.interpolation),
+                "interpolation": counts, "duration": self.duration}
+
+
+def _hermite(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, h: float,
+             kind: str) -> NDArray[np.float64]:
+    """Coefficients (ascending powers of the local time, 6 of them) of one segment."""
+    dp = p1 - p0
+    if kind == "linear":
+        return np.array([p0, dp / h, 0.0, 0.0, 0.0, 0.0])
+    if kind == "cubic":
+        return np.array([p0, v0, (3 * dp - (2 * v0 + v1) * h) / h**2,
+                         (-2 * dp + (v0 + v1) * h) / h**3, 0.0, 0.0])
+    return np.array([p0, v0, a0 / 2,
+                     (20 * dp - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h**2) / (2 * h**3),
+                     (-30 * dp + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h**2)
+                     / (2 * h**4),
+                     (12 * dp - 6 * (v1 + v0) * h - (a1 - a0) * h**2) / (2 * h**5)])
+
+
+def segment_coefficients(traj: JointTrajectory) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+    """The interpolating polynomials, as the JointTrajectoryController builds them.
+
+    Args:
+        traj: The samples (N points, n joints).
+
+    Returns:
+        ``coef`` of shape (N - 1, n, 6): segment ``k``, joint ``i``, ascending powers of
+        ``s = t - times[k]`` in ``[0, times[k+1] - times[k]]``; and each segment's
+        interpolation (:data:`INTERPOLATIONS`).
+    """
+    t, p, v, a = traj.times, traj.positions, traj.velocities, traj.accelerations
+    has_v = [not np.isnan(row).any() for row in v]
+    has_a = [not np.isnan(row).any() for row in a]
+    coef = np.zeros((max(len(t) - 1, 0), len(traj.joint_names), 6))
+    kinds = []
+    for k in range(len(t) - 1):
+        both_v = bool(has_v[k] and has_v[k + 1])
+        kind = "quintic" if both_v and has_a[k] and has_a[k + 1] else (
+            "cubic" if both_v else "linear")
+        kinds.append(kind)
+        h = float(t[k + 1] - t[k])
+        for i in range(coef.shape[1]):
+            coef[k, i] = _hermite(p[k, i], v[k, i], a[k, i], p[k + 1, i], v[k + 1, i],
+                                  a[k + 1, i], h, kind)
+    return coef, tuple(kinds)
+
+
+@dataclass(frozen=True)
+class _Check:
+    """``sign * (f(s) - limit) > tol`` where ``region(s)`` holds."""
+
+    kind: str
+    sign: int
+    f: _Poly
+    limit: float
+    region: Callable[[float], bool] | None = None
+
+
+def _trim(c: _Poly) -> _Poly:
+    scale = float(np.max(np.abs(c))) if c.size else 0.0
+    nz = np.flatnonzero(np.abs(c) > 1e-14 * scale) if scale > 0 else np.zeros(0, dtype=int)
+    return c[: int(nz[-1]) + 1] if nz.size else c[:0]
+
+
+def _roots(c: _Poly, h: float) -> list[float]:
+    """Real roots of the polynomial ``c`` (ascending) in ``(0, h)``; near-real ones too."""
+    c = _trim(c)
+    if c.size < 2:
+        return []
+    r = np.roots(c[::-1])
+    keep = r[np.abs(r.imag) <= 1e-6 * (1.0 + np.abs(r.real))].real
+    return [float(x) for x in keep if 0.0 < x < h]
+
+
+def _checks(lim: TrajectoryLimits, c: _Poly) -> list[_Check]:
+    d = [npoly.polyder(c, m) if m else c for m in range(4)]
+
+    def v_at(s: float) -> float:
+        return float(npoly.polyval(s, d[1]))
+
+    def a_at(s: float) -> float:
+        return float(npoly.polyval(s, d[2]))
+
+    def speeding(s: float) -> bool:
+        return v_at(s) * a_at(s) >= 0
+
+    out = [_Check("velocity", 1, d[1], lim.v_max), _Check("velocity", -1, d[1], lim.v_min)]
+    if lim.deceleration is None:
+        out += [_Check("acceleration", 1, d[2], lim.a_max),
+                _Check("acceleration", -1, d[2], lim.a_min)]
+    else:
+        out += [_Check("acceleration", 1, d[2], lim.a_max, speeding),
+                _Check("acceleration", -1, d[2], lim.a_min, speeding),
+                _Check("deceleration", 1, d[2], lim.deceleration, lambda s: v_at(s) < 0
+                       and a_at(s) > 0),
+                _Check("deceleration", -1, d[2], -lim.deceleration, lambda s: v_at(s) > 0
+                       and a_at(s) < 0)]
+    if lim.j_max is not None and lim.j_min is not None:
+        out += [_Check("jerk", 1, d[3], lim.j_max), _Check("jerk", -1, d[3], lim.j_min)]
+    if lim.q_min is not None and lim.q_max is not None:
+        b_up, b_down = _braking(lim)
+        vv = npoly.polymul(d[1], d[1])
+        out += [_Check("position", 1, c, lim.q_max), _Check("position", -1, c, lim.q_min),
+                _Check("not_viable", 1, npoly.polyadd(c, vv / (2 * b_up)), lim.q_max,
+                       lambda s: v_at(s) > 0),
+                _Check("not_viable", -1, npoly.polysub(c, vv / (2 * b_down)), lim.q_min,
+                       lambda s: v_at(s) < 0)]
+    return out
+
+
+def _braking(lim: TrajectoryLimits) -> tuple[float, float]:
+    """Braking bounds ``(b_up, b_down)`` > 0: moving up, moving down."""
+    if lim.deceleration is not None:
+        return lim.deceleration, lim.deceleration
+    return -lim.a_min, lim.a_max
+
+
+def _cuts(lim: TrajectoryLimits, c: _Poly, checks: Sequence[_Check], h: float,
+          tol: float) -> list[float]:
+    """The local times where some quantity may turn, change sign or cross its threshold."""
+    cuts = {0.0, h}
+    for m in range(1, 5):
+        cuts.update(_roots(npoly.polyder(c, m), h))
+    if lim.q_min is not None:
+        b_up, b_down = _braking(lim)
+        a = npoly.polyder(c, 2)
+        cuts.update(_roots(npoly.polyadd(a, [b_up]), h))
+        cuts.update(_roots(npoly.polysub(a, [b_down]), h))
+    for ch in checks:
+        cuts.update(_roots(npoly.polysub(ch.f, [ch.limit + ch.sign * _tol(ch.limit, tol)]), h))
+    return sorted(cuts)
+
+
+def _tol(limit: float, tol: float) -> float:
+    return tol * max(1.0, abs(limit))
+
+
+#: ``(kind, sign) -> (check, [start, end, worst time, worst excess, value])``: open excesses.
+_Open = dict[tuple[str, int], tuple[_Check, list[float]]]
+
+
+def _scan(name: str, lim: TrajectoryLimits, c: _Poly, t0: float, t1: float,
+          tol: float, open_: _Open, out: list[Finding]) -> None:
+    """Extend, open or close the excess intervals over one segment ``[t0, t1]``."""
+    h = t1 - t0
+    checks = _checks(lim, c)
+    cuts = _cuts(lim, c, checks, h, tol)
+    pieces = list(itertools.pairwise(cuts)) or [(0.0, 0.0)]
+    for s0, s1 in pieces:
+        mid = 0.5 * (s0 + s1)
+        for ch in checks:
+            key = (ch.kind, ch.sign)
+            hit = None
+            if ch.region is None or ch.region(mid):
+                vals = [(s, float(npoly.polyval(s, ch.f))) for s in (s0, s1, mid)]
+                s_w, f_w = max(vals, key=lambda sv: ch.sign * (sv[1] - ch.limit))
+                excess = ch.sign * (f_w - ch.limit)
+                if excess > _tol(ch.limit, tol):
+                    hit = (s_w, excess, f_w)
+            if hit is None:
+                if key in open_:
+                    out.append(_finding(name, *open_.pop(key)))
+                continue
+            a0, a1, aw = (t1 if s == h else t0 + s for s in (s0, s1, hit[0]))
+            if key not in open_:
+                open_[key] = (ch, [a0, a1, aw, hit[1], hit[2]])
+            else:
+                cur = open_[key][1]
+                cur[1] = a1
+                if hit[1] > cur[3]:
+                    cur[2:] = [aw, hit[1], hit[2]]
+
+
+def _finding(name: str, ch: _Check, cur: list[float]) -> Finding:
+    return Finding(joint=name, time=cur[2], kind=ch.kind, amount=cur[3], limit=ch.limit,
+                   value=cur[4], start=cur[0], end=cur[1])
+
+
+def _limits(traj: JointTrajectory,
+            limits: RobotDescription | Sequence[TrajectoryLimits] | Mapping[str, TrajectoryLimits],
+            ) -> list[TrajectoryLimits]:
+    if isinstance(limits, RobotDescription):
+        table = {j.name: TrajectoryLimits.from_spec(j) for j in limits.joints}
+        skipped = dict(limits.skipped)
+    elif isinstance(limits, Mapping):
+        table, skipped = dict(limits), {}
+    else:
+        table, skipped = {lim.name: lim for lim in limits}, {}
+    missing = [n for n in traj.joint_names if n not in table]
+    if missing:
+        why = "; ".join(f"{n}: {skipped[n]}" for n in missing if n in skipped)
+        raise TrajectoryError(f"{traj.source}: joint_names {', '.join(map(repr, missing))} "
+                              f"{'is' if len(missing) == 1 else 'are'} not constrained by the "
+                              f"limits" + (f" ({why})" if why else "") + f"; constrained: "
+                              f"{', '.join(table) or '(none)'}")
+    return [table[n] for n in traj.joint_names]
+
+
+def check_trajectory(traj: JointTrajectory,
+                     limits: RobotDescription | Sequence[TrajectoryLimits]
+                     | Mapping[str, TrajectoryLimits], tol: float = 1e-9) -> TrajectoryReport:
+    """Every excess of a trajectory, exactly, between samples too.
+
+    Args:
+        traj: The samples (:func:`~viability.io.trajectory.read_trajectory`).
+        limits: The robot (:func:`~viability.io.describe_robot`: each joint's acceleration
+            as given, its deceleration and jerk limits), or per-joint
+            :class:`TrajectoryLimits` (a sequence, or a mapping by name).
+        tol: Relative tolerance: an excess counts when it exceeds ``tol · max(1, |limit|)``.
+
+    Returns:
+        The findings, sorted by time, then joint.
+
+    Raises:
+        TrajectoryError: A joint of the trajectory has no limits here, or ``tol`` is not a
+            finite number >= 0.
+    """
+    if isinstance(tol, bool) or not isinstance(tol, int | float) or not math.isfinite(tol) \
+            or tol < 0:
+        raise TrajectoryError(f"tol must be a finite number >= 0, got {tol!r}")
+    lims = _limits(traj, limits)
+    coef, kinds = segment_coefficients(traj)
+    t = traj.times
+    out: list[Finding] = []
+    for i, lim in enumerate(lims):
+        open_: _Open = {}
+        if len(t) == 1:
+            v, a = (float(np.nan_to_num(x[0, i])) for x in (traj.velocities,
+                                                             traj.accelerations))
+            _scan(lim.name, lim, np.array([traj.positions[0, i], v, a / 2]), float(t[0]),
+                  float(t[0]), tol, open_, out)
+        for k in range(len(kinds)):
+            _scan(lim.name, lim, coef[k, i], float(t[k]), float(t[k + 1]), tol, open_, out)
+        out += [_finding(lim.name, ch, cur) for ch, cur in open_.values()]
+    out.sort(key=lambda f: (f.start, f.joint, KINDS.index(f.kind), f.time))
+    return TrajectoryReport(tuple(out), traj.joint_names, kinds, float(t[-1]))
+
