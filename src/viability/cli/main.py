@@ -29,6 +29,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "tables": ("viability.cli.tables", "tables", "The paper's Tables 1-2, ours beside theirs."),
     "verify": ("viability.cli.verify", "verify", "Certify a polygon for a sampling period."),
     "robot": ("viability.cli.robot", "robot", "Certified constraints for every joint of a URDF."),
+    "check-trajectory": ("viability.cli.trajectory", "check_trajectory_command",
+                         "Every limit excess of a JointTrajectory, between samples too."),
     "plot": ("viability.cli.plot", "plot", "Draw the viable sets of one joint to a PNG."),
     "reproduce": ("viability.cli.reproduce", "reproduce",
                   "Reproduce the paper's experiments (report, JSON, figures)."),
