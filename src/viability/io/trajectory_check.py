@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -195,7 +195,7 @@ def _hermite(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, h
                      (20 * dp - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h**2) / (2 * h**3),
                      (-30 * dp + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h**2)
                      / (2 * h**4),
-                     (12 * dp - 6 * (v1 + v0) * h - (a1 - a0) * h**2) / (2 * h**5)])
+                     (12 * dp - 6 * (v1 + v0) * h + (a1 - a0) * h**2) / (2 * h**5)])
 
 
 def segment_coefficients(traj: JointTrajectory) -> tuple[NDArray[np.float64], tuple[str, ...]]:
@@ -228,13 +228,17 @@ def segment_coefficients(traj: JointTrajectory) -> tuple[NDArray[np.float64], tu
 
 @dataclass(frozen=True)
 class _Check:
-    """``sign * (f(s) - limit) > tol`` where ``region(s)`` holds."""
+    """``sign * (f(s) - limit) > tol`` where the motion is in ``region``.
+
+    ``region``: None (always), ``"speeding"`` (``q̇ q̈ >= 0``), ``"slowing_down"`` (``q̇ < 0 <
+    q̈``), ``"slowing_up"`` (``q̈ < 0 < q̇``), ``"up"`` (``q̇ > 0``) or ``"down"`` (``q̇ < 0``).
+    """
 
     kind: str
     sign: int
     f: _Poly
     limit: float
-    region: Callable[[float], bool] | None = None
+    region: str | None = None
 
 
 def _trim(c: _Poly) -> _Poly:
@@ -243,49 +247,51 @@ def _trim(c: _Poly) -> _Poly:
     return c[: int(nz[-1]) + 1] if nz.size else c[:0]
 
 
-def _roots(c: _Poly, h: float) -> list[float]:
-    """Real roots of the polynomial ``c`` (ascending) in ``(0, h)``; near-real ones too."""
-    c = _trim(c)
-    if c.size < 2:
-        return []
-    r = np.roots(c[::-1])
-    keep = r[np.abs(r.imag) <= 1e-6 * (1.0 + np.abs(r.real))].real
-    return [float(x) for x in keep if 0.0 < x < h]
+def _roots(polys: Sequence[_Poly], h: float) -> list[float]:
+    """Real roots in ``(0, h)`` of every polynomial (ascending); near-real ones too.
+
+    The roots are the eigenvalues of the companion matrices, all of one degree at once.
+    """
+    by_degree: dict[int, list[_Poly]] = {}
+    for c in polys:
+        c = _trim(np.asarray(c, dtype=float))
+        if c.size >= 2:
+            by_degree.setdefault(c.size - 1, []).append(c / c[-1])
+    found: list[float] = []
+    for deg, group in by_degree.items():
+        monic = np.array(group)  # (k, deg + 1), leading coefficient 1
+        if deg == 1:
+            r = -monic[:, 0]
+        else:
+            comp = np.zeros((len(group), deg, deg))
+            comp[:, 1:, :-1] = np.eye(deg - 1)
+            comp[:, :, -1] = -monic[:, :-1]
+            ev = np.linalg.eigvals(comp).ravel()
+            r = ev[np.abs(ev.imag) <= 1e-6 * (1.0 + np.abs(ev.real))].real
+        found += [float(x) for x in r if 0.0 < x < h]
+    return found
 
 
 def _checks(lim: TrajectoryLimits, c: _Poly) -> list[_Check]:
     d = [npoly.polyder(c, m) if m else c for m in range(4)]
-
-    def v_at(s: float) -> float:
-        return float(npoly.polyval(s, d[1]))
-
-    def a_at(s: float) -> float:
-        return float(npoly.polyval(s, d[2]))
-
-    def speeding(s: float) -> bool:
-        return v_at(s) * a_at(s) >= 0
-
     out = [_Check("velocity", 1, d[1], lim.v_max), _Check("velocity", -1, d[1], lim.v_min)]
     if lim.deceleration is None:
         out += [_Check("acceleration", 1, d[2], lim.a_max),
                 _Check("acceleration", -1, d[2], lim.a_min)]
     else:
-        out += [_Check("acceleration", 1, d[2], lim.a_max, speeding),
-                _Check("acceleration", -1, d[2], lim.a_min, speeding),
-                _Check("deceleration", 1, d[2], lim.deceleration, lambda s: v_at(s) < 0
-                       and a_at(s) > 0),
-                _Check("deceleration", -1, d[2], -lim.deceleration, lambda s: v_at(s) > 0
-                       and a_at(s) < 0)]
+        out += [_Check("acceleration", 1, d[2], lim.a_max, "speeding"),
+                _Check("acceleration", -1, d[2], lim.a_min, "speeding"),
+                _Check("deceleration", 1, d[2], lim.deceleration, "slowing_down"),
+                _Check("deceleration", -1, d[2], -lim.deceleration, "slowing_up")]
     if lim.j_max is not None and lim.j_min is not None:
         out += [_Check("jerk", 1, d[3], lim.j_max), _Check("jerk", -1, d[3], lim.j_min)]
     if lim.q_min is not None and lim.q_max is not None:
         b_up, b_down = _braking(lim)
         vv = npoly.polymul(d[1], d[1])
         out += [_Check("position", 1, c, lim.q_max), _Check("position", -1, c, lim.q_min),
-                _Check("not_viable", 1, npoly.polyadd(c, vv / (2 * b_up)), lim.q_max,
-                       lambda s: v_at(s) > 0),
+                _Check("not_viable", 1, npoly.polyadd(c, vv / (2 * b_up)), lim.q_max, "up"),
                 _Check("not_viable", -1, npoly.polysub(c, vv / (2 * b_down)), lim.q_min,
-                       lambda s: v_at(s) < 0)]
+                       "down")]
     return out
 
 
@@ -297,23 +303,25 @@ def _braking(lim: TrajectoryLimits) -> tuple[float, float]:
 
 
 def _cuts(lim: TrajectoryLimits, c: _Poly, checks: Sequence[_Check], h: float,
-          tol: float) -> list[float]:
+          tol: float) -> NDArray[np.float64]:
     """The local times where some quantity may turn, change sign or cross its threshold."""
-    cuts = {0.0, h}
-    for m in range(1, 5):
-        cuts.update(_roots(npoly.polyder(c, m), h))
+    polys = [npoly.polyder(c, m) for m in range(1, 5)]
     if lim.q_min is not None:
         b_up, b_down = _braking(lim)
-        a = npoly.polyder(c, 2)
-        cuts.update(_roots(npoly.polyadd(a, [b_up]), h))
-        cuts.update(_roots(npoly.polysub(a, [b_down]), h))
-    for ch in checks:
-        cuts.update(_roots(npoly.polysub(ch.f, [ch.limit + ch.sign * _tol(ch.limit, tol)]), h))
-    return sorted(cuts)
+        polys += [npoly.polyadd(polys[1], [b_up]), npoly.polysub(polys[1], [b_down])]
+    polys += [npoly.polysub(ch.f, [ch.limit + ch.sign * _tol(ch.limit, tol)]) for ch in checks]
+    return np.array(sorted({0.0, h, *_roots(polys, h)}))
 
 
 def _tol(limit: float, tol: float) -> float:
     return tol * max(1.0, abs(limit))
+
+
+def _regions(c: _Poly, mids: NDArray[np.float64]) -> dict[str | None, NDArray[np.bool_]]:
+    v, a = npoly.polyval(mids, npoly.polyder(c, 1)), npoly.polyval(mids, npoly.polyder(c, 2))
+    return {None: np.ones(mids.shape, dtype=bool), "speeding": v * a >= 0,
+            "slowing_down": (v < 0) & (a > 0), "slowing_up": (v > 0) & (a < 0), "up": v > 0,
+            "down": v < 0}
 
 
 #: ``(kind, sign) -> (check, [start, end, worst time, worst excess, value])``: open excesses.
@@ -322,34 +330,46 @@ _Open = dict[tuple[str, int], tuple[_Check, list[float]]]
 
 def _scan(name: str, lim: TrajectoryLimits, c: _Poly, t0: float, t1: float,
           tol: float, open_: _Open, out: list[Finding]) -> None:
-    """Extend, open or close the excess intervals over one segment ``[t0, t1]``."""
+    """Extend, open or close the excess intervals over one segment ``[t0, t1]``.
+
+    On each piece between two cuts every quantity is monotone, so its worst is at an end of
+    the piece (the middle is evaluated too, and decides the region).
+    """
     h = t1 - t0
     checks = _checks(lim, c)
     cuts = _cuts(lim, c, checks, h, tol)
-    pieces = list(itertools.pairwise(cuts)) or [(0.0, 0.0)]
-    for s0, s1 in pieces:
-        mid = 0.5 * (s0 + s1)
-        for ch in checks:
-            key = (ch.kind, ch.sign)
-            hit = None
-            if ch.region is None or ch.region(mid):
-                vals = [(s, float(npoly.polyval(s, ch.f))) for s in (s0, s1, mid)]
-                s_w, f_w = max(vals, key=lambda sv: ch.sign * (sv[1] - ch.limit))
-                excess = ch.sign * (f_w - ch.limit)
-                if excess > _tol(ch.limit, tol):
-                    hit = (s_w, excess, f_w)
-            if hit is None:
+    if cuts.size == 1:  # a single point: one piece of length zero
+        cuts = np.array([0.0, 0.0])
+    mids = 0.5 * (cuts[:-1] + cuts[1:])
+    regions = _regions(c, mids)
+    abs_t = np.where(cuts == h, t1, t0 + cuts)
+    width = max(ch.f.size for ch in checks)
+    table = np.zeros((len(checks), width))
+    for r, ch in enumerate(checks):
+        table[r, : ch.f.size] = ch.f
+    powers = np.concatenate([cuts, mids])[:, None] ** np.arange(width)
+    values = table @ powers.T  # (checks, cuts + mids)
+    piece = np.arange(mids.size)
+    for r, ch in enumerate(checks):
+        key = (ch.kind, ch.sign)
+        at_cut, at_mid = values[r, : cuts.size], values[r, cuts.size:]
+        cand = np.stack([at_cut[:-1], at_cut[1:], at_mid])  # (3, pieces)
+        excess = ch.sign * (cand - ch.limit)
+        which = np.argmax(excess, axis=0)
+        worst = excess[which, piece]
+        hit = regions[ch.region] & (worst > _tol(ch.limit, tol))
+        where = np.where(which == 2, t0 + mids, np.where(which == 0, abs_t[:-1], abs_t[1:]))
+        for k in piece:
+            if not hit[k]:
                 if key in open_:
                     out.append(_finding(name, *open_.pop(key)))
                 continue
-            a0, a1, aw = (t1 if s == h else t0 + s for s in (s0, s1, hit[0]))
             if key not in open_:
-                open_[key] = (ch, [a0, a1, aw, hit[1], hit[2]])
-            else:
-                cur = open_[key][1]
-                cur[1] = a1
-                if hit[1] > cur[3]:
-                    cur[2:] = [aw, hit[1], hit[2]]
+                open_[key] = (ch, [float(abs_t[k]), 0.0, 0.0, -np.inf, 0.0])
+            cur = open_[key][1]
+            cur[1] = float(abs_t[k + 1])
+            if worst[k] > cur[3]:
+                cur[2:] = [float(where[k]), float(worst[k]), float(cand[which[k], k])]
 
 
 def _finding(name: str, ch: _Check, cur: list[float]) -> Finding:
