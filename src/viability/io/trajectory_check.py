@@ -356,7 +356,12 @@ def _scan(name: str, lim: TrajectoryLimits, c: _Poly, t0: float, t1: float,
         excess = ch.sign * (cand - ch.limit)
         which = np.argmax(excess, axis=0)
         worst = excess[which, piece]
-        hit = regions[ch.region] & (worst > _tol(ch.limit, tol))
+        # Inside a piece the excess minus the tolerance keeps its sign, so the middle decides;
+        # an end decides only by a clear margin (a crossing the roots missed), as an end on a
+        # crossing sits at the tolerance itself.
+        tol_l = _tol(ch.limit, tol)
+        hit = regions[ch.region] & ((excess[2] > tol_l) | (worst > tol_l + _tol(ch.limit, 1e-7))
+                                    | ((cuts[1:] == cuts[:-1]) & (worst > tol_l)))
         where = np.where(which == 2, t0 + mids, np.where(which == 0, abs_t[:-1], abs_t[1:]))
         for k in piece:
             if not hit[k]:
