@@ -205,15 +205,14 @@ def dense_excess(tr: JointTrajectory, lims: list[TrajectoryLimits], samples: int
     """``(joint, kind, side) -> (times, excess)`` on dense samples of every segment."""
     out = {}
     for i, lm in enumerate(lims):
-        pieces = oracle_polys(tr, i)
+        ts = np.concatenate([t0 + np.linspace(0.0, t1 - t0, samples)
+                             for t0, t1, _ in oracle_polys(tr, i)])
+        qvaj = [np.concatenate(x) for x in zip(*(derivs(c, np.linspace(0.0, t1 - t0, samples))
+                                                 for t0, t1, c in oracle_polys(tr, i)),
+                                               strict=True)]
         for kind in KINDS:
             for side in (1, -1):
-                ts, es = [], []
-                for t0, t1, c in pieces:
-                    s = np.linspace(0.0, t1 - t0, samples)
-                    ts.append(t0 + s)
-                    es.append(excess(lm, kind, side, *derivs(c, s)))
-                out[(lm.name, kind, side)] = (np.concatenate(ts), np.concatenate(es))
+                out[(lm.name, kind, side)] = (ts, excess(lm, kind, side, *qvaj))
     return out
 
 
@@ -269,10 +268,11 @@ def test_agrees_with_dense_sampling_on_1000_random_trajectories() -> None:
             worst = max((f.amount for f in mine), default=0.0)
             # Nothing the samples see is missed, and no sample beats the reported worst.
             assert es.max() <= worst + 1e-7, (case, name, kind, side, es.max(), worst)
-            for t, e in zip(ts, es, strict=True):
-                if e > 1e-6:
-                    assert any(f.start - 1e-9 <= t <= f.end + 1e-9 for f in mine), \
-                        (case, name, kind, t, e)
+            # Every sample beyond the limit lies in a reported interval of its kind and side.
+            seen_t = ts[es > 1e-6]
+            spans = np.array([[f.start - 1e-9, f.end + 1e-9] for f in mine]).reshape(-1, 2)
+            inside = ((seen_t[:, None] >= spans[:, 0]) & (seen_t[:, None] <= spans[:, 1]))
+            assert inside.any(axis=1).all(), (case, name, kind, seen_t[~inside.any(axis=1)])
         for f in rep.findings:
             i = tr.joint_names.index(f.joint)
             seen[f.kind] += 1
