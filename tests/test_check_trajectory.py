@@ -367,7 +367,7 @@ def test_bad_files_name_the_field_and_the_value(text: str, name: str, message: s
 
 
 def test_a_missing_file_is_named(tmp_path: Path) -> None:
-    with pytest.raises(TrajectoryError, match="trajectory file not found: .*nope.yaml"):
+    with pytest.raises(TrajectoryError, match=r"trajectory file not found: .*nope\.yaml"):
         read_trajectory(tmp_path / "nope.yaml")
 
 

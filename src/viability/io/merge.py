@@ -5,9 +5,11 @@ does; within the description, the tighter of ``<limit>`` and the ``<ros2_control
 interface's ``min``/``max``):
 
 * position — YAML ``min/max_position``; URDF ``lower``/``upper`` ∩ the ``position``
-  interface. With ``position_limits="soft"``, the soft range (YAML ``soft_*_limit``, else
-  ``<safety_controller>``) clipped inside that hard range;
-* velocity — YAML; URDF ``velocity`` (> 0) ∩ the ``velocity`` interface; ``default_velocity``;
+  interface's ``[min, max]``. With ``position_limits="soft"``, the soft range (YAML
+  ``soft_*_limit``, else ``<safety_controller>``, per side) clipped inside that hard range;
+* velocity — YAML; URDF ``velocity`` (> 0) and the ``velocity`` interface, the tighter
+  (an interface's ``min``/``max`` count as the symmetric ``min(|min|, max)``, as ros2_control
+  takes them; likewise for acceleration and effort); ``default_velocity``;
 * acceleration — YAML; URDF ``<limit acceleration>`` ∩ the ``acceleration`` interface; torque
   limits; ``default_acceleration``;
 * deceleration — YAML ``max_deceleration``; URDF ``<limit deceleration>``. ros2_control bounds
@@ -99,13 +101,9 @@ def _velocity(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
     """``(v_min, v_max, origin)``, or why the joint has no velocity limit."""
     if o.v_max is not None and o.v_min is not None:
         return o.v_min, o.v_max, ysrc
-    ilo, ihi = j.interface("velocity")
-    if j.velocity is not None and j.velocity > 0:
-        lo, hi = _tighter(-j.velocity, j.velocity, (ilo, ihi))
-        if lo is not None and hi is not None and lo < 0 < hi:
-            return lo, hi, src
-    elif ihi is not None and ihi > 0 and (ilo is None or ilo < 0):
-        return (-ihi if ilo is None else ilo), ihi, src
+    speeds = [v for v in (j.velocity, _symmetric(j.interface("velocity"))) if v is not None]
+    if speeds and min(speeds) > 0:
+        return -min(speeds), min(speeds), src
     found = lookup_default(defaults, j.name)
     if found is not None:
         return -found[0], found[0], found[1]
@@ -117,14 +115,21 @@ def _velocity(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
     return f'has velocity="{j.velocity:g}": it may not move; {fix}'
 
 
+def _urdf_soft(j: URDFJoint, o: LimitOverride) -> tuple[float | None, float | None]:
+    """The ``<safety_controller>`` soft limits the YAML leaves in place, per side."""
+    yaml_off = "has_soft_limits" in o.keys and o.soft_lower is None and o.soft_upper is None
+    if yaml_off:
+        return None, None
+    return (None if o.soft_lower is not None else j.safety_value("soft_lower_limit"),
+            None if o.soft_upper is not None else j.safety_value("soft_upper_limit"))
+
+
 def _soft(j: URDFJoint, o: LimitOverride, src: str, ysrc: str, lo: float, hi: float,
           ) -> tuple[float, float, str] | str:
     """The soft range clipped inside the hard ``[lo, hi]``, or why it is empty."""
-    yaml_off = "has_soft_limits" in o.keys and o.soft_lower is None and o.soft_upper is None
-    given = [(o.soft_lower, ysrc) if o.soft_lower is not None else
-             (None if yaml_off else j.safety_value("soft_lower_limit"), src),
-             (o.soft_upper, ysrc) if o.soft_upper is not None else
-             (None if yaml_off else j.safety_value("soft_upper_limit"), src)]
+    u_lo, u_hi = _urdf_soft(j, o)
+    given = [(o.soft_lower, ysrc) if o.soft_lower is not None else (u_lo, src),
+             (o.soft_upper, ysrc) if o.soft_upper is not None else (u_hi, src)]
     if given[0][0] is None and given[1][0] is None:
         return lo, hi, ""
     s_lo = lo if given[0][0] is None else max(lo, given[0][0])
@@ -142,8 +147,9 @@ def _ignored(j: URDFJoint, o: LimitOverride, soft_used: bool) -> tuple[str, ...]
     out = [k for k in o.keys if k in unused]
     if j.jerk is not None:
         out.append("<limit jerk>")
+    used = dict(zip(("soft_lower_limit", "soft_upper_limit"), _urdf_soft(j, o), strict=True))
     out += [f"<safety_controller {k}>" for k, _ in j.safety
-            if k.startswith("k_") or not soft_used]
+            if not soft_used or used.get(k) is None]
     out += [f"<ros2_control {name} min/max>" for name, _, _ in j.interfaces
             if name not in INTERFACES]
     return tuple(out)
@@ -167,8 +173,8 @@ def kinematic(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
     if isinstance(vel, str):
         return vel
     where = {"position": pos[2], "velocity": vel[2]}
-    effort = o.effort if o.effort is not None else _tighter(None, j.effort,
-                                                            j.interface("effort"))[1]
+    efforts = [e for e in (j.effort, _symmetric(j.interface("effort"))) if e is not None]
+    effort = o.effort if o.effort is not None else min(efforts, default=None)
     decel = ((o.d_max, ysrc) if o.d_max is not None else
              (j.deceleration, src) if j.deceleration is not None and j.deceleration > 0 else None)
     jerk = ((o.j_min, o.j_max) if o.j_min is not None and o.j_max is not None else
@@ -209,14 +215,20 @@ def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
                      notes=tuple(notes))
 
 
+def _symmetric(iface: tuple[float | None, float | None]) -> float | None:
+    """An interface's ``min``/``max`` as one symmetric bound ``min(|min|, max)``, or None.
+
+    ros2_control takes the velocity, acceleration and effort interfaces' bounds this way.
+    """
+    given = [abs(x) for x in iface if x is not None]
+    return min(given) if given else None
+
+
 def _urdf_acceleration(j: URDFJoint) -> tuple[float, float] | None:
-    """``<limit acceleration>`` ∩ the ``acceleration`` interface, or None."""
-    a = j.acceleration if j.acceleration is not None and j.acceleration > 0 else None
-    lo, hi = _tighter(None if a is None else -a, a, j.interface("acceleration"))
-    if hi is None or hi <= 0:
-        return None
-    lo = -hi if lo is None else lo
-    return (lo, hi) if lo < 0 else None
+    """``<limit acceleration>`` and the ``acceleration`` interface, the tighter; or None."""
+    found = [a for a in (j.acceleration, _symmetric(j.interface("acceleration")))
+             if a is not None]
+    return (-min(found), min(found)) if found and min(found) > 0 else None
 
 
 def accelerations(kin: Sequence[Kinematic], overrides: Mapping[str, LimitOverride],
