@@ -340,7 +340,8 @@ def test_ros2_topic_echo_yaml_json_and_csv_read_the_same() -> None:
 @pytest.mark.parametrize(("text", "name", "message"), [
     ("joint_names: [a]\npoints:\n- {positions: [0], time_from_start: {sec: 1}}\n"
      "- {positions: [1], time_from_start: {sec: 1}}\n", "t.yaml",
-     "t.yaml: time_from_start must increase strictly: points[1] is at 1 s after 1 s"),
+     "t.yaml: time_from_start must increase, by 1 ns at least (the message's resolution): "
+     "points[1] is at 1 s after 1 s"),
     ("joint_names: [a, b]\npoints:\n- {positions: [0], time_from_start: {sec: 0}}\n", "t.yaml",
      "t.yaml: points[0].positions has 1 values for 2 joints"),
     ("joint_names: [a]\npoints:\n- {positions: [.nan], time_from_start: {sec: 0}}\n", "t.yaml",

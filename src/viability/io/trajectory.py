@@ -11,7 +11,7 @@
   per-joint columns ``NAME`` or ``NAME/position``, optionally ``NAME/velocity`` and
   ``NAME/acceleration``.
 
-Every value is checked: the times must increase strictly, every list must have one entry per
+Every value is checked: the times must increase (by 1 ns at least, the message's resolution), every list must have one entry per
 joint (or none), every number must be finite. A bad file raises a
 :class:`~viability.errors.TrajectoryError` naming the file, the field and the value.
 
@@ -60,7 +60,7 @@ class JointTrajectory:
 
     Attributes:
         joint_names: Joint names, n of them.
-        times: ``time_from_start`` of each point [s], shape (N,), strictly increasing.
+        times: ``time_from_start`` of each point [s], shape (N,), increasing by >= 1 ns.
         positions: Shape (N, n) [rad] or [m].
         velocities: Shape (N, n) [rad/s]; a row of NaN where the point gives none.
         accelerations: Shape (N, n) [rad/s²]; a row of NaN where the point gives none.
@@ -73,6 +73,30 @@ class JointTrajectory:
     velocities: NDArray[np.float64]
     accelerations: NDArray[np.float64]
     source: str = "<string>"
+
+    def __post_init__(self) -> None:
+        src, n = self.source, len(self.joint_names)
+        t = np.array(self.times, dtype=float)
+        if t.ndim != 1 or t.size == 0 or not np.isfinite(t).all():
+            raise _fail(src, f"times must be a non-empty 1-D array of finite seconds, got "
+                             f"shape {t.shape}")
+        bad = np.flatnonzero(np.diff(t) < 1e-9)
+        if bad.size:
+            i = int(bad[0]) + 1
+            raise _fail(src, f"time_from_start must increase, by 1 ns at least (the message's "
+                             f"resolution): points[{i}] is at {t[i]:.10g} s after "
+                             f"{t[i - 1]:.10g} s")
+        t.setflags(write=False)
+        object.__setattr__(self, "times", t)
+        for f in FIELDS:
+            a = np.array(getattr(self, f), dtype=float)
+            if a.shape != (t.size, n):
+                raise _fail(src, f"{f} must have shape ({t.size}, {n}), got {a.shape}")
+            bad_rows = np.isnan(a).any(axis=1) & ~np.isnan(a).all(axis=1)
+            if np.isinf(a).any() or (f == "positions" and np.isnan(a).any()) or bad_rows.any():
+                raise _fail(src, f"{f} must hold finite numbers (a row of NaN: not given)")
+            a.setflags(write=False)
+            object.__setattr__(self, f, a)
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -166,18 +190,10 @@ def from_message(doc: Any, source: str = "<string>") -> JointTrajectory:
 
 def _trajectory(names: tuple[str, ...], times: list[float], rows: dict[str, list[list[float]]],
                 source: str) -> JointTrajectory:
-    t = np.asarray(times, dtype=float)
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise _fail(source, f"time_from_start must increase strictly: points[{i}] is at "
-                            f"{t[i]:g} s after {t[i - 1]:g} s")
-    arrays = {f: np.asarray(rows[f], dtype=float).reshape(len(t), len(names)) for f in FIELDS}
-    for a in arrays.values():
-        a.setflags(write=False)
-    t.setflags(write=False)
-    return JointTrajectory(names, t, arrays["positions"], arrays["velocities"],
-                           arrays["accelerations"], source)
+    arrays = {f: np.asarray(rows[f], dtype=float).reshape(len(times), len(names))
+              for f in FIELDS}
+    return JointTrajectory(names, np.asarray(times, dtype=float), arrays["positions"],
+                           arrays["velocities"], arrays["accelerations"], source)
 
 
 def _cell(source: str, line: int, column: str, raw: str) -> float:
