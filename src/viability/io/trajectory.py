@@ -11,8 +11,8 @@
   per-joint columns ``NAME`` or ``NAME/position``, optionally ``NAME/velocity`` and
   ``NAME/acceleration``.
 
-Every value is checked: the times must increase (by 1 ns at least, the message's resolution), every list must have one entry per
-joint (or none), every number must be finite. A bad file raises a
+Every value is checked: the times must increase (by 1 ns at least, the message's
+resolution), every list must have one entry per joint (or none), every number must be finite. A bad file raises a
 :class:`~viability.errors.TrajectoryError` naming the file, the field and the value.
 
 Examples:
