@@ -12,8 +12,9 @@
   ``NAME/acceleration``.
 
 Every value is checked: the times must increase (by 1 ns at least, the message's
-resolution), every list must have one entry per joint (or none), every number must be finite. A bad file raises a
-:class:`~viability.errors.TrajectoryError` naming the file, the field and the value.
+resolution), every list must have one entry per joint (or none), every number must be finite.
+A bad file raises a :class:`~viability.errors.TrajectoryError` naming the file, the field and
+the value.
 
 Examples:
     >>> traj = parse_trajectory('''
