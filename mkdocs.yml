@@ -16,6 +16,7 @@ nav:
   - Theory and the optimality proof: theory.md
   - Certification and the guarantee: certification.md
   - Robot files: robots.md
+  - ROS 2 robots: ros2.md
   - IK integrations: ik.md
   - The MPC: mpc.md
   - Jerk-limited joints: jerk.md
