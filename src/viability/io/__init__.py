@@ -3,7 +3,9 @@
 * :mod:`viability.io.urdf` — joint limits from a URDF's ``<limit>`` elements;
   :mod:`viability.io.xacro` expands xacro (``xacro`` extra), :mod:`viability.io.mjcf` reads
   MuJoCo XML (``mjcf`` extra).
-* :mod:`viability.io.moveit` — acceleration limits and overrides from ``joint_limits.yaml``.
+* :mod:`viability.io.moveit` — acceleration limits and overrides from ``joint_limits.yaml``
+  (MoveIt, MoveIt 2 and ros2_control shapes, every key of ros2_control's schema);
+  :mod:`viability.io.merge` — the ROS 2 precedence, deceleration and soft range.
 * :mod:`viability.io.describe` — merging, selection, per-joint defaults, skipped joints and
   every problem at once.
 * :mod:`viability.io.torque` — acceleration limits from effort limits and inertias
@@ -12,6 +14,9 @@
 * :mod:`viability.io.pinocchio` — the rows in a pinocchio model's own ``q`` / ``v`` layout.
 * :mod:`viability.io.export` — numpy, JSON and NPZ (documented schema, loads back), and
   hand-offs to qpsolvers, cvxpy and CasADi (each imported only when its helper is called).
+* :mod:`viability.io.trajectory` — a ``JointTrajectory`` from ``ros2 topic echo`` YAML, JSON
+  or CSV; :mod:`viability.io.trajectory_check` — every limit excess of it, exactly, as the
+  JointTrajectoryController interpolates it.
 * :mod:`viability.io.examples` — :func:`example_robots`, the URDFs of ``example-robot-data``
   (``robots`` extra); :func:`example_path`, the robot shipped in this package.
 
@@ -56,6 +61,12 @@ from viability.io.export import (
 )
 from viability.io.moveit import LimitOverride, parse_joint_limits_yaml, read_joint_limits_yaml
 from viability.io.robot import JointConstraints, RobotConstraints, robot_constraints
+from viability.io.trajectory import JointTrajectory, parse_trajectory, read_trajectory
+from viability.io.trajectory_check import (
+    TrajectoryLimits,
+    TrajectoryReport,
+    check_trajectory,
+)
 from viability.io.urdf import URDFJoint, URDFModel, parse_urdf, read_urdf
 
 __all__ = [
@@ -64,12 +75,16 @@ __all__ = [
     "JointConstraints",
     "JointProblems",
     "JointSpec",
+    "JointTrajectory",
     "LimitOverride",
     "RobotConstraints",
     "RobotDescription",
+    "TrajectoryLimits",
+    "TrajectoryReport",
     "URDFJoint",
     "URDFModel",
     "as_arrays",
+    "check_trajectory",
     "describe_robot",
     "example_path",
     "example_robot_urdfs",
@@ -77,9 +92,11 @@ __all__ = [
     "load_json",
     "load_npz",
     "parse_joint_limits_yaml",
+    "parse_trajectory",
     "parse_urdf",
     "read_description",
     "read_joint_limits_yaml",
+    "read_trajectory",
     "read_urdf",
     "robot_constraints",
     "save_json",
