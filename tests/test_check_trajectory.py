@@ -33,8 +33,8 @@ pytest.importorskip("yaml")
 
 def lim(name: str = "j", q: float | None = 2.0, v: float = 1.0, a: float = 5.0,
         d: float | None = None, j: float | None = None) -> TrajectoryLimits:
-    return TrajectoryLimits(name, None if q is None else -q, q, -v, v, -a, a, d,
-                            None if j is None else -j, j)
+    return TrajectoryLimits(name, None if q is None else (-q, q), (-v, v), (-a, a), d,
+                            None if j is None else (-j, j))
 
 
 def traj(times: list[float], p: list[list[float]], v: list[list[float]] | None = None,
@@ -173,31 +173,31 @@ def excess(lm: TrajectoryLimits, kind: str, side: int, q: np.ndarray, v: np.ndar
     """How far beyond the limit, by definition (-inf where the kind does not apply)."""
     off = np.full(q.shape, -np.inf)
     up = side > 0
-    if lm.q_max is None or lm.q_min is None:
-        raise AssertionError("every random joint has position limits")
+    assert lm.position is not None, "every random joint has position limits"
+    (q_min, q_max), (v_min, v_max), (a_min, a_max) = lm.position, lm.velocity, lm.acceleration
+    d = lm.deceleration
     if kind == "position":
-        return (q - lm.q_max) if up else (lm.q_min - q)
+        return (q - q_max) if up else (q_min - q)
     if kind == "velocity":
-        return (v - lm.v_max) if up else (lm.v_min - v)
+        return (v - v_max) if up else (v_min - v)
     if kind == "jerk":
-        if lm.j_max is None or lm.j_min is None:
+        if lm.jerk is None:
             return off
-        return (j - lm.j_max) if up else (lm.j_min - j)
+        return (j - lm.jerk[1]) if up else (lm.jerk[0] - j)
     if kind in ("acceleration", "deceleration"):
-        raw = (a - lm.a_max) if up else (lm.a_min - a)
-        if lm.deceleration is None:
+        raw = (a - a_max) if up else (a_min - a)
+        if d is None:
             return raw if kind == "acceleration" else off
         speeding = v * a >= 0 if not closed else np.ones(q.shape, dtype=bool)
         slowing = v * a < 0 if not closed else np.ones(q.shape, dtype=bool)
         if kind == "acceleration":
             return np.where(speeding, raw, -np.inf)
-        slow = (a - lm.deceleration) if up else (-lm.deceleration - a)
+        slow = (a - d) if up else (-d - a)
         return np.where(slowing & ((v < 0) if up else (v > 0)) | closed, slow, -np.inf)
-    b_up = lm.deceleration or -lm.a_min
-    b_dn = lm.deceleration or lm.a_max
+    b_up, b_dn = (d, d) if d is not None else (-a_min, a_max)
     if up:
-        return np.where((v > 0) | closed, q + v**2 / (2 * b_up) - lm.q_max, -np.inf)
-    return np.where((v < 0) | closed, lm.q_min - (q - v**2 / (2 * b_dn)), -np.inf)
+        return np.where((v > 0) | closed, q + v**2 / (2 * b_up) - q_max, -np.inf)
+    return np.where((v < 0) | closed, q_min - (q - v**2 / (2 * b_dn)), -np.inf)
 
 
 def dense_excess(tr: JointTrajectory, lims: list[TrajectoryLimits], samples: int = 300,
@@ -228,9 +228,14 @@ def excess_at(tr: JointTrajectory, lm: TrajectoryLimits, i: int, f: Finding) -> 
 
 
 def _limit(lm: TrajectoryLimits, kind: str, side: int) -> float | None:
-    return {"position": lm.q_max, "not_viable": lm.q_max, "velocity": lm.v_max,
-            "acceleration": lm.a_max, "deceleration": lm.deceleration,
-            "jerk": lm.j_max}[kind] if side > 0 else None
+    """The upper bound of ``kind`` (None for ``side`` < 0: callers compare with the upper)."""
+    if side < 0:
+        return None
+    assert lm.position is not None
+    return {"position": lm.position[1], "not_viable": lm.position[1],
+            "velocity": lm.velocity[1], "acceleration": lm.acceleration[1],
+            "deceleration": lm.deceleration,
+            "jerk": None if lm.jerk is None else lm.jerk[1]}[kind]
 
 
 def random_case(rng: np.random.Generator) -> tuple[JointTrajectory, list[TrajectoryLimits]]:
@@ -245,12 +250,12 @@ def random_case(rng: np.random.Generator) -> tuple[JointTrajectory, list[Traject
     if mode == 3:
         v[rng.random(pts) < 0.3] = np.nan
         a[rng.random(pts) < 0.3] = np.nan
-    lims = [TrajectoryLimits(nm, -rng.uniform(0.6, 1.3), rng.uniform(0.6, 1.3),
-                             -rng.uniform(0.5, 2.5), rng.uniform(0.5, 2.5),
-                             -rng.uniform(1.0, 8.0), rng.uniform(1.0, 8.0),
+    lims = [TrajectoryLimits(nm, (-rng.uniform(0.6, 1.3), rng.uniform(0.6, 1.3)),
+                             (-rng.uniform(0.5, 2.5), rng.uniform(0.5, 2.5)),
+                             (-rng.uniform(1.0, 8.0), rng.uniform(1.0, 8.0)),
                              rng.uniform(1.0, 8.0) if rng.random() < 0.5 else None,
-                             *((-x, x) if (x := rng.uniform(5.0, 60.0)) and rng.random() < 0.6
-                               else (None, None))) for nm in names]
+                             (-x, x) if (x := rng.uniform(5.0, 60.0)) and rng.random() < 0.6
+                             else None) for nm in names]
     return JointTrajectory(names, times, p, v, a), lims
 
 
@@ -286,39 +291,18 @@ def test_agrees_with_dense_sampling_on_1000_random_trajectories() -> None:
 # ---------------------------------------------------------------------------------------------
 # Files as ROS 2 tools write them.
 
-ECHO = """header:
-  stamp:
-    sec: 0
-    nanosec: 0
-  frame_id: ''
-joint_names:
-- shoulder_pan_joint
-- elbow_joint
-points:
-- positions:
-  - 0.0
-  - 0.0
-  velocities:
-  - 0.0
-  - 0.0
-  accelerations: []
-  effort: []
-  time_from_start:
-    sec: 0
-    nanosec: 0
-- positions:
-  - 1.0
-  - -0.5
-  velocities:
-  - 0.0
-  - 0.0
-  accelerations: []
-  effort: []
-  time_from_start:
-    sec: 2
-    nanosec: 500000000
----
-"""
+def echo_point(p: list[float], v: list[float], sec: int, nanosec: int) -> str:
+    """One point as ``ros2 topic echo`` prints it (block lists, empty fields as [])."""
+    lines = ["- positions:", *(f"  - {x}" for x in p), "  velocities:",
+             *(f"  - {x}" for x in v), "  accelerations: []", "  effort: []",
+             "  time_from_start:", f"    sec: {sec}", f"    nanosec: {nanosec}"]
+    return "\n".join(lines) + "\n"
+
+
+ECHO = ("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: ''\njoint_names:\n"
+        "- shoulder_pan_joint\n- elbow_joint\npoints:\n"
+        + echo_point([0.0, 0.0], [0.0, 0.0], 0, 0)
+        + echo_point([1.0, -0.5], [0.0, 0.0], 2, 500000000) + "---\n")
 
 
 def test_ros2_topic_echo_yaml_json_and_csv_read_the_same() -> None:
@@ -433,14 +417,14 @@ def ruckig_samples(dt: float, times: list[float] | None = None) -> tuple[JointTr
     ts = sorted(set(times or []) | set(np.append(np.arange(0.0, out.duration, dt),
                                                  out.duration).tolist()))
     p, v, a = (np.array(x) for x in zip(*(out.at_time(t) for t in ts), strict=True))
-    lims = [TrajectoryLimits(n, -2.0, 2.0, -1.0, 1.0, -3.0, 3.0, None, -20.0, 20.0)
+    lims = [TrajectoryLimits(n, (-2.0, 2.0), (-1.0, 1.0), (-3.0, 3.0), None, (-20.0, 20.0))
             for n in ("a", "b")]
     return JointTrajectory(("a", "b"), np.array(ts), p, v, a), lims
 
 
 def test_ruckig_trajectory_within_its_limits_and_beyond_tighter_ones() -> None:
     tr, lims = ruckig_samples(0.05)
-    tight = [TrajectoryLimits(lm.name, -0.9, 0.9, -0.8, 0.8, -2.5, 2.5, 2.0, -15.0, 15.0)
+    tight = [TrajectoryLimits(lm.name, (-0.9, 0.9), (-0.8, 0.8), (-2.5, 2.5), 2.0, (-15.0, 15.0))
              for lm in lims]
     rep = check_trajectory(tr, tight)
     found = {(f.joint, f.kind) for f in rep.findings}
@@ -448,7 +432,7 @@ def test_ruckig_trajectory_within_its_limits_and_beyond_tighter_ones() -> None:
             ("a", "not_viable")} <= found
     # Sampled only at 50 ms, the quintic between samples stays within speed and acceleration
     # to 1 % (its jerk does not: a quintic is not ruckig's piecewise cubic).
-    loose = [TrajectoryLimits(lm.name, -2.0, 2.0, -1.01, 1.01, -3.03, 3.03) for lm in lims]
+    loose = [TrajectoryLimits(lm.name, (-2.0, 2.0), (-1.01, 1.01), (-3.03, 3.03)) for lm in lims]
     assert check_trajectory(tr, loose).clean
 
 
@@ -466,5 +450,5 @@ def test_toppra_trajectory_is_checked() -> None:
     jt = inst.compute_trajectory()
     ts = np.linspace(0, jt.duration, 200)
     tr = JointTrajectory(("a", "b"), ts, jt(ts), jt(ts, 1), jt(ts, 2))
-    tight = [TrajectoryLimits(n, -2.0, 2.0, -0.5, 0.5, -3.0, 3.0) for n in ("a", "b")]
+    tight = [TrajectoryLimits(n, (-2.0, 2.0), (-0.5, 0.5), (-3.0, 3.0)) for n in ("a", "b")]
     assert {f.kind for f in check_trajectory(tr, tight).findings} >= {"velocity"}

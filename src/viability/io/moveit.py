@@ -66,6 +66,7 @@ from pathlib import Path
 from typing import Any
 
 from viability.errors import DescriptionError
+from viability.io._files import read_text
 from viability.limits import JerkLimits, JointLimits
 
 __all__ = ["IGNORED_KEYS", "KNOWN_KEYS", "ROS2_KEYS", "SOFT_KEYS", "LimitOverride",
@@ -306,11 +307,5 @@ def read_joint_limits_yaml(path: str | Path) -> dict[str, LimitOverride]:
     Raises:
         DescriptionError: The file is missing or unreadable, or parsing fails.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise DescriptionError(f"joint limits file not found: {p}")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise DescriptionError(f"{p}: cannot read joint limits: {e}") from e
+    p, text = read_text(path, "joint limits file", "joint limits")
     return parse_joint_limits_yaml(text, str(p))

@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from viability.errors import TrajectoryError
+from viability.io._files import read_text
 
 __all__ = ["FIELDS", "TIME_COLUMNS", "JointTrajectory", "parse_trajectory", "read_trajectory"]
 
@@ -308,11 +309,5 @@ def read_trajectory(path: str | Path, fmt: str | None = None) -> JointTrajectory
     Raises:
         TrajectoryError: The file is missing or unreadable, or parsing fails.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise TrajectoryError(f"trajectory file not found: {p}")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise TrajectoryError(f"{p}: cannot read the trajectory: {e}") from e
+    p, text = read_text(path, "trajectory file", "the trajectory", TrajectoryError)
     return parse_trajectory(text, str(p), fmt)

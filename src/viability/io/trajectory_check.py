@@ -47,8 +47,8 @@ Examples:
     ... - {positions: [0.0], velocities: [0.0], time_from_start: {sec: 0, nanosec: 0}}
     ... - {positions: [1.0], velocities: [0.0], time_from_start: {sec: 1, nanosec: 0}}
     ... ''')
-    >>> lim = TrajectoryLimits("j", q_min=-2.0, q_max=2.0, v_min=-1.0, v_max=1.0,
-    ...                        a_min=-10.0, a_max=10.0)
+    >>> lim = TrajectoryLimits("j", position=(-2.0, 2.0), velocity=(-1.0, 1.0),
+    ...                        acceleration=(-10.0, 10.0))
     >>> report = check_trajectory(traj, [lim])
     >>> [(f.kind, f.time, round(f.amount, 6)) for f in report.findings]
     [('velocity', 0.5, 0.5)]
@@ -88,36 +88,27 @@ class TrajectoryLimits:
 
     Attributes:
         name: Joint name.
-        q_min: Lower position limit [rad] or [m]; None for a joint without position limits.
-        q_max: Upper position limit; None likewise.
-        v_min: Lower velocity limit [rad/s], < 0.
-        v_max: Upper velocity limit [rad/s], > 0.
-        a_min: Lower acceleration limit while speeding up [rad/s²], < 0.
-        a_max: Upper acceleration limit while speeding up [rad/s²], > 0.
+        position: ``(q_min, q_max)`` [rad] or [m]; None for a joint without position limits.
+        velocity: ``(v_min, v_max)`` [rad/s], ``v_min < 0 < v_max``.
+        acceleration: ``(a_min, a_max)`` while speeding up [rad/s²], ``a_min < 0 < a_max``.
         deceleration: ``|q̈|`` bound while slowing down [rad/s²], or None (then the
             acceleration limits hold both ways).
-        j_min: Lower jerk limit [rad/s³], or None.
-        j_max: Upper jerk limit [rad/s³], or None.
+        jerk: ``(j_min, j_max)`` [rad/s³], or None.
     """
 
     name: str
-    q_min: float | None
-    q_max: float | None
-    v_min: float
-    v_max: float
-    a_min: float
-    a_max: float
+    position: tuple[float, float] | None
+    velocity: tuple[float, float]
+    acceleration: tuple[float, float]
     deceleration: float | None = None
-    j_min: float | None = None
-    j_max: float | None = None
+    jerk: tuple[float, float] | None = None
 
     @classmethod
     def from_spec(cls, spec: JointSpec) -> TrajectoryLimits:
         """The limits of a merged joint: its acceleration as given, deceleration and jerk."""
-        a_min, a_max = spec.acceleration
-        j_min, j_max = spec.jerk if spec.jerk is not None else (None, None)
-        return cls(spec.name, spec.q_min, spec.q_max, spec.v_min, spec.v_max, a_min, a_max,
-                   spec.deceleration, j_min, j_max)
+        pos = None if spec.q_min is None or spec.q_max is None else (spec.q_min, spec.q_max)
+        return cls(spec.name, pos, (spec.v_min, spec.v_max), spec.acceleration,
+                   spec.deceleration, spec.jerk)
 
 
 @dataclass(frozen=True)
@@ -273,24 +264,23 @@ def _roots(polys: Sequence[_Poly], h: float) -> list[float]:
 
 def _checks(lim: TrajectoryLimits, c: _Poly) -> list[_Check]:
     d = [npoly.polyder(c, m) if m else c for m in range(4)]
-    out = [_Check("velocity", 1, d[1], lim.v_max), _Check("velocity", -1, d[1], lim.v_min)]
-    if lim.deceleration is None:
-        out += [_Check("acceleration", 1, d[2], lim.a_max),
-                _Check("acceleration", -1, d[2], lim.a_min)]
+    (v_min, v_max), (a_min, a_max), dec = lim.velocity, lim.acceleration, lim.deceleration
+    out = [_Check("velocity", 1, d[1], v_max), _Check("velocity", -1, d[1], v_min)]
+    if dec is None:
+        out += [_Check("acceleration", 1, d[2], a_max), _Check("acceleration", -1, d[2], a_min)]
     else:
-        out += [_Check("acceleration", 1, d[2], lim.a_max, "speeding"),
-                _Check("acceleration", -1, d[2], lim.a_min, "speeding"),
-                _Check("deceleration", 1, d[2], lim.deceleration, "slowing_down"),
-                _Check("deceleration", -1, d[2], -lim.deceleration, "slowing_up")]
-    if lim.j_max is not None and lim.j_min is not None:
-        out += [_Check("jerk", 1, d[3], lim.j_max), _Check("jerk", -1, d[3], lim.j_min)]
-    if lim.q_min is not None and lim.q_max is not None:
-        b_up, b_down = _braking(lim)
+        out += [_Check("acceleration", 1, d[2], a_max, "speeding"),
+                _Check("acceleration", -1, d[2], a_min, "speeding"),
+                _Check("deceleration", 1, d[2], dec, "slowing_down"),
+                _Check("deceleration", -1, d[2], -dec, "slowing_up")]
+    if lim.jerk is not None:
+        out += [_Check("jerk", 1, d[3], lim.jerk[1]), _Check("jerk", -1, d[3], lim.jerk[0])]
+    if lim.position is not None:
+        (q_min, q_max), (b_up, b_down) = lim.position, _braking(lim)
         vv = npoly.polymul(d[1], d[1])
-        out += [_Check("position", 1, c, lim.q_max), _Check("position", -1, c, lim.q_min),
-                _Check("not_viable", 1, npoly.polyadd(c, vv / (2 * b_up)), lim.q_max, "up"),
-                _Check("not_viable", -1, npoly.polysub(c, vv / (2 * b_down)), lim.q_min,
-                       "down")]
+        out += [_Check("position", 1, c, q_max), _Check("position", -1, c, q_min),
+                _Check("not_viable", 1, npoly.polyadd(c, vv / (2 * b_up)), q_max, "up"),
+                _Check("not_viable", -1, npoly.polysub(c, vv / (2 * b_down)), q_min, "down")]
     return out
 
 
@@ -298,14 +288,14 @@ def _braking(lim: TrajectoryLimits) -> tuple[float, float]:
     """Braking bounds ``(b_up, b_down)`` > 0: moving up, moving down."""
     if lim.deceleration is not None:
         return lim.deceleration, lim.deceleration
-    return -lim.a_min, lim.a_max
+    return -lim.acceleration[0], lim.acceleration[1]
 
 
 def _cuts(lim: TrajectoryLimits, c: _Poly, checks: Sequence[_Check], h: float,
           tol: float) -> NDArray[np.float64]:
     """The local times where some quantity may turn, change sign or cross its threshold."""
     polys = [npoly.polyder(c, m) for m in range(1, 5)]
-    if lim.q_min is not None:
+    if lim.position is not None:
         b_up, b_down = _braking(lim)
         polys += [npoly.polyadd(polys[1], [b_up]), npoly.polysub(polys[1], [b_down])]
     polys += [npoly.polysub(ch.f, [ch.limit + ch.sign * _tol(ch.limit, tol)]) for ch in checks]

@@ -51,6 +51,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from viability.errors import DescriptionError
+from viability.io._files import read_text
 
 __all__ = ["BOUNDED_TYPES", "JOINT_TYPES", "LIMIT_ATTRIBUTES", "SAFETY_ATTRIBUTES",
            "XACRO_NAMESPACES", "URDFJoint", "URDFModel",
@@ -300,13 +301,7 @@ def read_urdf(path: str | Path, xacro_args: Mapping[str, str] | None = None,
         DescriptionError: The file is missing or unreadable, xacro expansion fails (or the
             ``xacro`` extra is missing), or :func:`parse_urdf` fails.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise DescriptionError(f"URDF file not found: {p}")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise DescriptionError(f"{p}: cannot read URDF: {e}") from e
+    p, text = read_text(path, "URDF file", "URDF")
     root = _parse(text, str(p))
     if p.name.endswith(".xacro") or is_xacro(root):
         from viability.io.xacro import expand_xacro
