@@ -338,6 +338,8 @@ def test_ros2_topic_echo_yaml_json_and_csv_read_the_same() -> None:
     ("positions: [1]\n", "t.yaml",
      "t.yaml: expected a JointTrajectory: a mapping with joint_names and points"),
     ("time,a\n0,x\n", "t.csv", "t.csv: line 2, column 'a': expected a finite number, got 'x'"),
+    ("time,a\n0,0\n0.5,1\n0.5,2\n", "t.csv",
+     "t.csv: line 4: time must increase, by 1 ns at least: 0.5 s after 0.5 s"),
     ("a,b\n0,1\n", "t.csv",
      "t.csv: a CSV trajectory needs one time column (time, t, time_from_start); the header "
      "is a, b"),

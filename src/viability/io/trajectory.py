@@ -249,6 +249,11 @@ def _csv(text: str, source: str) -> JointTrajectory:
         for f in FIELDS:
             rows[f].append([_cell(source, line, head[cols[n][f]], r[cols[n][f]])
                             if f in cols[n] else math.nan for n in names])
+    steps = np.flatnonzero(np.diff(t) < 1e-9)
+    if steps.size:
+        k = int(steps[0]) + 1
+        raise _fail(source, f"line {k + 2}: {times[0]} must increase, by 1 ns at least: "
+                            f"{t[k]:.10g} s after {t[k - 1]:.10g} s")
     return _trajectory(names, t, rows, source)
 
 
