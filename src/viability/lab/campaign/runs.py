@@ -119,6 +119,8 @@ class Outcome:
             violation), per joint status in ``fallbacks_by``.
         fallbacks_by: ``fallback_steps`` per joint status (``"infeasible"``,
             ``"iteration_limit"``, ``"plan_check"``…).
+        backend_steps: ``joint_steps`` per backend (``"daqp"``, ``"osqp"``).
+        backend_fallbacks: ``fallback_steps`` per backend.
         messages: The first few exception, violation and warning messages.
         refusal_messages: The first few refusal messages (with their times).
         ran: Runs that ran (were not refused), per label (one-step: scheme and fault; MPC:
@@ -147,6 +149,8 @@ class Outcome:
     violations_by: dict[str, int] = field(default_factory=dict)
     left_by: dict[str, int] = field(default_factory=dict)
     fallbacks_by: dict[str, int] = field(default_factory=dict)
+    backend_steps: dict[str, int] = field(default_factory=dict)
+    backend_fallbacks: dict[str, int] = field(default_factory=dict)
 
     def add(self, other: Outcome) -> None:
         """Accumulate ``other`` into this outcome."""
@@ -160,7 +164,9 @@ class Outcome:
         self.refusal_messages = [*self.refusal_messages, *other.refusal_messages][:5]
         for mine, theirs in ((self.ran, other.ran), (self.violations_by, other.violations_by),
                              (self.left_by, other.left_by),
-                             (self.fallbacks_by, other.fallbacks_by)):
+                             (self.fallbacks_by, other.fallbacks_by),
+                             (self.backend_steps, other.backend_steps),
+                             (self.backend_fallbacks, other.backend_fallbacks)):
             for key, count in theirs.items():
                 mine[key] = mine.get(key, 0) + count
 
@@ -511,10 +517,13 @@ def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case, steps: 
         res = mpc.step(x, refs[k:k + horizon])
         if bounds is not None and label.endswith("/none"):
             out.joint_steps += 2
+            solver = label.split("/")[1]
+            out.backend_steps[solver] = out.backend_steps.get(solver, 0) + 2
             for st, fb in zip(res.joint_status, res.joint_fallback.tolist(), strict=True):
                 if fb:
                     out.fallback_steps += 1
                     out.fallbacks_by[st] = out.fallbacks_by.get(st, 0) + 1
+                    out.backend_fallbacks[solver] = out.backend_fallbacks.get(solver, 0) + 1
         nxt = np.empty(4)
         lost = False
         for i in range(2):

@@ -84,6 +84,9 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
         lines.append(f"  fallbacks without faults (viable modes): {part['fallback_steps']} of "
                      f"{part['joint_steps']} joint-steps ({share:.2%})" + "".join(
                          f", {k} {v}" for k, v in sorted(part["fallbacks_by"].items())))
+        for solver, steps in sorted(part.get("backend_steps", {}).items()):
+            fb = part.get("backend_fallbacks", {}).get(solver, 0)
+            lines.append(f"    {solver}: {fb} of {steps} joint-steps ({fb / steps:.2%})")
     if part.get("warnings"):
         lines.append(f"  {part['warnings']} warnings")
     return lines
