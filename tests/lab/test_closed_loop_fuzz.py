@@ -73,6 +73,16 @@ FAR = JointLimits(q_min=1e6, q_max=1e6 + 0.3, v_min=-0.01, v_max=0.01, a_min=-10
 FAR_T, FAR_H, FAR_T_UNRESOLVED = 1e-4, 40, 1e-5
 #: A joint whose 8 ms polygon, used at 0.2 s, let q reach 1.00237 from (0.99, 0.049).
 SLOW = JointLimits.symmetric(1.0, 0.05, 20.0)
+#: 1.9e-8 rad of range at T = 9 s: full acceleration crosses it 1e11 times in one period, and
+#: DAQP called the QP infeasible at every step (inputs scaled by the acceleration limit left
+#: the feasible set a sliver of 1e-11 in z); with the drawn second joint of that run.
+THIN = JointLimits(q_min=-9.482318366302329e-09, q_max=9.482318366302329e-09,
+                   v_min=-0.0006528579336320681, v_max=0.048001962471084,
+                   a_min=-44.76283211660006, a_max=32.49605943303244)
+THIN_OTHER = JointLimits(q_min=305303373.2695969, q_max=305303375.2212176,
+                         v_min=-17.06232851675807, v_max=142.9768459286325,
+                         a_min=-2478.34925484397, a_max=53.54642906988086)
+THIN_T = 9.008072263624028
 #: A friendly joint on which every MPC variant can be built (T = 1 ms).
 EASY = JointLimits.symmetric(1.0, 1.5, 4.0)
 EASY2 = JointLimits(q_min=-0.5, q_max=2.0, v_min=-1.0, v_max=2.0, a_min=-6.0, a_max=3.0)
@@ -391,6 +401,13 @@ def test_mpc_runs_count_their_fallbacks_without_faults() -> None:
     faulty = mpc_run(case(EASY, 1e-3, 4), 30, ("polygon", "sampled", False), "daqp",
                      "infeasible", other=EASY2)
     assert faulty.joint_steps == 0  # injected faults are not the solver's own
+
+
+def test_reproducer_a_joint_one_period_crosses_many_times_is_solved_not_fallen_back() -> None:
+    out = mpc_run(case(THIN, THIN_T, 2, reference="sine", seed=1642028747), 100,
+                  ("polygon", "sampled", False), "daqp", "none", other=THIN_OTHER)
+    assert_clean(out)
+    assert out.joint_steps == 200 and out.fallback_steps == 0, out.fallbacks_by
 
 
 def test_reproducer_a_polygon_used_at_another_period_is_one_viability_error() -> None:

@@ -2,14 +2,16 @@ r"""Pure construction of the condensed, per-joint QP of the paper's Eq. 34 (no s
 
 Each joint is a double integrator sampled at ``T`` with the acceleration held over a period;
 the joints are decoupled, so each has its own QP. The decision of joint ``i`` is its ``N``
-accelerations, scaled to ``z = u / a_s`` with ``a_s = min(max(|q̈_min|, q̈_max), V_s / T,
-R / T²)`` (``V_s = max(|q̇_min|, q̇_max)``, ``R`` the position range): the largest
-acceleration that one period can use before a velocity or position row binds, so that the
-feasible set spans an order of one in ``z`` whatever the limits and the period (where the
-acceleration limit binds first, the simple bounds are of order one; on a joint that one
-period at full acceleration would carry 1e11 times across its range, ``z`` is not squeezed
-into a sliver of 1e-11 that the solver's absolute tolerances cannot resolve); the states are
-eliminated (*condensed*):
+accelerations, scaled to ``z = u / a_s`` with ``a_s = min(max(|q̈_min|, q̈_max), R / T²)``
+(``R`` the position range): the simple bounds are of order one, unless one period at full
+acceleration would carry the joint further than its whole range; then the scale is what one
+period can use before the position rows bind, so that the feasible set still spans an order
+of one in ``z`` (a joint that full acceleration carries 1e11 times across its range in one
+period is not squeezed into a sliver of 1e-11 that DAQP's absolute tolerances cannot
+resolve, and called infeasible). The velocity span is not used the same way: on a
+velocity-limited joint with a far target, ``z`` scaled by ``V_s / T`` put the unconstrained
+minimiser at 1e11 and DAQP failed or missed the plan check; the states are eliminated
+(*condensed*):
 
 .. math::
 
@@ -309,16 +311,14 @@ def input_scale(limits: RobotLimits, period: float) -> NDArray[np.float64]:
 
     Examples:
         >>> from viability.limits import JointLimits
-        >>> fast = JointLimits.symmetric(q=1.0, v=2.0, a=3.0)   # a T < V, a T² < R
-        >>> thin = JointLimits.symmetric(q=1e-8, v=0.05, a=30.0)  # R / T² rules
+        >>> fast = JointLimits.symmetric(q=1.0, v=2.0, a=3.0)   # a T² < R
+        >>> thin = JointLimits.symmetric(q=1e-8, v=0.05, a=30.0)  # R / T² < a
         >>> [float(f"{s:.3g}") for s in input_scale(RobotLimits.from_joints([fast, thin]), 0.01)]
         [3.0, 0.0002]
     """
     T = float(period)
     a_s = np.maximum(-limits.a_min, limits.a_max)
-    v_s = np.maximum(-limits.v_min, limits.v_max)
-    scale: NDArray[np.float64] = np.minimum(a_s, np.minimum(v_s / T, (limits.q_max - limits.q_min)
-                                                             / (T * T)))
+    scale: NDArray[np.float64] = np.minimum(a_s, (limits.q_max - limits.q_min) / (T * T))
     return scale
 
 
