@@ -35,6 +35,7 @@ from viability.io.defaults import lookup_default
 from viability.io.moveit import IGNORED_KEYS, SOFT_KEYS, LimitOverride
 from viability.io.spec import JointSpec
 from viability.io.urdf import URDFJoint, URDFModel
+from viability.limits import deceleration_bounds
 
 #: The start of the reason of a joint without a velocity limit (an MJCF's are problems).
 NO_VELOCITY = "has no velocity limit"
@@ -187,7 +188,8 @@ def kinematic(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
 def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
     """The merged joint, from its kinematic limits and ``(a_min, a_max, origin)``.
 
-    A deceleration limit ``d`` makes the bounds ``max(a_min, -d)``, ``min(a_max, d)``.
+    A deceleration limit ``d`` makes the bounds ``max(a_min, -d)``, ``min(a_max, d)``
+    (:func:`viability.limits.deceleration_bounds`).
     """
     where = {**k.where, "acceleration": a[2]}
     keys = ["position", "velocity", "acceleration"] if k.q_min is not None else ["velocity",
@@ -201,7 +203,7 @@ def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
         d, origin = k.decel
         where["deceleration"] = origin
         keys.append("deceleration")
-        a_min, a_max = max(a_min, -d), min(a_max, d)
+        a_min, a_max = deceleration_bounds(a_min, a_max, d)
         if (a_min, a_max) != (a[0], a[1]):
             given = (a[0], a[1])
         notes.append(f"deceleration {d:g} (from {origin}): the set uses min(acceleration, "

@@ -36,9 +36,13 @@ from viability.limits.joint import FIELDS, JointLimits, as_joint_limits
 from viability.limits.range import SUPPORTED
 from viability.limits.robot import RobotLimits
 
+# isort: split
+from viability.limits.deceleration import deceleration_bounds, with_deceleration
+
 # The API page lists the members in import order: the jerk limits come last, as before.
 # isort: split
 from viability.limits.jerk import JERK_FIELDS, JerkLimits
 
 __all__ = ["FIELDS", "SUPPORTED", "JointLimits", "RobotLimits", "as_joint_limits"]
 __all__ += ["JERK_FIELDS", "JerkLimits"]
+__all__ += ["deceleration_bounds", "with_deceleration"]
