@@ -21,11 +21,12 @@ from viability.certify import inside, joint_tolerance
 from viability.certify.tolerance import INSIDE, MAX_PERIOD, MIN_PERIOD, REL_TOL
 from viability.errors import LimitsError
 from viability.lab.campaign.oracle import ExactSet
-from viability.limits import SUPPORTED, JointLimits
+from viability.limits import SUPPORTED, JointLimits, with_deceleration
 
-__all__ = ["FAULTS", "HUGE_WISH", "MAX_CAMPAIGN_SIDES", "REFERENCES", "STARTS", "Case",
-           "boundary_state", "boundary_states", "certified_vertices", "draw_case",
-           "draw_limits", "draw_period", "inject", "reference", "start_state"]
+__all__ = ["DECEL_SHARE", "FAULTS", "HUGE_WISH", "MAX_CAMPAIGN_SIDES", "REFERENCES", "STARTS",
+           "Case", "boundary_state", "boundary_states", "certified_vertices", "decel_stream",
+           "draw_case", "draw_deceleration", "draw_limits", "draw_period", "inject",
+           "reference", "start_state"]
 
 #: Reference kinds of :func:`reference`.
 REFERENCES: tuple[str, ...] = ("steps", "sine", "ramp", "bang")
@@ -39,6 +40,10 @@ HUGE_WISH = 1e300
 STARTS: tuple[str, ...] = ("vertex", "set_vertex", "set_edge", "interior")
 #: The largest ``h`` drawn (:func:`draw_case`): the supported range of the campaign.
 MAX_CAMPAIGN_SIDES = 50
+#: Share of the joints drawn with a deceleration limit ``d != a`` (:func:`draw_deceleration`).
+DECEL_SHARE = 0.4
+#: The tag of the deceleration stream of a case's seed (:func:`decel_stream`).
+_DECEL_TAG = 7
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,10 @@ class Case:
         start: Where the run starts: one of :data:`STARTS` (drawn from ``seed``), ``None``
             (drawn among them from ``seed``), a vertex index of the polygon (``int``), or an
             explicit state ``(q, q̇)``.
+        deceleration: ros2_control's deceleration limit ``d`` [rad/s²] of the joint, or None.
+            With one, ``limits.a_min``/``a_max`` bound ``q̈`` while speeding up and ``d``
+            while slowing down: the controller gets :attr:`controlled`, the oracle judges
+            both bounds.
     """
 
     limits: JointLimits
@@ -66,6 +75,14 @@ class Case:
     fault: str
     seed: int
     start: str | int | tuple[float, float] | None = None
+    deceleration: float | None = None
+
+    @property
+    def controlled(self) -> JointLimits:
+        """The limits the controller is given: :func:`~viability.limits.with_deceleration`."""
+        if self.deceleration is None:
+            return self.limits
+        return with_deceleration(self.limits, self.deceleration)
 
 
 def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -122,6 +139,30 @@ def draw_limits(rng: np.random.Generator) -> JointLimits:
     raise AssertionError("unreachable: a range of 2^64 times the floor always fits")
 
 
+def decel_stream(seed: int, joint: int = 0) -> np.random.Generator:
+    """The random stream of a case's deceleration limits: ``(seed, tag, joint)``.
+
+    Apart from the case's own stream, so drawing ``d`` changes no other draw of a case.
+    """
+    return np.random.default_rng([seed, _DECEL_TAG, joint])
+
+
+def draw_deceleration(rng: np.random.Generator, limits: JointLimits) -> float | None:
+    """A deceleration limit ``d != a`` [rad/s²] on :data:`DECEL_SHARE` of the joints, else None.
+
+    ``d`` is one side's acceleration limit times a factor, log-uniform in ``[1e-2, 0.8]``
+    (``d < a``) or ``[1.25, 1e2]`` (``d > a``), half each, clamped into the supported
+    magnitudes; a ``d`` equal to a side (after the clamp) is dropped.
+    """
+    if rng.uniform() >= DECEL_SHARE:
+        return None
+    side = limits.a_max if rng.uniform() < 0.5 else -limits.a_min
+    factor = (_log_uniform(rng, 1e-2, 0.8) if rng.uniform() < 0.5
+              else _log_uniform(rng, 1.25, 1e2))
+    d = _magnitude(side * factor)
+    return None if d in (limits.a_max, -limits.a_min) else d
+
+
 def draw_period(rng: np.random.Generator) -> float:
     """A period [s] log-uniform over the supported range (``MIN_PERIOD`` … ``MAX_PERIOD``)."""
     return _log_uniform(rng, MIN_PERIOD, MAX_PERIOD)
@@ -132,15 +173,20 @@ def draw_case(rng: np.random.Generator, faults: bool = True) -> Case:
 
     ``h`` uniform in ``2..50``, the period log-uniform over the supported range
     (:data:`~viability.certify.tolerance.MIN_PERIOD` … ``MAX_PERIOD``), either scheme; the
-    start is drawn later from the case's seed (:func:`start_state`).
+    start is drawn later from the case's seed (:func:`start_state`), and a deceleration
+    limit from the seed's own stream (:func:`decel_stream`, :func:`draw_deceleration`), so
+    the other draws are those of a campaign without deceleration limits.
     """
     lim = draw_limits(rng)
     fault = str(rng.choice(FAULTS)) if faults and rng.uniform() < 0.5 else "none"
-    return Case(limits=lim, period=draw_period(rng),
-                sides=int(rng.integers(2, MAX_CAMPAIGN_SIDES + 1)),
-                integration=str(rng.choice(["acceleration", "velocity"])),
-                reference=str(rng.choice(REFERENCES)), fault=fault,
-                seed=int(rng.integers(0, 2**31)))
+    period = draw_period(rng)
+    sides = int(rng.integers(2, MAX_CAMPAIGN_SIDES + 1))
+    integration = str(rng.choice(["acceleration", "velocity"]))
+    ref = str(rng.choice(REFERENCES))
+    seed = int(rng.integers(0, 2**31))
+    return Case(limits=lim, period=period, sides=sides, integration=integration,
+                reference=ref, fault=fault, seed=seed,
+                deceleration=draw_deceleration(decel_stream(seed), lim))
 
 
 def reference(kind: str, lim: JointLimits, T: float, steps: int,

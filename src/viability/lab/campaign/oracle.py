@@ -11,7 +11,9 @@ and the step from ``(q, q̇)`` under ``u`` for ``T`` is the exact trajectory of 
 * velocity scheme: the segment from ``q`` to ``q + T (q̇ + T u)`` and the velocity
   ``q̇ + T u``;
 
-plus the state the float plant actually produced and the input itself. A violation is any
+plus the state the float plant actually produced and the input itself, against the
+acceleration limits or, for a joint with a deceleration limit ``d`` (ros2_control's
+meaning), against both of its bounds (:meth:`ExactJoint.input_excess`). A violation is any
 excess over a limit, however small (``> 0`` exactly, no tolerance): :func:`exact_excess`.
 Membership of the certified set ``{A x <= b + 2h}`` (:func:`viability.certify.inside`) is
 judged exactly too (:class:`ExactSet`), so "inside" in the campaign's counts is exact.
@@ -70,17 +72,22 @@ class ExactJoint:
     """A joint's limits and period as rationals, to judge its steps (:func:`exact_excess`).
 
     Args:
-        limits: The joint's limits.
+        limits: The joint's limits (``a_min``/``a_max``: while speeding up, when
+            ``deceleration`` is given).
         period: ``T`` [s].
         integration: ``"acceleration"`` or ``"velocity"``.
+        deceleration: ros2_control's deceleration limit ``d`` [rad/s²] (``|q̈| <= d`` while
+            slowing down), or None: the acceleration limits bound every input.
     """
 
-    def __init__(self, limits: JointLimits, period: float, integration: str) -> None:
+    def __init__(self, limits: JointLimits, period: float, integration: str,
+                 deceleration: float | None = None) -> None:
         self.limits, self.integration = limits, integration
         F = Fraction
         self.q_min, self.q_max = F(limits.q_min), F(limits.q_max)
         self.v_min, self.v_max = F(limits.v_min), F(limits.v_max)
         self.a_min, self.a_max = F(limits.a_min), F(limits.a_max)
+        self.d = None if deceleration is None else F(deceleration)
         self.T = F(period)
         self.half_T2 = self.T * self.T / 2
 
@@ -112,7 +119,38 @@ class ExactJoint:
                 hi, lo = max(hi, peak), min(lo, peak)
         return max(_ZERO, hi - self.q_max, self.q_min - lo,
                    max(fv, v_end, fv1) - self.v_max, self.v_min - min(fv, v_end, fv1),
-                   fu - self.a_max, self.a_min - fu)
+                   self.input_excess(fv, fu))
+
+    def input_excess(self, fv: Fraction, fu: Fraction) -> Fraction:
+        """The input's excess over its bound from velocity ``fv``, exactly (``<= 0``: none).
+
+        Without a deceleration limit, ``max(u - a_max, a_min - u)``. With one, ros2_control's
+        rule over the period, where the velocity runs from ``q̇`` to ``q̇ + T u``:
+
+        * speeding up — ``u q̇ > 0``, or ``q̇ = 0`` (any ``u`` moves the joint away from rest):
+          ``a_min <= u <= a_max``;
+        * slowing down — ``u q̇ < 0``: ``|u| <= d``;
+        * both, when the velocity changes sign within the period (``q̇ (q̇ + T u) < 0``): the
+          joint slows down to rest, then speeds up the other way under the same ``u``, so
+          ``u`` must satisfy both bounds. Ending at rest (``q̇ + T u = 0``) is slowing down
+          alone.
+
+        Args:
+            fv: Velocity at the sample [rad/s], exactly.
+            fu: The input [rad/s²], exactly.
+
+        Returns:
+            The largest excess [rad/s²] of the bounds that apply.
+        """
+        speed_up = max(fu - self.a_max, self.a_min - fu)
+        if self.d is None or fu == 0:
+            return speed_up
+        if fv == 0 or (fu > 0) == (fv > 0):
+            return speed_up
+        slow_down = abs(fu) - self.d
+        if fv * (fv + self.T * fu) < 0:
+            return max(slow_down, speed_up)
+        return slow_down
 
     def _step(self, fq: Fraction, fv: Fraction, fu: Fraction) -> tuple[Fraction, Fraction]:
         """:meth:`step` on rationals."""
@@ -137,10 +175,10 @@ class ExactJoint:
 
 
 def exact_excess(lim: JointLimits, q: float, v: float, u: float, T: float,
-                 integration: str) -> Fraction | None:
+                 integration: str, deceleration: float | None = None) -> Fraction | None:
     """:meth:`ExactJoint.excess` of one step, the float plant's next state included."""
     q1, v1 = plant_step(q, v, u, T, integration)
-    return ExactJoint(lim, T, integration).excess(q, v, u, q1, v1)
+    return ExactJoint(lim, T, integration, deceleration).excess(q, v, u, q1, v1)
 
 
 def violation(lim: JointLimits, q: float, v: float, u: float, v1: float, T: float,

@@ -45,14 +45,16 @@ from viability.errors import ViabilityError
 from viability.lab.campaign.cases import (
     Case,
     _log_uniform,
+    decel_stream,
     draw_case,
+    draw_deceleration,
     draw_limits,
     inject,
     reference,
     start_state,
 )
 from viability.lab.campaign.oracle import ExactJoint, ExactSet, plant_step, to_float
-from viability.limits import JointLimits, RobotLimits
+from viability.limits import JointLimits, RobotLimits, with_deceleration
 from viability.mpc import BatchSolution, JointSpaceMPC, MPCConfig, QPBackend, load_backend
 from viability.mpc.build import CondensedQP, QPVectors
 from viability.sets import ConvexPolygon
@@ -119,6 +121,11 @@ class Outcome:
             violation), per joint status in ``fallbacks_by``.
         fallbacks_by: ``fallback_steps`` per joint status (``"infeasible"``,
             ``"iteration_limit"``, ``"plan_check"``…).
+        decel_runs: Runs that ran with a deceleration limit ``d != a`` on a joint
+            (:attr:`~viability.lab.campaign.cases.Case.deceleration`).
+        decel_steps: Steps of those runs.
+        decel_violation_steps: Their violating steps (of ``violation_steps``), judged
+            against both bounds: ``a`` speeding up, ``d`` slowing down.
         messages: The first few exception, violation and warning messages.
         refusal_messages: The first few refusal messages (with their times).
         ran: Runs that ran (were not refused), per label (one-step: scheme and fault; MPC:
@@ -141,6 +148,9 @@ class Outcome:
     warnings: int = 0
     joint_steps: int = 0
     fallback_steps: int = 0
+    decel_runs: int = 0
+    decel_steps: int = 0
+    decel_violation_steps: int = 0
     messages: list[str] = field(default_factory=list)
     refusal_messages: list[str] = field(default_factory=list)
     ran: dict[str, int] = field(default_factory=dict)
@@ -152,7 +162,7 @@ class Outcome:
         """Accumulate ``other`` into this outcome."""
         for name in ("runs", "steps", "violation_steps", "empty_inside", "left_set",
                      "exceptions", "refused", "slow_refusals", "warnings", "joint_steps",
-                     "fallback_steps"):
+                     "fallback_steps", "decel_runs", "decel_steps", "decel_violation_steps"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         for name in ("max_violation", "refusal_max_s", "build_max_s"):
             setattr(self, name, max(getattr(self, name), getattr(other, name)))
@@ -175,11 +185,15 @@ class Outcome:
         self.slow_refusals += int(seconds > SLOW_REFUSAL_S)
         self.refusal_messages = [f"({seconds:.2f} s) {type(error).__name__}: {error}"[:300]]
 
-    def violate(self, label: str, excess: float, what: str) -> None:
-        """Count a violating step (``what`` says where, for the first message of a run)."""
+    def violate(self, label: str, excess: float, what: str, decel: bool = False) -> None:
+        """Count a violating step (``what`` says where, for the first message of a run).
+
+        ``decel``: the step's joint has a deceleration limit (counted apart too).
+        """
         if not self.violation_steps:
             self.note(f"violation {excess:.3g} {what}"[:600])
         self.violation_steps += 1
+        self.decel_violation_steps += int(decel)
         self.max_violation = max(self.max_violation, excess)
         self.violations_by[label] = self.violations_by.get(label, 0) + 1
 
@@ -253,12 +267,13 @@ def _build(out: Outcome, make: Callable[[], Any], where: str) -> Any:
 def one_step_run(case: Case, steps: int) -> Outcome:
     """Run the one-step recipe on one case (:mod:`viability.lab.campaign`); never raises."""
     out = Outcome(runs=1)
-    lim, T, scheme = case.limits, case.period, case.integration
-    poly = _build(out, lambda: sampled_polygon(lim, case.sides, T, integration=scheme),
-                  str(case))
+    T, scheme = case.period, case.integration
+    poly = _build(out, lambda: sampled_polygon(case.controlled, case.sides, T,
+                                               integration=scheme), str(case))
     if poly is None:
         return out
     out.ran = {f"{scheme}/{case.fault}": 1}
+    out.decel_runs = int(case.deceleration is not None)
     try:
         with _counting_warnings(out):
             _one_step_loop(case, poly, steps, out)
@@ -270,14 +285,16 @@ def one_step_run(case: Case, steps: int) -> Outcome:
 def _one_step_loop(case: Case, poly: ConvexPolygon, steps: int, out: Outcome) -> None:
     """The closed loop of :func:`one_step_run`: a saturated PD (or bang-bang) wish, made safe.
 
-    Every step is judged exactly (:class:`~viability.lab.campaign.oracle.ExactJoint`), and
-    both the one-joint interval and the robot-wide :class:`~viability.certify.StepBounds`
-    box of the state are checked for emptiness where the state is exactly inside the set.
+    Every step is judged exactly (:class:`~viability.lab.campaign.oracle.ExactJoint`, with
+    both bounds of a deceleration limit), and both the one-joint interval and the robot-wide
+    :class:`~viability.certify.StepBounds` box of the state are checked for emptiness where
+    the state is exactly inside the set. The controller sees :attr:`Case.controlled`.
     """
-    lim, T, scheme = case.limits, case.period, case.integration
+    lim, T, scheme = case.controlled, case.period, case.integration
     label = f"{scheme}/{case.fault}"
     rng = np.random.default_rng(case.seed)
-    joint, cert = ExactJoint(lim, T, scheme), ExactSet(poly, lim, T)
+    joint = ExactJoint(case.limits, T, scheme, case.deceleration)
+    cert = ExactSet(poly, lim, T)
     bounds = StepBounds([poly], RobotLimits.from_joints([lim]), T, integration=scheme)
     q, v = (float(c) for c in start_state(poly, rng, lim, T, case.start))
     ref = reference(case.reference, lim, T, steps, rng)
@@ -301,10 +318,11 @@ def _one_step_loop(case: Case, poly: ConvexPolygon, steps: int, out: Outcome) ->
                              integration=scheme))
         q1, v1 = plant_step(q, v, u, T, scheme)
         out.steps += 1
+        out.decel_steps += out.decel_runs
         excess = joint.excess(q, v, u, q1, v1)
         if excess is None or excess > 0:
             out.violate(label, to_float(excess), f"at step {k}, x = ({q!r}, {v!r}), "
-                        f"u = {u!r} | {case}")
+                        f"u = {u!r} | {case}", case.deceleration is not None)
             if _lost(lim, q1, v1):
                 return  # nothing more to judge (see _lost)
         if not cert.contains(q1, v1):
@@ -413,17 +431,27 @@ def corrupt_after_clip(mpc: JointSpaceMPC, fault: str, rate: float,
 
 
 def mpc_run(case: Case, steps: int, variant: tuple[str, str, bool], solver: str = "daqp",
-            fault: str = "none", other: JointLimits | None = None) -> Outcome:
+            fault: str = "none", other: JointLimits | None = None,
+            other_deceleration: float | None = None) -> Outcome:
     """Run the MPC on a robot of two joints: ``case``'s and ``other`` (drawn when None).
 
     In the viable modes every check of :func:`one_step_run` applies (exactly); in
     ``box``/``none`` mode (no viable set) only exceptions are counted — their violations are
-    the paper's point. ``fault`` is one of :data:`MPC_FAULTS`. Never raises.
+    the paper's point. ``fault`` is one of :data:`MPC_FAULTS`. ``other_deceleration`` is
+    the second joint's deceleration limit [rad/s²] (as :attr:`Case.deceleration`); the
+    controller gets :func:`~viability.limits.with_deceleration` of each joint, the oracle
+    judges both bounds. Never raises.
     """
     out = Outcome(runs=1)
     rng = np.random.default_rng(case.seed)
     drawn = draw_limits(rng)
-    joints = [case.limits, drawn if other is None else other]
+    given = [case.limits, drawn if other is None else other]
+    decels = [case.deceleration, other_deceleration]
+    joints = _build(out, lambda: [case.controlled, given[1] if other_deceleration is None
+                                  else with_deceleration(given[1], other_deceleration)],
+                    str(case))
+    if joints is None:
+        return out
     mode, kind, terminal = variant
     horizon = int(rng.integers(5, 21))
     lam, screen = float(_log_uniform(rng, 1e-8, 1e-3)), bool(rng.uniform() < 0.5)
@@ -435,9 +463,12 @@ def mpc_run(case: Case, steps: int, variant: tuple[str, str, bool], solver: str 
     label = (f"{mode}{'-terminal' if terminal else ''}"
              f"{'-' + kind if mode == 'polygon' else ''}/{solver}/{fault}")
     out.ran = {label: 1}
+    out.decel_runs = int(any(d is not None for d in decels))
+    exact = [ExactJoint(j, case.period, "acceleration", d)
+             for j, d in zip(given, decels, strict=True)]
     try:
         with _counting_warnings(out):
-            _mpc_loop(mpc, joints, case, steps, horizon, rng, out, label)
+            _mpc_loop(mpc, joints, exact, case, steps, horizon, rng, out, label)
     except Exception as e:
         out.fail(e, where)
     return out
@@ -488,14 +519,17 @@ def _mpc_start(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case,
                      float(starts[0][1]), float(starts[1][1])])
 
 
-def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case, steps: int,
-              horizon: int, rng: np.random.Generator, out: Outcome, label: str) -> None:
-    """The closed loop of :func:`mpc_run`, counted into ``out`` (judged exactly)."""
+def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], exact: list[ExactJoint],
+              case: Case, steps: int, horizon: int, rng: np.random.Generator, out: Outcome,
+              label: str) -> None:
+    """The closed loop of :func:`mpc_run`, counted into ``out`` (judged exactly by ``exact``).
+
+    ``joints`` are the limits the controller was given.
+    """
     T, bounds = case.period, mpc.bounds
     x = _mpc_start(mpc, joints, case, rng)
     refs = np.stack([reference(case.reference, j, T, steps + horizon, rng)
                      for j in joints], axis=1)
-    exact = [ExactJoint(j, T, "acceleration") for j in joints]
     certs = ([ExactSet(s, j, T, mpc.config.tol) for s, j in zip(mpc.sets, joints, strict=True)]
              if bounds is not None else [])
     for k in range(steps):
@@ -524,9 +558,11 @@ def _mpc_loop(mpc: JointSpaceMPC, joints: list[JointLimits], case: Case, steps: 
                 excess = exact[i].excess(q, v, u, float(nxt[i]), float(nxt[2 + i]))
                 if excess is None or excess > 0:
                     out.violate(label, to_float(excess), f"joint {i} at step {k}, "
-                                f"x = {x.tolist()}, u = {u!r} | {case} {label}")
+                                f"x = {x.tolist()}, u = {u!r} | {case} {label}",
+                                exact[i].d is not None)
                     lost = lost or _lost(joints[i], float(nxt[i]), float(nxt[2 + i]))
         out.steps += 1
+        out.decel_steps += out.decel_runs
         if not np.isfinite(nxt).all():
             if bounds is None and label.rsplit("/", 1)[-1] not in AFTER_CLIP_FAULTS:
                 out.fail(FloatingPointError(f"the state is not finite after step {k}"), label)
@@ -558,7 +594,9 @@ def _mpc_job(args: tuple[int, int, int, int, bool]) -> Outcome:
         variant = MPC_VARIANTS[int(rng.integers(len(MPC_VARIANTS)))]
         solver = "osqp" if rng.uniform() < 0.15 else "daqp"
         fault = str(rng.choice(MPC_FAULTS)) if faults and rng.uniform() < 0.6 else "none"
-        total.add(mpc_run(case, steps, variant, solver, fault))
+        other = draw_limits(np.random.default_rng(case.seed))  # the joint mpc_run draws
+        total.add(mpc_run(case, steps, variant, solver, fault, other,
+                          draw_deceleration(decel_stream(case.seed, 1), other)))
     return total
 
 

@@ -56,7 +56,8 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     """What one part of :func:`campaign_report` saw: one line, then one per breakdown.
 
     The first line has every count; then, when there are any, the runs that ran per mode,
-    the violating steps and the steps outside the set per label, the slow refusals, the
+    the violating steps and the steps outside the set per label, the runs with a
+    deceleration limit, the slow refusals, the
     MPC's fallbacks without faults and the warnings.
     """
     lines = [f"{name}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
@@ -76,6 +77,10 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     if part.get("left_by"):
         lines.append("  steps outside the certified set, per label: " + ", ".join(
             f"{k} {v}" for k, v in sorted(part["left_by"].items())))
+    if part.get("decel_runs"):
+        lines.append(f"  with a deceleration limit d != a: {part['decel_runs']} runs, "
+                     f"{part['decel_steps']} steps, {part['decel_violation_steps']} violating "
+                     f"steps (a speeding up, d slowing down)")
     if part.get("slow_refusals"):
         lines.append(f"  {part['slow_refusals']} refusals took more than {SLOW_REFUSAL_S:g} s "
                      f"(slowest {part['refusal_max_s']:.1f} s)")
