@@ -20,6 +20,7 @@ from viability.cli.main import cli
 from viability.errors import DescriptionError
 from viability.io import describe_robot, example_robots, parse_urdf, read_urdf, robot_constraints
 from viability.io.describe import JointProblems
+from viability.io.merge import EFFORT_KEYS
 from viability.io.moveit import IGNORED_KEYS, ROS2_KEYS, SOFT_KEYS, parse_joint_limits_yaml
 
 yaml = pytest.importorskip("yaml")
@@ -94,7 +95,8 @@ def test_the_schema_is_ros2_controls_and_the_full_entry_uses_every_key() -> None
         assert (s.deceleration, s.a_given, s.jerk, s.effort) == (4.0, (-6.0, 6.0),
                                                                 (-100.0, 100.0), 20.0)
         unused = [k for k in FULL if k in IGNORED_KEYS or (mode == "hard" and k in SOFT_KEYS)]
-        assert list(s.ignored) == unused
+        effort = ["has_effort_limits", "max_effort", "<limit effort>"]  # no torque: unused
+        assert list(s.ignored) == unused + effort
         assert s.hard == (None if mode == "hard" else (-1.0, 1.2))
 
 
@@ -111,7 +113,7 @@ def test_deceleration_tightens_the_sets_and_every_certificate_holds() -> None:
     assert note.startswith("deceleration 4 (from joint limits): the set uses min(acceleration, "
                            "deceleration) both ways, [-4, 4]")
     assert doc["joints"][0]["sources"]["deceleration"] == "joint limits"
-    assert doc["ignored"] == {}
+    assert doc["ignored"] == {"j": ["<limit effort>"]}  # effort serves only the torque option
     # A deceleration above the acceleration limit leaves the bound alone (min(a, d) = a).
     wide = describe_robot(parse_urdf(URDF), parse_joint_limits_yaml(
         "joint_limits:\n  j: {max_acceleration: 3.0, max_deceleration: 9.0}\n")).joints[0]
@@ -189,13 +191,47 @@ def test_urdf_ros2_attributes_safety_controller_and_ros2_control_bounds_are_read
     assert d["a"].ignored == ("<limit jerk>", "<safety_controller soft_lower_limit>",
                               "<safety_controller soft_upper_limit>",
                               "<safety_controller k_position>",
-                              "<safety_controller k_velocity>")
-    assert d["c"].ignored == ("<ros2_control current min/max>",)
+                              "<safety_controller k_velocity>", "<limit effort>")
+    assert d["b"].ignored == ("<limit effort>", "<ros2_control effort min/max>")
+    assert d["c"].ignored == ("<ros2_control current min/max>", "<limit effort>")
     soft = {j.name: j for j in describe_robot(m, default_acceleration=1.0,
                                               position_limits="soft").joints}
     assert (soft["a"].q_min, soft["a"].q_max, soft["a"].hard) == (-1.5, 1.8, (-2.0, 2.0))
     assert dict(soft["a"].sources)["position"] == "soft limits (<string>)"
     assert soft["b"].hard is None  # no soft limits: the hard range
+
+
+LIMITER_OFF_URDF = """<robot name="r3">
+  <joint name="a" type="revolute"><parent link="l0"/><child link="l1"/>
+    <limit lower="-2" upper="2" velocity="3"/></joint>
+  <joint name="b" type="revolute"><parent link="l1"/><child link="l2"/>
+    <limit lower="-2" upper="2" velocity="3"/></joint>
+  <ros2_control name="sys" type="system">
+    <joint name="a">
+      <limits enable="false"/>
+      <command_interface name="position">
+        <param name="min">-1</param><param name="max">1.5</param>
+      </command_interface>
+      <command_interface name="velocity"><limits enable="false"/></command_interface>
+    </joint>
+    <joint name="b">
+      <limits enable="true"/>
+      <command_interface name="position"><limits enable="False"/></command_interface>
+    </joint>
+  </ros2_control>
+</robot>"""
+
+
+def test_a_disabled_ros2_control_limiter_is_reported_and_the_limits_still_apply() -> None:
+    """``<limits enable="false"/>`` turns ros2_control's clamping off, not the joint's limits."""
+    m = parse_urdf(LIMITER_OFF_URDF)
+    a, b = m.joints
+    assert (a.limiter_off, b.limiter_off) == (("", "velocity"), ("position",))
+    d = {j.name: j for j in describe_robot(m, default_acceleration=1.0).joints}
+    assert (d["a"].q_min, d["a"].q_max, d["a"].v_max) == (-1.0, 1.5, 3.0)  # still bounded
+    assert d["a"].ignored == ('<ros2_control limits enable="false">',
+                              '<ros2_control velocity limits enable="false">')
+    assert d["b"].ignored == ('<ros2_control position limits enable="false">',)
 
 
 def test_yaml_wins_over_the_urdf_as_in_ros2_control() -> None:
@@ -211,7 +247,7 @@ def test_yaml_wins_over_the_urdf_as_in_ros2_control() -> None:
     assert dict(d["a"].sources)["position"] == "soft limits (joint limits + <string>)"
     assert d["a"].ignored == ("<limit jerk>", "<safety_controller soft_lower_limit>",
                               "<safety_controller k_position>",
-                              "<safety_controller k_velocity>")
+                              "<safety_controller k_velocity>", "<limit effort>")
     assert d["b"].v_max == 9.0 and dict(d["b"].sources)["velocity"] == "joint limits"
 
 
@@ -236,16 +272,17 @@ def test_cli_position_limits_and_ignored_in_the_json(tmp_path: Path) -> None:
     assert hard["ignored"]["a"][:3] == ["<limit jerk>", "<safety_controller soft_lower_limit>",
                                         "<safety_controller soft_upper_limit>"]
     assert soft["ignored"]["a"] == ["<limit jerk>", "<safety_controller k_position>",
-                                    "<safety_controller k_velocity>"]
-    assert hard["ignored"]["c"] == soft["ignored"]["c"] == ["<ros2_control current min/max>"]
-    assert "b" not in hard["ignored"]
+                                    "<safety_controller k_velocity>", "<limit effort>"]
+    assert hard["ignored"]["c"] == soft["ignored"]["c"] == ["<ros2_control current min/max>",
+                                                            "<limit effort>"]
+    assert hard["ignored"]["b"] == ["<limit effort>", "<ros2_control effort min/max>"]
     a_hard, a_soft = hard["joints"][0], soft["joints"][0]
     assert (a_hard["limits"]["q_min"], a_soft["limits"]["q_min"]) == (-2.0, -1.5)
     assert a_soft["limits"]["hard_q_max"] == 2.0 and soft["certified"] is True
     assert a_soft["notes"][0] == ("position: the soft range [-1.5, 1.8] inside the hard range "
                                   "[-2, 2]")
     text = CliRunner().invoke(cli, args[:-1]).output
-    assert "ignored c (read, not used): <ros2_control current min/max>" in text
+    assert "ignored c (read, not used): <ros2_control current min/max>, <limit effort>" in text
     bad = CliRunner().invoke(cli, [*args, "--position-limits", "medium"])
     assert bad.exit_code == 2 and "--position-limits" in bad.output
 
@@ -307,11 +344,13 @@ def test_example_robot_data_arms_load_with_every_key_accounted_for(
             unused = [k for k in entry if k in IGNORED_KEYS or (
                 k in SOFT_KEYS and (mode == "hard" or not entry["has_position_limits"]))]
             assert list(spec.ignored) == doc["ignored"][j["name"]]
-            assert [k for k in spec.ignored if not k.startswith("<")] == unused
-            # The URDF's own extras: its soft limits and gains (the YAML's win).
+            effort = [k for k in entry if k in EFFORT_KEYS]  # no torque option: unused
+            assert [k for k in spec.ignored if not k.startswith("<")] == unused + effort
+            # The URDF's own extras: its soft limits and gains (the YAML's win), its effort.
             urdf = read_urdf(robots[arm]).joint(j["name"])
             assert [k for k in spec.ignored if k.startswith("<")] == [
-                f"<safety_controller {k}>" for k, _ in urdf.safety]
+                f"<safety_controller {k}>" for k, _ in urdf.safety] + (
+                ["<limit effort>"] if urdf.effort is not None else [])
             assert len(entry) == len(ROS2_KEYS) - 2 * (not entry["has_position_limits"])
 
 
@@ -344,4 +383,5 @@ def test_the_ur_ros2_description_loads_with_its_yaml_in_the_ros2_parameter_shape
     assert (s.q_min, s.q_max, s.hard) == (pytest.approx(-math.pi + 0.15),
                                           pytest.approx(math.pi - 0.15),
                                           (pytest.approx(-math.pi), pytest.approx(math.pi)))
-    assert s.ignored == ("<safety_controller k_position>", "<safety_controller k_velocity>")
+    assert s.ignored == ("<safety_controller k_position>", "<safety_controller k_velocity>",
+                         "<limit effort>")

@@ -208,7 +208,7 @@ def describe_robot(urdf: str | Path | URDFModel,
         why = "; ".join(f"{n}: {r}" for n, r in skipped.items()) or "it declares no joint"
         raise DescriptionError(f"{model.source}: no revolute, prismatic or continuous joint to "
                                f"constrain ({why})")
-    specs = tuple(joint_spec(k, accel[k.joint.name]) for k in kin)
+    specs = tuple(joint_spec(k, accel[k.joint.name], accel_from_torque) for k in kin)
     return RobotDescription(name=model.name, joints=specs, skipped=skipped, urdf=model.source,
                             limits_file=yaml_src, model=model, torque=torque)
 

@@ -18,7 +18,9 @@ interface's ``min``/``max``):
   ``min(a, d)`` both ways — a subset of what the limits admit, so every certificate holds
   for the real limits too (a per-joint note says so);
 * jerk — YAML ``max_jerk``; URDF ``<limit jerk>`` (kept on the spec for the trajectory check;
-  the second-order sets do not use it, so it is also reported ``ignored``).
+  the second-order sets do not use it, so it is also reported ``ignored``);
+* effort — YAML ``max_effort``; URDF ``effort`` and the ``effort`` interface, the tighter (kept
+  on the spec; used only to derive accelerations from torques, else reported ``ignored``).
 
 Every key read but not used is listed in :attr:`~viability.io.JointSpec.ignored`. A joint that
 cannot be constrained gets the reason instead (a string), which :mod:`viability.io.describe`
@@ -43,6 +45,8 @@ NO_VELOCITY = "has no velocity limit"
 POSITION_LIMITS: tuple[str, ...] = ("hard", "soft")
 #: ``<ros2_control>`` command interfaces whose ``min``/``max`` bound a quantity used here.
 INTERFACES: tuple[str, ...] = ("position", "velocity", "acceleration", "effort")
+#: The YAML keys of the effort limit (used only to derive accelerations from torques).
+EFFORT_KEYS: tuple[str, ...] = ("has_effort_limits", "max_effort")
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,7 @@ class Kinematic:
     jerk: tuple[float, float] | None = None
     hard: tuple[float, float] | None = None
     ignored: tuple[str, ...] = ()
+    effort_keys: tuple[str, ...] = ()
 
 
 def _attr(val: float | None) -> str:
@@ -153,6 +158,18 @@ def _ignored(j: URDFJoint, o: LimitOverride, soft_used: bool) -> tuple[str, ...]
             if not soft_used or used.get(k) is None]
     out += [f"<ros2_control {name} min/max>" for name, _, _ in j.interfaces
             if name not in INTERFACES]
+    out += [f'<ros2_control {name + " " if name else ""}limits enable="false">'
+            for name in j.limiter_off]
+    return tuple(out)
+
+
+def _effort_keys(j: URDFJoint, o: LimitOverride) -> tuple[str, ...]:
+    """What gave the joint an effort limit: used only by ``accel_from_torque``."""
+    out = [k for k in o.keys if k in EFFORT_KEYS]
+    if j.effort is not None:
+        out.append("<limit effort>")
+    if j.interface("effort") != (None, None):
+        out.append("<ros2_control effort min/max>")
     return tuple(out)
 
 
@@ -182,14 +199,17 @@ def kinematic(j: URDFJoint, o: LimitOverride, src: str, ysrc: str,
             (-j.jerk, j.jerk) if j.jerk is not None and j.jerk > 0 else None)
     return Kinematic(j, pos[0], pos[1], vel[1], vel[0], where,
                      effort if effort is not None and effort > 0 else None, decel, jerk, hard,
-                     _ignored(j, o, hard is not None))
+                     _ignored(j, o, hard is not None), _effort_keys(j, o))
 
 
-def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
+def joint_spec(k: Kinematic, a: tuple[float, float, str],
+               torque: bool = False) -> JointSpec:
     """The merged joint, from its kinematic limits and ``(a_min, a_max, origin)``.
 
     A deceleration limit ``d`` makes the bounds ``max(a_min, -d)``, ``min(a_max, d)``
-    (:func:`viability.limits.deceleration_bounds`).
+    (:func:`viability.limits.deceleration_bounds`). ``torque``: accelerations were derived
+    from the effort limits (``accel_from_torque``); without it the effort keys are reported
+    ``ignored``.
     """
     where = {**k.where, "acceleration": a[2]}
     keys = ["position", "velocity", "acceleration"] if k.q_min is not None else ["velocity",
@@ -213,7 +233,8 @@ def joint_spec(k: Kinematic, a: tuple[float, float, str]) -> JointSpec:
                      v_min=k.v_min, v_max=k.v_max, a_min=a_min, a_max=a_max,
                      sources=tuple((q, where[q]) for q in keys), effort=k.effort,
                      deceleration=None if k.decel is None else k.decel[0],
-                     a_given=given, jerk=k.jerk, hard=k.hard, ignored=k.ignored,
+                     a_given=given, jerk=k.jerk, hard=k.hard,
+                     ignored=k.ignored if torque else (*k.ignored, *k.effort_keys),
                      notes=tuple(notes))
 
 

@@ -22,7 +22,8 @@ inside it). Per joint, every key of ros2_control's joint-limits schema is read, 
                             joint unbounded in position, as in MoveIt: it gets the velocity
                             band of a continuous joint
 ``max_effort``              effort limit [N m] or [N] (``has_effort_limits: false`` drops it),
-                            used only to derive accelerations (:mod:`viability.io.torque`)
+                            used only to derive accelerations (:mod:`viability.io.torque`);
+                            otherwise reported ``ignored``
 ``soft_lower_limit``,       the soft position range (``has_soft_limits: false`` drops it);
 ``soft_upper_limit``        used when the position limits are asked ``"soft"``
 ``has_jerk_limits``,        read into :attr:`LimitOverride.j_min` / ``j_max`` for the jerk

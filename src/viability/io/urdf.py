@@ -27,7 +27,11 @@ the ``xacro`` extra is installed. The ROS 2 additions are read too, as written, 
   extension; each kept as None when absent);
 * ``<safety_controller soft_lower_limit soft_upper_limit k_position k_velocity>``;
 * the ``<ros2_control>`` tags' ``<joint><command_interface name="position|velocity|
-  acceleration|effort"><param name="min|max">`` bounds (:attr:`URDFJoint.interfaces`).
+  acceleration|effort"><param name="min|max">`` bounds (:attr:`URDFJoint.interfaces`);
+* ``<limits enable="false"/>`` in such a ``<joint>`` or one of its ``<command_interface>``
+  (:attr:`URDFJoint.limiter_off`): it turns ros2_control's joint limiter off there (the
+  commands are no longer clamped); the limits still describe the joint, so the sets keep
+  them and the tag is reported ``ignored``.
 
 Plain URDF has no acceleration limits: see :mod:`viability.io.moveit` and
 :mod:`viability.io.torque`.
@@ -92,6 +96,8 @@ class URDFJoint:
             without the element.
         interfaces: ``(interface, min, max)`` per ``<command_interface>`` of the joint in a
             ``<ros2_control>`` tag that gives a ``min`` or ``max`` param (None where absent).
+        limiter_off: Where a ``<ros2_control>`` tag says ``<limits enable="false"/>`` for the
+            joint: ``""`` for the whole joint, else the command interface's name.
     """
 
     name: str
@@ -106,6 +112,7 @@ class URDFJoint:
     jerk: float | None = None
     safety: tuple[tuple[str, float], ...] = ()
     interfaces: tuple[tuple[str, float | None, float | None], ...] = ()
+    limiter_off: tuple[str, ...] = ()
 
     def safety_value(self, key: str) -> float | None:
         """The ``<safety_controller>`` attribute ``key``, or None when not written."""
@@ -226,6 +233,20 @@ def _interfaces(source: str, root: ET.Element,
     return out
 
 
+def _limiter_off(root: ET.Element) -> dict[str, list[str]]:
+    """Joint name -> where ``<limits enable="false"/>`` turns the limiter off (``""``: all)."""
+    out: dict[str, list[str]] = {}
+    for joint in root.findall("ros2_control/joint"):
+        name = str(joint.get("name"))
+        where = [("", joint)] + [(str(i.get("name")), i)
+                                 for i in joint.findall("command_interface")]
+        for iface, elem in where:
+            if any(str(t.get("enable", "")).strip().lower() == "false"
+                   for t in elem.findall("limits")):
+                out.setdefault(name, []).append(iface)
+    return out
+
+
 def is_xacro(root: ET.Element) -> bool:
     """Whether a parsed document uses xacro elements (either xacro namespace)."""
     prefixes = tuple("{" + ns + "}" for ns in XACRO_NAMESPACES)
@@ -252,9 +273,9 @@ def _model(root: ET.Element, source: str, text: str, fmt: str = "urdf") -> URDFM
             joints.append(item)
         else:
             skipped[name] = item
-    bounds = _interfaces(source, root)
-    joints = [replace(j, interfaces=tuple(bounds[j.name])) if j.name in bounds else j
-              for j in joints]
+    bounds, off = _interfaces(source, root), _limiter_off(root)
+    joints = [replace(j, interfaces=tuple(bounds.get(j.name, ())),
+                      limiter_off=tuple(off.get(j.name, ()))) for j in joints]
     return URDFModel(name=root.get("name", ""), source=source, joints=tuple(joints),
                      skipped=skipped, format=fmt, text=text)
 
