@@ -11,7 +11,12 @@ it at every step, exactly:
   (1e-9…1e9), offsets up to ±1e9 rad with ranges down to the shortest the offset allows
   (2^20 units in the last place), some too short to reach their velocity cap, each side
   asymmetric by up to 100×; periods log-uniform over the supported 1 µs…10 s;
-  ``h = 2…50`` sides; both integration schemes;
+  ``h = 2…50`` sides; both integration schemes; on a share of the joints
+  (:data:`~viability.lab.campaign.cases.DECEL_SHARE`) a ros2_control deceleration limit
+  ``d ≠ a`` (:func:`draw_deceleration`: ``d < a`` and ``d > a``, over the same magnitudes,
+  from a stream of the case's seed of its own), which the controller gets folded into its
+  acceleration limits (:func:`~viability.limits.with_deceleration`) while the oracle judges
+  every input against both bounds, ``a`` speeding up and ``d`` slowing down;
 * **references** that push at the limits (:func:`reference`): steps to targets up to half a
   range beyond the limits, sines and ramps faster than the velocity limits allow, and
   bang-bang demands of ten times the acceleration limits;
@@ -50,6 +55,7 @@ long campaign.
 """
 
 from viability.lab.campaign.cases import (
+    DECEL_SHARE,
     FAULTS,
     HUGE_WISH,
     REFERENCES,
@@ -58,7 +64,9 @@ from viability.lab.campaign.cases import (
     boundary_state,
     boundary_states,
     certified_vertices,
+    decel_stream,
     draw_case,
+    draw_deceleration,
     draw_limits,
     draw_period,
     inject,
@@ -92,6 +100,7 @@ from viability.lab.campaign.summary import campaign_report
 
 __all__ = [
     "AFTER_CLIP_FAULTS",
+    "DECEL_SHARE",
     "FAULTS",
     "HUGE_WISH",
     "KINDS",
@@ -110,7 +119,9 @@ __all__ = [
     "campaign_report",
     "certified_vertices",
     "corrupt_after_clip",
+    "decel_stream",
     "draw_case",
+    "draw_deceleration",
     "draw_limits",
     "draw_period",
     "exact_excess",
