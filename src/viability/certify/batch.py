@@ -312,7 +312,7 @@ class BatchStepBounds:
     def _tables_in(self, xp: Any, x: Any) -> dict[str, Any]:
         if xp is np:
             return self._np
-        traced = xp.__name__.startswith("jax") and _traced(x)
+        traced = _is_jax(xp) and _traced(x)
         key = (xp.__name__, None if traced else _device_key(xp, x))
         found = self._cache.get(key)
         if found is None:
@@ -605,13 +605,40 @@ def _min_relaxation(xp: Any, feasible: Callable[[Any], Any], upper: Any) -> Any:
     tiny_ok = feasible(lo) & need
     hi = xp.where(tiny_ok, lo, hi)
     lo = xp.where(tiny_ok, 0.0, lo)
-    for k in range(_BISECT):
-        half = 0.5 * (lo + hi)
-        mid = xp.where(lo > 0, xp.sqrt(lo * hi), half) if k < _BISECT // 2 else half
-        ok = feasible(mid)
-        hi = xp.where(need & ok, mid, hi)
-        lo = xp.where(need & ~ok, mid, lo)
+
+    def step(geometric: bool) -> Callable[[Any, tuple[Any, Any]], tuple[Any, Any]]:
+        def body(_k: Any, bracket: tuple[Any, Any]) -> tuple[Any, Any]:
+            lo, hi = bracket
+            half = 0.5 * (lo + hi)
+            mid = xp.where(lo > 0, xp.sqrt(lo * hi), half) if geometric else half
+            ok = feasible(mid)
+            return xp.where(need & ~ok, mid, lo), xp.where(need & ok, mid, hi)
+
+        return body
+
+    half_way = _BISECT // 2
+    lo, hi = _loop(xp, 0, half_way, step(True), (lo, hi))
+    lo, hi = _loop(xp, half_way, _BISECT, step(False), (lo, hi))
     return xp.where(need, hi, 0.0)
+
+
+def _loop(xp: Any, start: int, stop: int, body: Callable[[Any, Any], Any], carry: Any) -> Any:
+    """``for k in range(start, stop): carry = body(k, carry)``; a ``fori_loop`` under ``jax.jit``.
+
+    Eager JAX loops in Python: one operation at a time, as numpy computes (a compiled loop
+    body fuses multiply-adds, which rounds differently).
+    """
+    if _is_jax(xp) and _traced(carry[0]):
+        import jax
+
+        return jax.lax.fori_loop(start, stop, body, carry)
+    for k in range(start, stop):
+        carry = body(k, carry)
+    return carry
+
+
+def _is_jax(xp: Any) -> bool:
+    return str(xp.__name__).startswith("jax")
 
 
 def _recover(xp: Any, q: Any, v: Any, r: dict[str, Any], T: float, gq: float,
@@ -666,50 +693,40 @@ _RECOVERY = ("qlo0", "qhi0", "vlo0", "vhi0", "L", "V", "a_abs", "mid", "Ta", "TT
 
 def _where_needed(xp: Any, bad: Any, u: Any, recover: Callable[[Any, Any, dict[str, Any]], Any],
                   q: Any, v: Any, t: dict[str, Any]) -> Any:
-    """``u`` with the recovery input where ``bad``: on those joints only where shapes may vary.
+    """``u`` with the recovery input where ``bad``, computed only when some joint needs it.
 
-    numpy and PyTorch gather the joints that need it (none, most steps); JAX (traced or not)
-    evaluates it on every joint, under ``lax.cond`` (skipped when no joint needs it).
+    numpy and PyTorch gather the joints that need it (none, most steps); JAX evaluates it on
+    every joint, under ``lax.cond`` when traced (skipped when no joint needs it).
     """
-    shape = tuple(bad.shape)
-    if _gathers(xp):
-        if not bool(xp.any(bad)):
-            return u
-        r = {k: _bcast(xp, t[k], shape, row=k.startswith(("e", "rp", "rn")))[bad]
-             for k in _RECOVERY}
-        rec = recover(_bcast(xp, q, shape)[bad], _bcast(xp, v, shape)[bad], r)
-        out = xp.asarray(u, copy=True) if xp is not np else np.array(u, dtype=float)
-        out[bad] = rec
-        return out
     r = {k: t[k] for k in _RECOVERY}
-
-    def full() -> Any:
-        return xp.where(bad, recover(q, v, r), u)
-
-    if xp.__name__.startswith("jax"):
-        import jax
-
-        return jax.lax.cond(xp.any(bad), full, lambda: u)
-    return full()
+    if not _gathers(xp):
+        return _where_any(xp, bad, u, lambda: recover(q, v, r))
+    if not bool(xp.any(bad)):
+        return u
+    shape = tuple(bad.shape)
+    sub = {k: _bcast(xp, a, shape, row=k.startswith(("e", "rp", "rn")))[bad]
+           for k, a in r.items()}
+    rec = recover(_bcast(xp, q, shape)[bad], _bcast(xp, v, shape)[bad], sub)
+    out = np.array(u, dtype=float) if xp is np else xp.asarray(u, copy=True)
+    out[bad] = rec
+    return out
 
 
 def _where_any(xp: Any, mask: Any, out: Any, fill: Callable[[], Any]) -> Any:
     """``where(mask, fill(), out)``, ``fill`` evaluated only when some element needs it."""
-    if _gathers(xp):
-        return xp.where(mask, fill(), out) if bool(xp.any(mask)) else out
-    if xp.__name__.startswith("jax"):
+    if _is_jax(xp) and _traced(mask):
         import jax
 
         return jax.lax.cond(xp.any(mask), lambda: xp.where(mask, fill(), out), lambda: out)
-    return xp.where(mask, fill(), out)
+    return xp.where(mask, fill(), out) if bool(xp.any(mask)) else out
 
 
 def _gathers(xp: Any) -> bool:
-    """Whether data-dependent shapes and branches are fine here: numpy, PyTorch.
+    """Whether data-dependent shapes are fine here: numpy, PyTorch.
 
     (Under ``torch.compile`` the branch is a graph break: the common step compiles whole.)
     """
-    return xp is np or "torch" in xp.__name__
+    return xp is np or "torch" in str(xp.__name__)
 
 
 def _bcast(xp: Any, a: Any, shape: tuple[int, ...], row: bool = False) -> Any:
