@@ -13,6 +13,8 @@ Part of the lab (it imports :mod:`viability.mpc`, :mod:`viability.lab.paper` and
 * ``quality`` (:mod:`~viability.lab.bench.quality`): tracking vs the full-preview optimum and the
   exact NMPC;
 * ``onestep`` (:mod:`~viability.lab.bench.onestep`): the one-step robot bounds;
+* ``batch`` (:mod:`~viability.lab.bench.batch`): the batch filter on many robots at once
+  (numpy, PyTorch, JAX) against a plain clip;
 * ``jerk`` (:mod:`~viability.lab.bench.jerk`): jerk-limited joints (volume, Ruckig, klimits, the
   Panda demo); full runs only.
 

@@ -178,6 +178,10 @@ def _fmt_other(name: str, d: dict[str, Any]) -> list[str]:
         from viability.lab.bench.onestep import format_onestep
 
         return ["5. " + format_onestep(d)]
+    if name == "batch":
+        from viability.lab.bench.batch import format_batch
+
+        return ["7. Many robots at once:", *("   " + line for line in format_batch(d))]
     if name == "jerk":
         from viability.lab.bench.jerk import format_jerk
 

@@ -4,7 +4,8 @@ Parts (:data:`PARTS`, in run order): ``polygon`` (closed form vs SLSQP on Eq. 23
 (the stress test of both backends side by side, ours vs cvxpy with Parameters, DAQP's
 iterations/shift/screening and the worst-case step, the step profile), ``scaling`` (n = 6…48,
 every joint constrained, both backends), ``quality`` (tracking vs the full-preview optimum and
-the exact NMPC), and ``onestep``, the one-step robot bounds: its module
+the exact NMPC), ``batch`` (the batch filter against a plain clip, per array library and
+batch size) and ``onestep``, the one-step robot bounds: its module
 ``viability.lab.bench.onestep`` provides ``run_onestep(quick: bool) -> dict`` and
 ``format_onestep(result) -> str``; :func:`available_parts` lists the parts a default run
 runs.
@@ -31,7 +32,7 @@ __all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "forma
            "run_benchmarks", "script_main", "sizes_name", "targets"]
 
 #: The benchmark parts, in run order.
-PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "jerk")
+PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "batch", "jerk")
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,7 @@ class Sizes:
         quality_joints: Joints (0-based) of the full-preview optimum.
         nmpc_joints: Joints of the exact NMPC runs.
         nmpc_horizons: Horizons of the exact NMPC.
+        robots: Batch sizes of the ``batch`` part (robots stepped at once).
     """
 
     quick: bool
@@ -85,6 +87,7 @@ class Sizes:
     quality_joints: tuple[int, ...]
     nmpc_joints: tuple[int, ...]
     nmpc_horizons: tuple[int, ...]
+    robots: tuple[int, ...] = (1, 16, 256, 4096, 65536)
 
 
 _ALL_RUNS = (("exp1", "none"), ("exp1", "box"), ("exp1", "eq8"), ("exp2", "eq8"),
@@ -106,14 +109,14 @@ QUICK = Sizes(quick=True, polygon_sides=tuple(range(3, 12)), polygon_accels=(6.0
               paper_runs=(("exp1", "eq8"), ("exp2", "h4")), profile_steps=300,
               scaling_joints=(6, 12, 24, 48), scaling_steps=100, scaling_slow_steps=1,
               quality_experiments=("exp1",), quality_joints=(0,), nmpc_joints=(0,),
-              nmpc_horizons=(20, 90))
+              nmpc_horizons=(20, 90), robots=(1, 256, 4096))
 #: The tests' run.
 SMOKE = Sizes(quick=True, polygon_sides=(3, 4), polygon_accels=(6.0,), polygon_repeats=1,
               polygon_extras=False, polygon_number=5, large_h=(12,), batch=100,
               stress_steps=60, slow_steps=3, cvxpy_steps=20, cvxpy_every=10, solver_steps=40,
               paper_runs=(), profile_steps=20, scaling_joints=(6, 12), scaling_steps=10,
               scaling_slow_steps=1, quality_experiments=("exp1",), quality_joints=(0,),
-              nmpc_joints=(0,), nmpc_horizons=(20,))
+              nmpc_joints=(0,), nmpc_horizons=(20,), robots=(1, 64))
 
 
 def _polygon(s: Sizes) -> dict[str, Any]:
@@ -164,6 +167,12 @@ def _onestep(s: Sizes) -> dict[str, Any]:
     return run_onestep(quick=s.quick)
 
 
+def _batch(s: Sizes) -> dict[str, Any]:
+    from viability.lab.bench.batch import run_batch
+
+    return run_batch(quick=s.quick, sizes=s.robots)
+
+
 def _jerk(s: Sizes) -> dict[str, Any]:
     from viability.lab.bench.jerk import bench_jerk
 
@@ -172,7 +181,7 @@ def _jerk(s: Sizes) -> dict[str, Any]:
 
 _RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
     "polygon": _polygon, "mpc": _mpc, "scaling": _scaling, "quality": _quality,
-    "onestep": _onestep, "jerk": _jerk}
+    "onestep": _onestep, "batch": _batch, "jerk": _jerk}
 
 
 def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
@@ -206,6 +215,13 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
         if "osqp" in st["p99_ratio"]:
             r = st["p99_ratio"]["osqp"]
             add("stress: p99 >= 10x below OSQP's (same run)", f"{r:,.0f}x", r >= 10)
+    b = result.get("batch", {}).get("numpy", {}).get("4096")
+    if b:
+        add("batch filter, 4,096 Panda robots on numpy: >= 14 M joint-steps/s",
+            f"{b['joint_steps_per_s'] / 1e6:.1f} M ({b['step_s'] * 1e3:.2f} ms a step)",
+            b["joint_steps_per_s"] >= 14e6)
+        add("batch filter: step <= 1.5x a plain clip (numpy, 4,096 robots)",
+            f"{b['clip_ratio']:.1f}x", b["clip_ratio"] <= 1.5)
     sc = result.get("scaling", {})
     if sc.get("largest_n") == 48:
         p = sc["largest_n_p99_s"]
