@@ -51,7 +51,7 @@ def test_torch_gives_numpy_results_bit_for_bit(k: int) -> None:
     bb, X, U = _draw(k)
     want = _numpy_results(bb, X, U)
     got = _numpy_results(bb, torch.asarray(X), torch.asarray(U))
-    lo, hi = got["box"]  # type: ignore[misc]
+    lo, _ = got["box"]  # type: ignore[misc]
     assert isinstance(lo, torch.Tensor) and lo.dtype == torch.float64
     assert lo.device == torch.asarray(X).device
     for a, b in zip(_flat(want), [t.numpy() for t in _flat_torch(got)], strict=True):
@@ -71,7 +71,7 @@ def test_torch_float32_states_are_computed_in_float64() -> None:
     lim, T = ur10_limits(), 0.008
     bb = BatchStepBounds([sampled_polygon(j, 4, T) for j in lim], lim, T)
     x = torch.zeros((5, 12), dtype=torch.float32)
-    lo, hi = bb.acceleration_box(x)
+    lo, _ = bb.acceleration_box(x)
     assert lo.dtype == torch.float64 and lo.shape == (5, 6)
     assert same_bits(lo.numpy(), bb.acceleration_box(np.zeros((5, 12)))[0])
 
@@ -105,8 +105,10 @@ def _close(a: np.ndarray, b: np.ndarray, ulps: float) -> bool:
     """Equal where not finite, within ``ulps`` units in the last place elsewhere."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     fin = np.isfinite(a) & np.isfinite(b)
-    if not (np.isnan(a) == np.isnan(b)).all() or not (a[~fin] == b[~fin]).all() \
-            and not (np.isnan(a[~fin]) & np.isnan(b[~fin])).all():
+    if not (np.isnan(a) == np.isnan(b)).all():
+        return False
+    rest = ~fin & ~np.isnan(a)
+    if not (a[rest] == b[rest]).all():
         return False
     scale = np.spacing(np.maximum(np.abs(a[fin]), np.abs(b[fin])))
     return bool((np.abs(a[fin] - b[fin]) <= ulps * scale).all())
@@ -123,7 +125,7 @@ def test_jax_agrees_with_numpy_to_a_few_units_in_the_last_place(jnp, jit: bool) 
         return (*bb.acceleration_box(x), bb.inside(x), *bb.project_acceleration(x, u))
 
     run = jax.jit(step) if jit else step
-    lo, hi, ins, out, moved, braked = run(jnp.asarray(X), jnp.asarray(U))
+    lo, hi, ins, out, _, braked = run(jnp.asarray(X), jnp.asarray(U))
     assert lo.dtype == jnp.float64 and lo.shape == (500, 3)
     want_lo, want_hi = bb.acceleration_box(X)
     lim = bb.bounds[0].limits

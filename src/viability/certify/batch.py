@@ -259,7 +259,7 @@ class BatchStepBounds:
 
     def _setup(self, bounds: StepBounds | Sequence[StepBounds]) -> None:
         many = not isinstance(bounds, StepBounds)
-        every = list(bounds) if many else [bounds]  # type: ignore[arg-type]
+        every: list[StepBounds] = [bounds] if isinstance(bounds, StepBounds) else list(bounds)
         first = every[0]
         for e, sb in enumerate(every[1:], 1):
             for what, a, b in (("joints", sb.n, first.n), ("period", sb.period, first.period),
@@ -276,7 +276,11 @@ class BatchStepBounds:
         self._n = first.n
         self.envs: int | None = len(every) if many else None
         tables = [_tables(sb) for sb in every]
-        self._np: _Tables = _stack(tables) if many else tables[0]
+        stacked = _stack(tables) if many else tables[0]
+        # The step's row tables rows first, (K, [E,] n): a reduction over rows is then one
+        # elementwise minimum per row of contiguous arrays (numpy's fast case).
+        self._np: _Tables = {k: np.ascontiguousarray(np.moveaxis(a, -1, 0))
+                             if k[0] in "uli" else a for k, a in stacked.items()}
         self._cache: dict[Any, dict[str, Any]] = {}
 
     @property
@@ -335,10 +339,11 @@ class BatchStepBounds:
         q, v = self._split(xp, xs, t)
         T = self.period
         y = q - t["qc"]
-        p = (y + T * v)[..., None]
-        vc = v[..., None]
-        hi = xp.min(row_value(t["uAq"], t["uAv"], t["ubeta"], t["uc"], p, vc), axis=-1)
-        lo = xp.max(row_value(t["lAq"], t["lAv"], t["lbeta"], t["lc"], p, vc), axis=-1)
+        p = y + T * v
+        u = [_rows(xp, t[k], p) for k in ("uAq", "uAv", "ubeta", "uc")]
+        low = [_rows(xp, t[k], p) for k in ("lAq", "lAv", "lbeta", "lc")]
+        hi = xp.min(_row_values(xp, *u, p, v), axis=0)
+        lo = xp.max(_row_values(xp, *low, p, v), axis=0)
         if self.integration == "acceleration":
             sign = t["sign"]
             U = _cap(xp, t["bound"] - sign * y[..., None, :], sign * v[..., None, :], T)
@@ -357,12 +362,14 @@ class BatchStepBounds:
         :meth:`StepBounds.acceleration_box` of each robot.
         """
         xp, xs, t = self._prepare(x)
-        return _quiet(xp, lambda: self._box(xp, xs, t))
+        lo, hi = _quiet(xp, lambda: self._box(xp, xs, t))
+        return lo, hi
 
     def velocity_box(self, x: Any) -> tuple[Any, Any]:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s], (..., n) each: :meth:`StepBounds.velocity_box`."""
         xp, xs, t = self._prepare(x)
-        return _quiet(xp, lambda: self._vbox(xp, xs, t))
+        lo, hi = _quiet(xp, lambda: self._vbox(xp, xs, t))
+        return lo, hi
 
     def _vbox(self, xp: Any, xs: Any, t: dict[str, Any]) -> tuple[Any, Any]:
         lo, hi = self._box(xp, xs, t)
@@ -393,9 +400,9 @@ class BatchStepBounds:
 
         def run() -> Any:
             q, v = self._split(xp, xs, t)
-            y = (q - t["qc"])[..., None]
-            viol = t["iAq"] * y + t["iAv"] * v[..., None] - t["ib"]
-            worst = xp.max(viol, axis=-1)
+            y = q - t["qc"]
+            Aq, Av, b = (_rows(xp, t[k], y) for k in ("iAq", "iAv", "ib"))
+            worst = xp.max(Aq * y + Av * v - b, axis=0)
             return (worst <= 0) & xp.isfinite(q) & xp.isfinite(v)
 
         return _quiet(xp, run)
@@ -437,7 +444,9 @@ class BatchStepBounds:
             SetError: ``x`` or ``u`` of the wrong shape.
         """
         xp, xs, t = self._prepare(x)
-        return _quiet(xp, lambda: self._project(xp, xs, u, "u", t, velocity=False))
+        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, u, "u", t,
+                                                              velocity=False))
+        return out, moved, braked
 
     def project_velocity(self, x: Any, v_next: Any) -> tuple[Any, Any, Any]:
         """Next velocities clipped to :meth:`velocity_box`: :meth:`project_acceleration`'s twin.
@@ -451,7 +460,9 @@ class BatchStepBounds:
             robot (``moved`` (...,) [rad/s]); a braked joint gets ``q̇ + T u_brake``.
         """
         xp, xs, t = self._prepare(x)
-        return _quiet(xp, lambda: self._project(xp, xs, v_next, "v_next", t, velocity=True))
+        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, v_next, "v_next", t,
+                                                              velocity=True))
+        return out, moved, braked
 
     def project_position_delta(self, x: Any, dq: Any) -> tuple[Any, Any, Any]:
         """Position deltas ``Δq = T v⁺`` [rad] clipped to :meth:`position_delta_box`.
@@ -468,8 +479,9 @@ class BatchStepBounds:
         """
         self._need_velocity("project_position_delta")
         xp, xs, t = self._prepare(x)
-        return _quiet(xp, lambda: self._project(xp, xs, dq, "dq", t, velocity=True,
-                                                delta=True))
+        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, dq, "dq", t,
+                                                              velocity=True, delta=True))
+        return out, moved, braked
 
     def _need_velocity(self, what: str) -> None:
         if self.integration != "velocity":
@@ -520,6 +532,30 @@ class BatchStepBounds:
         return ws
 
 
+def _row_values(xp: Any, *args: Any) -> Any:
+    """:func:`~viability.certify.kernels.row_value`; in numpy, its operations in place.
+
+    The same operations in the same order, ``((β - A_q p) - A_q̇ q̇) / c``, into one buffer
+    (half the memory traffic of the expression on a batch).
+    """
+    Aq, Av, beta, c, p, v = args
+    if xp is not np:
+        return row_value(Aq, Av, beta, c, p, v)
+    out = np.multiply(Aq, p)
+    np.subtract(beta, out, out=out)
+    out -= np.multiply(Av, v)
+    out /= c
+    return out
+
+
+def _rows(xp: Any, table: Any, like: Any) -> Any:
+    """A rows-first table (K, [E,] n) shaped to broadcast against ``like`` (..., [E,] n)."""
+    pad = len(like.shape) + 1 - len(table.shape)
+    if pad <= 0:
+        return table
+    return xp.reshape(table, (table.shape[0], *([1] * pad), *table.shape[1:]))
+
+
 def _broadcasts(a: tuple[int, ...], b: tuple[int, ...]) -> bool:
     return all(x == y or x == 1 or y == 1 for x, y in zip(a[::-1], b[::-1], strict=False))
 
@@ -561,7 +597,7 @@ def _quiet(xp: Any, fn: Callable[[], Any]) -> Any:
 def _cap(xp: Any, d: Any, v: Any, T: float) -> Any:
     """:func:`~viability.certify.kernels.position_cap` without its data-dependent branch.
 
-    The branch only skips ``where``\\ s that change nothing when no element is near a bound,
+    The branch only skips selections that change nothing when no element is near a bound,
     so evaluating them always gives the same elements.
     """
     tv = T * v

@@ -103,8 +103,10 @@ def _one_library(bb: Any, states: np.ndarray, wishes: np.ndarray, run_sizes: tup
     step = step_of(bb.project_acceleration)
     for B in run_sizes:
         x, u = to_array(states[:B]), to_array(wishes[:B])
-        med = _median_times({"step": lambda x=x, u=u: step(x, u),
-                             "clip": clip_of(u, a_lo, a_hi)}, budget, rounds)
+        def one_step(x: Any = x, u: Any = u) -> Any:
+            return step(x, u)
+
+        med = _median_times({"step": one_step, "clip": clip_of(u, a_lo, a_hi)}, budget, rounds)
         by[str(B)] = {"step_s": med["step"], "clip_s": med["clip"],
                       "joint_steps_per_s": n * B / med["step"],
                       "clip_ratio": med["step"] / med["clip"]}
