@@ -17,6 +17,7 @@ nav:
   - Certification and the guarantee: certification.md
   - Robot files: robots.md
   - IK integrations: ik.md
+  - Many robots at once: batch.md
   - The MPC: mpc.md
   - Jerk-limited joints: jerk.md
   - Performance: performance.md

@@ -28,9 +28,12 @@ QP-IK (``StepBounds.velocity_box``)                         Euler; affine betwee
   in a stack's ``q`` and ``v``, by name (pinocchio ``idx_q``/``idx_v``, MuJoCo
   ``jnt_qposadr``/``jnt_dofadr``);
 * :mod:`viability.integrations.constraints` — velocity-scheme constraints from files or from
-  a model's own limits.
+  a model's own limits;
+* :mod:`viability.integrations.gym` — gymnasium action wrappers (one environment or a vector
+  of them) that clip a policy's actions to the certified boxes
+  (``pip install 'viability[gym]'``).
 
-Importing this package imports neither pink nor mink; each stack's module does.
+Importing this package imports neither pink, mink nor gymnasium; each stack's module does.
 """
 
 from viability.integrations.constraints import (
