@@ -209,12 +209,12 @@ class BatchStepBounds:
     Examples:
         >>> import numpy as np
         >>> from viability.certify import sampled_polygon
-        >>> from viability.paper import ur10_limits
-        >>> lim = ur10_limits()
-        >>> bb = BatchStepBounds([sampled_polygon(j, 4, 0.008) for j in lim], lim, 0.008)
-        >>> lo, hi = bb.acceleration_box(np.zeros((4096, 12)))
-        >>> lo.shape, bool((lo == -3.0).all()), bool((hi == 3.0).all())
-        ((4096, 6), True, True)
+        >>> from viability.limits import RobotLimits
+        >>> robot = RobotLimits.symmetric([1.0, 2.0], [1.0, 1.0], [10.0, 5.0])
+        >>> bb = BatchStepBounds([sampled_polygon(j, 4, 0.01) for j in robot], robot, 0.01)
+        >>> lo, hi = bb.acceleration_box(np.zeros((1000, 3, 4)))  # 1000 steps of 3 robots
+        >>> lo.shape, hi[0, 0].tolist(), bb.inside(np.zeros(4)).tolist()
+        ((1000, 3, 2), [10.0, 5.0], [True, True])
     """
 
     def __init__(self, sets: Sequence[ConvexPolygon | VelocityBand]
@@ -294,13 +294,7 @@ class BatchStepBounds:
         """``(xp, x as float64, tables in xp on x's device)`` after the shape check."""
         xp = _namespace(x)
         if xp is np:
-            try:
-                if np.iscomplexobj(x):
-                    raise TypeError("complex")
-                xs: Any = np.asarray(x, dtype=float)
-            except (TypeError, ValueError) as e:
-                raise SetError(f"{name} must be an array of real numbers (q_1..q_n, "
-                               f"qd_1..qd_n), got {x!r:.60}") from e
+            xs: Any = _real_array(x, name, " (q_1..q_n, qd_1..qd_n)")
         else:
             xs = x if x.dtype == xp.float64 else xp.astype(x, xp.float64)
             if xs.dtype != xp.float64:
@@ -516,12 +510,7 @@ class BatchStepBounds:
 
     def _action(self, xp: Any, w: Any, name: str, xs: Any) -> Any:
         if xp is np:
-            try:
-                if np.iscomplexobj(w):
-                    raise TypeError("complex")
-                ws: Any = np.asarray(w, dtype=float)
-            except (TypeError, ValueError) as e:
-                raise SetError(f"{name} must be an array of real numbers, got {w!r:.60}") from e
+            ws: Any = _real_array(w, name)
         else:
             ws = w if w.dtype == xp.float64 else xp.astype(w, xp.float64)
         want = (*tuple(xs.shape[:-1]), self._n)
@@ -546,6 +535,17 @@ def _row_values(xp: Any, *args: Any) -> Any:
     out -= np.multiply(Av, v)
     out /= c
     return out
+
+
+def _real_array(value: Any, name: str, what: str = "") -> NDArray[np.float64]:
+    """``value`` as a float64 numpy array, or a :class:`SetError` naming ``name``."""
+    try:
+        if np.iscomplexobj(value):
+            raise TypeError("complex")
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise SetError(f"{name} must be an array of real numbers{what}, got "
+                       f"{value!r:.60}") from e
 
 
 def _rows(xp: Any, table: Any, like: Any) -> Any:

@@ -61,8 +61,11 @@ class _Filter:
         safe, self.moved, self.braked = self.project(self.state(env), action)
         return safe
 
-    def _report(self, info: dict[str, Any]) -> dict[str, Any]:
-        return {**info, "viability_moved": self.moved, "viability_braked": self.braked}
+    def step(self, action: Any) -> Any:
+        """The wrapped step on the filtered action; ``info`` says how far it moved."""
+        obs, reward, terminated, truncated, info = super().step(action)  # type: ignore[misc]
+        return obs, reward, terminated, truncated, {
+            **info, "viability_moved": self.moved, "viability_braked": self.braked}
 
 
 class ViabilityAction(_Filter, gymnasium.ActionWrapper):  # type: ignore[misc]
@@ -89,11 +92,6 @@ class ViabilityAction(_Filter, gymnasium.ActionWrapper):  # type: ignore[misc]
         """The certified action closest to ``action`` (``moved``, ``braked`` updated)."""
         return self._filter(self.env, action)
 
-    def step(self, action: Any) -> Any:
-        """The environment's step on the filtered action; ``info`` says how far it moved."""
-        obs, reward, terminated, truncated, info = super().step(action)
-        return obs, reward, terminated, truncated, self._report(info)
-
 
 class VectorViabilityAction(_Filter, gymnasium.vector.VectorActionWrapper):  # type: ignore[misc]
     """A vector environment whose actions, (num_envs, n), are clipped to the certified boxes.
@@ -111,8 +109,3 @@ class VectorViabilityAction(_Filter, gymnasium.vector.VectorActionWrapper):  # t
     def actions(self, actions: Any) -> Any:
         """The certified actions closest to ``actions`` (``moved``, ``braked`` updated)."""
         return self._filter(self.env, actions)
-
-    def step(self, actions: Any) -> Any:
-        """The environments' step on the filtered actions; ``info`` says how far they moved."""
-        obs, reward, terminated, truncated, info = super().step(actions)
-        return obs, reward, terminated, truncated, self._report(info)
