@@ -76,3 +76,35 @@ def test_environments_must_share_joints_period_scheme_and_tolerance() -> None:
     with pytest.raises(SetError, match=r"^bounds\[1\] must be a StepBounds, got str$"):
         BatchStepBounds.from_bounds([a, "b"])  # type: ignore[list-item]
     assert issubclass(SetError, ViabilityError) and BatchStepBounds.from_bounds([a, a]).envs == 2
+
+
+def test_jax_without_float64_is_refused_with_the_fix() -> None:
+    pytest.importorskip("jax")
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, jax.numpy as jnp\n"
+            "from viability.certify import sampled_polygon\n"
+            "from viability.certify.batch import BatchStepBounds\n"
+            "from viability.errors import SetError\n"
+            "from viability.paper import ur10_limits\n"
+            "lim = ur10_limits()\n"
+            "bb = BatchStepBounds([sampled_polygon(j, 4, 0.008) for j in lim], lim, 0.008)\n"
+            "try:\n    bb.acceleration_box(jnp.zeros((2, 12)))\n"
+            "except SetError as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env={**__import__("os").environ, "JAX_ENABLE_X64": "0"})
+    assert out.stdout.startswith("x must be convertible to float64 in its library, got "
+                                 "float32 (for JAX: jax.config.update('jax_enable_x64', True))")
+
+
+def test_importing_viability_imports_no_array_library() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, viability, viability.certify, viability.certify.batch\n"
+            "print(sorted(m for m in ('torch', 'jax', 'array_api_compat', 'gymnasium') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
