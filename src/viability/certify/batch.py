@@ -8,7 +8,7 @@ gives every robot of a batch its certified box instead, from stacked states of s
 ``array_api_compat``, the ``batch`` extra): a step is a fixed sequence of elementwise
 operations and reductions over the rows of every joint, with no Python loop over robots or
 joints, so tensors stay on their device and the step traces under ``jax.jit`` and
-``torch.compile``.
+``torch.compile`` (where the branch below is a graph break).
 
 **The same arithmetic.** The tables are those :class:`StepBounds` builds (each set's rows in
 its frame, with the round-off allowance, the velocity and acceleration rows, the position
@@ -28,6 +28,10 @@ axis ``E`` and a batch of states of shape ``(..., E, 2 n)`` gets each environmen
 is sized for double precision: a float32 state rounds by far more than the allowance, so
 nothing is promised for it. Every step computes in float64 (an input of another dtype is
 converted); a namespace without float64 (JAX without ``jax_enable_x64``) is refused.
+
+**One branch.** The braking law's search (2 × 64 evaluations of the rows) runs only when
+some joint needs it: numpy and PyTorch test it (in PyTorch, one boolean read from the device
+per step), JAX under ``jax.jit`` with ``lax.cond`` (no round-trip to the host).
 
 **No checks in the step.** A step checks shapes (static, so free under a tracer) but not
 values: a check of values would need a round-trip to the host. A non-finite state gives NaN
