@@ -48,7 +48,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.kernels import frame, input_gain, row_limits, row_value
+from viability.certify.kernels import (
+    frame,
+    input_gain,
+    position_bounds,
+    position_cap,
+    row_limits,
+    row_value,
+)
 from viability.certify.scheme import position_gain
 from viability.certify.step import StepBounds
 from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, allowance
@@ -602,8 +609,10 @@ def _cap(xp: Any, d: Any, v: Any, T: float) -> Any:
     """:func:`~viability.certify.kernels.position_cap` without its data-dependent branch.
 
     The branch only skips selections that change nothing when no element is near a bound,
-    so evaluating them always gives the same elements.
+    so evaluating them always gives the same elements. numpy takes the kernel itself.
     """
+    if xp is np:
+        return position_cap(d, v, T)
     tv = T * v
     out = (d - tv) * (2.0 / (T * T))
     peak = tv > 2.0 * d
@@ -615,7 +624,9 @@ def _cap(xp: Any, d: Any, v: Any, T: float) -> Any:
 
 def _velocity_position(xp: Any, y: Any, v: Any, q_lo: Any, q_hi: Any,
                        T: float) -> tuple[Any, Any]:
-    """``position_bounds(..., "velocity")`` of :mod:`viability.certify.kernels`."""
+    """``position_bounds(..., "velocity")`` of :mod:`viability.certify.kernels` (numpy: it)."""
+    if xp is np:
+        return position_bounds(y, v, q_lo, q_hi, T, "velocity")
     d_hi, d_lo = q_hi - y, y - q_lo
     T2 = T * T
     hi = xp.where(d_hi >= 0, (d_hi - T * v) / T2, -_INF)
@@ -625,7 +636,9 @@ def _velocity_position(xp: Any, y: Any, v: Any, q_lo: Any, q_hi: Any,
 
 def _position(xp: Any, q: Any, v: Any, q_lo: Any, q_hi: Any, T: float,
               integration: str) -> tuple[Any, Any]:
-    """``position_bounds`` of :mod:`viability.certify.kernels` (either scheme)."""
+    """``position_bounds`` of :mod:`viability.certify.kernels` (either scheme; numpy: it)."""
+    if xp is np:
+        return position_bounds(q, v, q_lo, q_hi, T, integration)
     if integration != "acceleration":
         return _velocity_position(xp, q, v, q_lo, q_hi, T)
     d_hi, d_lo = q_hi - q, q - q_lo
