@@ -48,14 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from viability.certify.kernels import (
-    frame,
-    input_gain,
-    position_bounds,
-    position_cap,
-    row_limits,
-    row_value,
-)
+from viability.certify import kernels
 from viability.certify.scheme import position_gain
 from viability.certify.step import StepBounds
 from viability.certify.tolerance import REL_TOL, RUN_LAND, RUN_LIMIT, allowance
@@ -128,7 +121,7 @@ def _recovery(sb: StepBounds, T: float) -> _Tables:
         L, V = lim.q_range, lim.v_max - lim.v_min
         a_abs = max(-lim.a_min, lim.a_max)
         kq, kv = RUN_LIMIT * eps.q, RUN_LIMIT * eps.v
-        fr = frame(s)
+        fr = kernels.frame(s)
         A, b = fr.A, fr.b
         for k, val in (("qlo0", lim.q_min + kq), ("qhi0", lim.q_max - kq),
                        ("vlo0", lim.v_min + kv), ("vhi0", lim.v_max - kv), ("L", L), ("V", V),
@@ -138,8 +131,8 @@ def _recovery(sb: StepBounds, T: float) -> _Tables:
             joint[k].append(float(val))
         unit = L * np.abs(A[:, 0]) + V * np.abs(A[:, 1])
         bb0 = b + RUN_LAND * eps.rows(A)
-        c = input_gain(A[:, 0], A[:, 1], T, gq)
-        p, m = row_limits(c, np.linalg.norm(A, axis=1), T)
+        c = kernels.input_gain(A[:, 0], A[:, 1], T, gq)
+        p, m = kernels.row_limits(c, np.linalg.norm(A, axis=1), T)
         pos.append((A[p, 0], A[p, 1], bb0[p], unit[p], c[p]))
         neg.append((A[m, 0], A[m, 1], bb0[m], unit[m], c[m]))
         every.append((np.abs(A[:, 0]), np.abs(A[:, 1]), np.abs(b), unit))
@@ -540,7 +533,7 @@ def _row_values(xp: Any, *args: Any) -> Any:
     """
     Aq, Av, beta, c, p, v = args
     if xp is not np:
-        return row_value(Aq, Av, beta, c, p, v)
+        return kernels.row_value(Aq, Av, beta, c, p, v)
     out = np.multiply(Aq, p)
     np.subtract(beta, out, out=out)
     out -= np.multiply(Av, v)
@@ -612,7 +605,7 @@ def _cap(xp: Any, d: Any, v: Any, T: float) -> Any:
     so evaluating them always gives the same elements. numpy takes the kernel itself.
     """
     if xp is np:
-        return position_cap(d, v, T)
+        return kernels.position_cap(d, v, T)
     tv = T * v
     out = (d - tv) * (2.0 / (T * T))
     peak = tv > 2.0 * d
@@ -626,7 +619,7 @@ def _velocity_position(xp: Any, y: Any, v: Any, q_lo: Any, q_hi: Any,
                        T: float) -> tuple[Any, Any]:
     """``position_bounds(..., "velocity")`` of :mod:`viability.certify.kernels` (numpy: it)."""
     if xp is np:
-        return position_bounds(y, v, q_lo, q_hi, T, "velocity")
+        return kernels.position_bounds(y, v, q_lo, q_hi, T, "velocity")
     d_hi, d_lo = q_hi - y, y - q_lo
     T2 = T * T
     hi = xp.where(d_hi >= 0, (d_hi - T * v) / T2, -_INF)
@@ -638,7 +631,7 @@ def _position(xp: Any, q: Any, v: Any, q_lo: Any, q_hi: Any, T: float,
               integration: str) -> tuple[Any, Any]:
     """``position_bounds`` of :mod:`viability.certify.kernels` (either scheme; numpy: it)."""
     if xp is np:
-        return position_bounds(q, v, q_lo, q_hi, T, integration)
+        return kernels.position_bounds(q, v, q_lo, q_hi, T, integration)
     if integration != "acceleration":
         return _velocity_position(xp, q, v, q_lo, q_hi, T)
     d_hi, d_lo = q_hi - q, q - q_lo
@@ -724,9 +717,9 @@ def _recover(xp: Any, q: Any, v: Any, r: dict[str, Any], T: float, gq: float,
 
     def rows(lam: Any) -> tuple[Any, Any]:
         lm = lam[..., None]
-        hi = xp.min(row_value(r["rpAq"], r["rpAv"], r["rpbb"] + lm * r["rpunit"], r["rpc"],
+        hi = xp.min(kernels.row_value(r["rpAq"], r["rpAv"], r["rpbb"] + lm * r["rpunit"], r["rpc"],
                               p, vc), axis=-1)
-        lo = xp.max(row_value(r["rnAq"], r["rnAv"], r["rnbb"] + lm * r["rnunit"], r["rnc"],
+        lo = xp.max(kernels.row_value(r["rnAq"], r["rnAv"], r["rnbb"] + lm * r["rnunit"], r["rnc"],
                               p, vc), axis=-1)
         return xp.maximum(base_lo, lo), xp.minimum(base_hi, hi)
 
