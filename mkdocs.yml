@@ -18,6 +18,7 @@ nav:
   - Robot files: robots.md
   - ROS 2 robots: ros2.md
   - IK integrations: ik.md
+  - Many robots at once: batch.md
   - The MPC: mpc.md
   - Jerk-limited joints: jerk.md
   - Performance: performance.md
