@@ -127,11 +127,15 @@ def joints() -> dict[str, list[JointLimits]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", type=str, default="")
+    ap.add_argument("--quick", action="store_true", help="the UR10 only")
+    ap.add_argument("--json", type=str, default="", help="write the figures to this file")
     args = ap.parse_args()
     res: dict[str, Any] = {"machine": machine_info(), "sides": SIDES, "period": PERIOD,
                            "arms": {}}
-    for arm, lims in joints().items():
+    arms = joints()
+    if args.quick:
+        arms = {"ur10": arms["ur10"]}
+    for arm, lims in arms.items():
         rows = res["arms"][arm] = []
         for lim in lims:
             print(f"{arm} {lim.name}: range {lim.q_range:.4g} rad, v {lim.v_max:.4g} rad/s, "
