@@ -275,14 +275,13 @@ class VelocityStep:
         rows of this step were built from, reused when ``q`` is the configuration they saw);
         a joint outside its set gets its braking velocity (and is listed in :attr:`outside`);
         every other entry (a free flyer, a mimic, a joint without rows) is returned as it is.
+        An entry that is not finite (a failed solve: NaN, ±inf) is replaced by the joint's
+        braking velocity, or by 0 where the entry has no rows, and ``moved`` is then ``inf``:
+        what comes back can always be integrated.
 
         Args:
             q: The stack's configuration the rows were built at, shape (nq,).
             velocity: The solver's tangent velocity [rad/s] (m/s for a slide), shape (nv,).
-
-        An entry that is not finite (a failed solve: NaN, ±inf) is replaced by the joint's
-        braking velocity, or by 0 where the entry has no rows, and ``moved`` is then ``inf``:
-        what comes back can always be integrated.
 
         Returns:
             ``(velocity, moved)``: the clipped velocity, a new array of shape (nv,), and

@@ -27,6 +27,7 @@ there, per fault (:attr:`Outcome.violations_by`).
 from __future__ import annotations
 
 import math
+import multiprocessing
 import time
 import traceback
 import warnings
@@ -659,7 +660,11 @@ def run_campaign(runs: int, steps: int, seed: int = 0, workers: int = 1,
         for a in args:
             total.add(job(a))
         return total
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # Workers from a fresh server process, not forks of this one: a fork of a process that
+    # has started threads (JAX's, PyTorch's, a BLAS pool) can deadlock.
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         for part in pool.map(job, args):
             total.add(part)
     return total
