@@ -73,6 +73,7 @@ from viability.certify.scheme import check_integration
 from viability.certify.tolerance import (
     REL_TOL,
     SHRINK,
+    Tolerance,
     allowance,
     check_period,
     check_tol,
@@ -177,11 +178,7 @@ def sampled_polygon(limits: JointLimits, sides: int, period: float, *,
 def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
                       rho: float) -> ViablePolygon:
     """:func:`sampled_polygon` on validated values (internal), cached (limits are frozen)."""
-    eps = allowance(lim, T, rho)
-    room = room_error(lim, T, eps)
-    if room is not None:  # decided before any search: double precision cannot hold a set
-        raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "
-                       f"period {T:g} s with {scheme} integration: {room}")
+    eps = room_allowance(lim, T, scheme, rho)  # decided before any search
     inner = eps.inset(lim, SHRINK)  # fits: room_error keeps SHRINK ε below 1/16 of each span
     ok = _Judge(lim, T, scheme, rho)
     best: ViablePolygon | None = None
@@ -204,6 +201,22 @@ def sampled_unchecked(lim: JointLimits, h: int, T: float, scheme: str,
                        f"round-off allowance ({eps.q:.3g} rad, {eps.v:.3g} rad/s){why}")
     return record_certified(dataclasses.replace(best, limits=lim, period=T, integration=scheme,
                                                 tol=rho), lim, T, scheme, rho)
+
+
+def room_allowance(lim: JointLimits, T: float, scheme: str, rho: float) -> Tolerance:
+    """The joint's round-off allowance at ``T``, where it leaves room for a set (internal).
+
+    Raises:
+        SetError: It does not (:func:`~viability.certify.tolerance.room_error`: double
+            precision cannot hold a set at this period), so no polygon can be certified;
+            the message names the joint, the period and the values.
+    """
+    eps = allowance(lim, T, rho)
+    room = room_error(lim, T, eps)
+    if room is not None:
+        raise SetError(f"no polygon can be certified for joint {lim.name or '(unnamed)'} at "
+                       f"period {T:g} s with {scheme} integration: {room}")
+    return eps
 
 
 class _Judge:

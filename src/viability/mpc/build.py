@@ -59,14 +59,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds, certify_polygon, sampled_polygon
-from viability.certify.tolerance import (
-    RUN_LAND,
-    RUN_LIMIT,
-    SHRINK,
-    allowance,
-    room_error,
-    tolerance,
-)
+from viability.certify.sampled import room_allowance
+from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, SHRINK, tolerance
 from viability.certify.trust import record_certified
 from viability.errors import SetError
 from viability.limits import RobotLimits
@@ -206,10 +200,10 @@ def joint_sets(limits: RobotLimits, config: MPCConfig) -> tuple[ConvexPolygon | 
         sets = list(config.polygons)
     elif mode == "polygon" and config.polygon_kind == "sampled":
         for i, j in enumerate(limits):  # refused before any joint's search, not after it
-            room = room_error(j, T, allowance(j, T, rho))
-            if room is not None:
-                raise SetError(f"joint {i} ({j.name or 'unnamed'}): no polygon can be "
-                               f"certified at T = {T:g} s: {room}")
+            try:
+                room_allowance(j, T, "acceleration", rho)
+            except SetError as e:
+                raise SetError(f"joint {i}: {e}") from e
         return tuple(sampled_polygon(j, config.sides, T, tol=rho) for j in limits)
     else:
         inner = [tolerance(j, T, rho).inset(j, SHRINK) for j in limits]
