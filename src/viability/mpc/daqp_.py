@@ -12,6 +12,11 @@ convention, the sign of the multiplier telling which). Measured on the stress be
 shift does not reduce the iterations (median 1, p99 9 against 11 without) and costs the time
 of building the flags, so it is off by default.
 
+A joint whose unconstrained minimiser lies more than :data:`~viability.mpc.rescale.FAR_RATIO`
+input boxes away (a reference far beyond reach) is solved with its linear term scaled down and
+its answer certified optimal for the QP as posed, or else solved as usual
+(:mod:`viability.mpc.rescale`); so is one whose ordinary solve failed.
+
 Exit flags: 1 (optimal) and 2 (soft optimal) are ``"solved"``, -1 ``"infeasible"``, -4
 ``"iteration_limit"``, every other one ``"failed"``.
 """
@@ -28,7 +33,9 @@ from numpy.typing import NDArray
 from viability._numeric import FREE
 from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
+from viability.mpc.kkt import face_optimum
 from viability.mpc.qp import BatchQP, QPVectors
+from viability.mpc.rescale import FAR_RATIO, LADDER, far_ratio
 
 __all__ = ["BACKEND", "ITER_LIMIT", "ITER_PER_STAGE", "DAQPBackend"]
 
@@ -98,6 +105,11 @@ class DAQPBackend:
             self._models.append(model)
         self._hot = [False] * qp.n
         self._clear = [False] * qp.n
+        self._hinv = np.linalg.inv(np.asarray(qp.H, dtype=float))
+        self._box = np.maximum(np.abs(qp.z_lo), np.abs(qp.z_hi)).astype(float)
+        self._hinv_norm = np.abs(self._hinv).sum(axis=2).max(axis=1) / self._box
+        #: Steps on which each joint's answer came from a scaled, certified solve.
+        self.rescaled = np.zeros(qp.n, dtype=int)
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the hot starts of ``joints`` (default: all)."""
@@ -116,18 +128,39 @@ class DAQPBackend:
         t_solve = 0.0
         bu_all, bl_all = vec.upper, vec.lower  # [simple bounds, rows] of every joint
         shift = self.shift
+        # ‖H⁻¹ f‖∞ ≤ ‖H⁻¹‖∞ ‖f‖∞: the exact ratio only where that bound says it may be far.
+        rho = self._hinv_norm[joints] * np.abs(vec.f[joints]).max(axis=1)
+        maybe = rho > FAR_RATIO
+        if maybe.any():
+            rho[maybe] = far_ratio(self._hinv[joints[maybe]], vec.f[joints[maybe]],
+                                   self._box[joints[maybe]])
         for k, i in enumerate(joints.tolist()):
             r = N + self._rows[i]
             model = self._models[i]
-            if (shift and self._hot[i]) or self._clear[i]:  # the shifted or an empty set
-                model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r],
-                             sense=self._sense[i])
-                self._clear[i] = False
-            else:  # DAQP's own working set of the previous solve
-                model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r])
-            t0 = time.perf_counter()
-            x, _, flag, info = model.solve()
-            t_solve += time.perf_counter() - t0
+            rescued = None
+            if rho[k] > FAR_RATIO:
+                t0 = time.perf_counter()
+                rescued = self._rescaled(i, vec, r, float(rho[k]))
+                t_solve += time.perf_counter() - t0
+            if rescued is None:
+                if (shift and self._hot[i]) or self._clear[i]:  # the shifted or an empty set
+                    model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r],
+                                 sense=self._sense[i])
+                    self._clear[i] = False
+                else:  # DAQP's own working set of the previous solve
+                    model.update(f=vec.f[i], bupper=bu_all[i, :r], blower=bl_all[i, :r])
+                t0 = time.perf_counter()
+                x, _, flag, info = model.solve()
+                if _STATUS.get(flag) != "solved" and 1.0 < rho[k] <= FAR_RATIO:
+                    exact = far_ratio(self._hinv[i:i + 1], vec.f[i:i + 1], self._box[i:i + 1])
+                    retry = self._rescaled(i, vec, r, float(exact[0]))
+                    if retry is not None:
+                        x, flag, info = retry[0], retry[1], {
+                            "iterations": info["iterations"] + retry[2]["iterations"],
+                            "lam": retry[2]["lam"]}
+                t_solve += time.perf_counter() - t0
+            else:
+                x, flag, info = rescued
             st = _STATUS.get(flag, "failed")
             status.append(st)
             iters[k] = info["iterations"]
@@ -147,6 +180,49 @@ class DAQPBackend:
                 self._clear[i] = True
         return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve,
                              active=active)
+
+    def _rescaled(self, i: int, vec: QPVectors, r: int,
+                  rho: float) -> tuple[NDArray[np.float64], int, dict[str, Any]] | None:
+        """Joint ``i``'s QP solved with ``f`` scaled down and certified (module docstring).
+
+        Args:
+            i: The joint.
+            vec: This step's vectors.
+            r: Constraints of joint ``i`` (simple bounds and rows).
+            rho: Its :func:`~viability.mpc.rescale.far_ratio`.
+
+        Returns:
+            ``(z, exit flag, info)`` of the first scale of
+            :data:`~viability.mpc.rescale.LADDER` below ``rho`` whose answer
+            :func:`~viability.mpc.kkt.face_optimum` turns into the certified optimum for the
+            original ``f``: that optimum, the exit flag and the info of that try
+            (``info["iterations"]`` summed over the tries); or None.
+        """
+        model = self._models[i]
+        f = vec.f[i]
+        bu, bl = vec.upper[i, :r], vec.lower[i, :r]
+        A = self._A(i)
+        spent = 0
+        for target in LADDER:
+            if target >= rho:
+                continue
+            model.update(f=f * (target / rho), bupper=bu, blower=bl)
+            _, _, flag, info = model.solve()
+            spent += int(info["iterations"])
+            if _STATUS.get(flag) != "solved":
+                continue
+            z = face_optimum(A, self.qp.H[i], f, bl, bu, info["lam"])
+            if z is not None:
+                self.rescaled[i] += 1
+                return z, int(flag), {"iterations": spent, "lam": info["lam"]}
+        self._sense[i][:] = 0
+        self._clear[i] = True  # the tries' working set is not the hot start of the next solve
+        return None
+
+    def _A(self, i: int) -> NDArray[np.float64]:
+        """Joint ``i``'s constraint matrix as DAQP holds it: simple bounds, then rows."""
+        N = self.qp.horizon
+        return np.vstack([np.eye(N), self.qp.G[i, :self._rows[i]]])
 
 
 BACKEND = DAQPBackend

@@ -41,15 +41,24 @@ from numpy.typing import NDArray
 from viability._numeric import FREE
 from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
+from viability.mpc.kkt import face_optimum
 from viability.mpc.qp import BatchQP, QPVectors
 
-__all__ = ["BACKEND", "MAX_ITER", "OSQPBackend"]
+__all__ = ["BACKEND", "MAX_ITER", "POLISH_CUTS", "POLISH_GAPS", "OSQPBackend"]
 
 #: Iteration cap of each joint's solve. ADMM converges linearly, and on QPs with many nearly
 #: parallel rows and the optimum at a vertex (joints at their limits) it needs 4,000 to more
 #: than 20,000 iterations to reach 1e-9: in random closed loops (26,000 joint solves) a cap of
 #: 4,000 ended 19 % of them, 20,000 with the dual warm start 11.6 % (``docs/mpc.md``).
 MAX_ITER = 20_000
+#: Where OSQP's own polishing did not succeed (an iteration cap, an inaccurate answer), exact
+#: solves on guessed active sets are tried in turn (:func:`~viability.mpc.kkt.face_optimum`,
+#: which certifies or refuses): the constraints whose multiplier exceeds each of these fractions
+#: of the largest, ...
+POLISH_CUTS: tuple[float, ...] = (1e-6, 1e-9, 1e-3)
+#: ... then those with a multiplier whose bound OSQP's plan meets within each of these
+#: fractions of the plan's scale.
+POLISH_GAPS: tuple[float, ...] = (1e-7, 1e-5)
 
 _STATUS = {"solved": "solved", "solved inaccurate": "solved", "primal infeasible": "infeasible",
            "primal infeasible inaccurate": "infeasible",
@@ -112,6 +121,9 @@ class OSQPBackend:
             self._solvers.append(s)
         self._prev: list[NDArray[np.float64] | None] = [None] * qp.n
         self._prev_y: list[NDArray[np.float64] | None] = [None] * qp.n
+        self._A = [np.vstack([np.eye(N), qp.G[i, :r]]) for i, r in enumerate(self._rows)]
+        #: Steps on which each joint's answer is our exact optimum on OSQP's active set.
+        self.polished = np.zeros(qp.n, dtype=int)
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the warm starts of ``joints`` (default: all)."""
@@ -141,12 +153,18 @@ class OSQPBackend:
             t_solve += float(res.info.solve_time + res.info.update_time
                              + res.info.polish_time)
             st = _STATUS.get(str(res.info.status), "failed")
-            status.append(st)
             iters[k] = int(res.info.iter)
             x = np.asarray(res.x, dtype=float)
+            y = np.asarray(res.y, dtype=float)
+            if getattr(res.info, "status_polish", 0) != 1 and y.shape == (N + r,) \
+                    and np.isfinite(y).all():
+                exact = self._polished(i, vec, r, x, y)
+                if exact is not None:
+                    x, st = exact, "solved"
+                    self.polished[i] += 1
+            status.append(st)
             if x.shape == (N,) and np.all(np.isfinite(x)):
                 z[k] = x
-            y = np.asarray(res.y, dtype=float)
             keep = st == "solved" and np.isfinite(z[k]).all() and y.shape == (N + r,) \
                 and np.isfinite(y).all()
             self._prev[i] = z[k].copy() if keep else None
@@ -155,6 +173,36 @@ class OSQPBackend:
                 active[k] = bool(np.any(np.abs(y) > 1e-12 * (1.0 + np.abs(y).max())))
         return BatchSolution(z=z, status=tuple(status), iterations=iters, solve_time_s=t_solve,
                              active=active)
+
+    def _polished(self, i: int, vec: QPVectors, r: int, x: NDArray[np.float64],
+                  y: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The exact optimum on the active set OSQP's multipliers ``y`` point to, or None.
+
+        Args:
+            i: The joint.
+            vec: This step's vectors.
+            r: Rows of joint ``i``.
+            x: OSQP's plan, shape (N,).
+            y: OSQP's multipliers, shape (N + r,) (the simple bounds first).
+
+        Returns:
+            The optimum certified by :func:`~viability.mpc.kkt.face_optimum` on the first
+            guess it certifies (:data:`POLISH_CUTS`, then :data:`POLISH_GAPS`), or None.
+        """
+        lower = np.concatenate([vec.lb[i], vec.rl[i, :r]])
+        upper = np.concatenate([vec.ub[i], vec.ru[i, :r]])
+        big = float(np.abs(y).max())
+        guesses = [np.abs(y) > cut * big for cut in POLISH_CUTS]
+        if x.shape == (self.qp.horizon,) and np.isfinite(x).all():
+            Ax = self._A[i] @ x
+            gap = np.abs(np.where(y > 0, upper - Ax, Ax - lower)) / (1.0 + np.abs(Ax).max())
+            guesses += [(y != 0) & (gap <= tol) for tol in POLISH_GAPS]
+        for active in guesses:
+            z = face_optimum(self._A[i], self.qp.H[i], vec.f[i], lower, upper,
+                             np.where(active, y, 0.0))
+            if z is not None:
+                return z
+        return None
 
 
 BACKEND = OSQPBackend
