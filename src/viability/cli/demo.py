@@ -1,4 +1,11 @@
-"""``viability demo ik``: the Panda driven into joint 4's limit and back, in three IK stacks.
+"""``viability demo ik`` (the Panda in three IK stacks) and ``viability demo rl`` (many robots).
+
+``viability demo rl``: thousands of simulated arms driven by a random or adversarial policy,
+their actions made legal by the certified batch filter and by the clipping baselines
+(:mod:`viability.lab.demos.rl`); exit 0 when the filter had no violation and no step outside
+the certified sets, 1 otherwise, 2 bad input.
+
+``viability demo ik``: the Panda driven into joint 4's limit and back, in three IK stacks.
 
 For each stack — an acceleration-level QP, pink, mink — three limit variants side by side:
 the stack's own limits, the one-step boxes of Eqs. 4–6, and ``viability``'s certified sets
@@ -22,7 +29,7 @@ import numpy as np
 
 from viability.cli.options import emit_json, prepare_out_dir
 
-__all__ = ["demo", "ik", "plot_ik_demo", "range_note"]
+__all__ = ["demo", "ik", "plot_ik_demo", "plot_rl_demo", "range_note", "rl"]
 
 #: Violations at most this [rad] count as none (round-off of the position update).
 NO_VIOLATION = 1e-9
@@ -187,3 +194,123 @@ def _ranges(ax: Any, run: Any, names: tuple[str, ...]) -> list[str]:
     ax.text(0.01, 0.17, note, transform=ax.transAxes, fontsize="x-small", va="bottom",
             bbox={"facecolor": "white", "alpha": 0.85, "lw": 0})
     return [title, note]
+
+
+@demo.command()
+@click.option("--envs", type=click.IntRange(min=1), default=4096, show_default=True,
+              help="Parallel environments N.")
+@click.option("--steps", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Steps K of T = 8 ms.")
+@click.option("--robot", type=click.Choice(["panda", "ur10"]), default="panda",
+              show_default=True, help="The arm (panda: example-robot-data; ur10: shipped).")
+@click.option("--policy", type=click.Choice(["random", "adversarial"]), default="adversarial",
+              show_default=True, help="Random held commands, or full command at the nearest "
+              "limit.")
+@click.option("--action", type=click.Choice(["acceleration", "velocity", "position_delta"]),
+              default="acceleration", show_default=True, help="What the policy commands.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the starts and the policy's draws (the same for every filter).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of the table.")
+@click.option("--plot", "plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also draw the figure (PNG; the plot extra, matplotlib) to this file.")
+@click.pass_context
+def rl(ctx: click.Context, envs: int, steps: int, robot: str, policy: str, action: str,
+       seed: int, as_json: bool, plot: Path | None) -> None:
+    """N arms for K steps under a policy that ignores the limits: filter against clipping.
+
+    Filters: viability (the certified box), clip (the action to its range), box (the one-step
+    box of the next sample), clamp (clip, then the state clamped to its ranges). Table:
+    joint-steps that broke a limit, environments hit, joint-steps outside the certified set,
+    mean action change, median filter step time.
+    """
+    from viability.cli.options import InputError
+    from viability.lab.demos.rl import format_table, run_demo
+
+    if plot is not None:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError as e:
+            raise InputError("--plot needs matplotlib: pip install 'viability[plot]'") from e
+        if not plot.parent.is_dir():
+            raise InputError(f"--plot: the folder {str(plot.parent)!r} does not exist")
+    from viability.errors import DescriptionError
+
+    try:
+        result = run_demo(envs=envs, steps=steps, robot=robot, policy=policy, action=action,
+                          seed=seed, progress=None if as_json else
+                          (lambda m: click.echo(f"running {m}", err=True)))
+    except DescriptionError as e:  # the Panda without example-robot-data
+        raise InputError(f"--robot {robot}: {e}") from e
+    if plot is not None:
+        plot_rl_demo(result, plot)
+    if as_json:
+        emit_json(result.to_dict())
+    else:
+        click.echo(format_table(result))
+        if plot is not None:
+            click.echo(f"wrote {plot}")
+    ours = [r for r in result.runs if r.filter == "viability"]
+    ok = bool(ours) and all(r.violations == 0 and r.outside_steps == 0 for r in ours)
+    ctx.exit(0 if ok else 1)
+
+
+_RL_STYLE = {"viability": dict(color="tab:green", lw=1.6),
+             "clip": dict(color="tab:red", ls="--", lw=1.2),
+             "box": dict(color="tab:orange", ls="-.", lw=1.2),
+             "clamp": dict(color="tab:purple", ls=":", lw=1.4)}
+
+
+def plot_rl_demo(result: Any, path: Path) -> None:
+    """Draw ``demo rl``'s figure: one joint of environment 0 under each filter; the counts.
+
+    Args:
+        result: A :class:`viability.lab.demos.rl.RLDemo`.
+        path: Output PNG.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from viability.lab.demos.rl import PERIOD, TRACE_JOINT
+
+    j = TRACE_JOINT[result.robot]
+    lim = result.limits
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    try:
+        t = PERIOD * np.arange(result.steps + 1)
+        for r in result.runs:
+            axes[0].plot(t, r.trace_q, label=r.filter, **_RL_STYLE[r.filter])
+            axes[1].plot(r.trace_q, r.trace_v, label=r.filter, **_RL_STYLE[r.filter])
+        for q in (lim.q_min[j], lim.q_max[j]):
+            axes[0].axhline(q, color="black", lw=0.9)
+            axes[1].axvline(q, color="black", lw=0.9)
+        for v in (lim.v_min[j], lim.v_max[j]):
+            axes[1].axhline(v, color="black", lw=0.9)
+        name = result.joints[j]
+        axes[0].set(title=f"{name}, environment 0 ({result.policy} policy)", xlabel="t [s]",
+                    ylabel="q [rad]")
+        axes[1].set(title="phase plane", xlabel="q [rad]", ylabel="q̇ [rad/s]")
+        names = [r.filter for r in result.runs]
+        counts = [r.violations for r in result.runs]
+        outside = [r.outside_steps for r in result.runs]
+        x = np.arange(len(names))
+        axes[2].bar(x - 0.2, np.maximum(counts, 0.5), 0.4, label="violations", color="tab:red")
+        axes[2].bar(x + 0.2, np.maximum(outside, 0.5), 0.4, label="outside the set",
+                    color="tab:gray")
+        for i, (c, o) in enumerate(zip(counts, outside, strict=True)):
+            axes[2].text(i - 0.2, max(c, 0.5), f"{c:,}", ha="center", va="bottom",
+                         fontsize="x-small")
+            axes[2].text(i + 0.2, max(o, 0.5), f"{o:,}", ha="center", va="bottom",
+                         fontsize="x-small")
+        axes[2].set_yscale("log")
+        axes[2].set_xticks(x, names)
+        axes[2].set(title=f"joint-steps of {result.envs:,} environments x {result.steps:,} "
+                    f"steps", ylabel="joint-steps")
+        for ax in axes:
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize="x-small")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
