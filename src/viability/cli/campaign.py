@@ -5,7 +5,9 @@ steps, seed 2026, two processes: :mod:`viability.lab.campaign`) and prints one l
 campaign; ``--runs N`` (N >= 1) runs one campaign of N runs (the one-step recipe, or the MPC
 with ``--mpc``); ``--one-step-runs``/``--mpc-runs`` set each campaign's runs (0 skips it; not
 both).
-``--json`` prints one JSON object instead; ``--json FILE`` writes it to FILE and prints the
+``--batched [R]`` runs the one-step loops through the batch filter
+(:mod:`viability.lab.campaign.batched`), R loops per case (default 8; the runs then count
+loops). ``--json`` prints one JSON object instead; ``--json FILE`` writes it to FILE and prints the
 lines. ``python -m viability.lab.campaign`` is the same command.
 
 Exit status: 0 when every count that must be 0 is (violations, empty intervals inside a
@@ -63,13 +65,16 @@ def _runs(runs: int | None, mpc: bool, one_step_runs: int | None,
               help="Master seed (a campaign is reproducible for a seed and a --workers).")
 @click.option("--workers", type=click.IntRange(min=1), default=2, show_default=True, metavar="W",
               help="Processes (1 runs in this one).")
+@click.option("--batched", "batched", type=click.IntRange(min=1), is_flag=False, flag_value=8,
+              default=None, metavar="[R]", help="Run the one-step loops through the batch "
+              "filter (BatchStepBounds), R loops per case (default 8).")
 @click.option("--json", "json_out", is_flag=False, flag_value="-", default=None,
               metavar="[FILE]", help="Print one JSON object instead of the lines; with FILE, "
               "write it there and print the lines.")
 @click.pass_context
 def campaign(ctx: click.Context, runs: int | None, mpc: bool, one_step_runs: int | None,
              mpc_runs: int | None, steps: int, seed: int, workers: int,
-             json_out: str | None) -> None:
+             batched: int | None, json_out: str | None) -> None:
     """Random closed loops that push at the limits, with faults, each step checked exactly.
 
     One-step runs: safe_input on a saturated-PD or bang-bang wish, faults in the wish. MPC
@@ -80,10 +85,14 @@ def campaign(ctx: click.Context, runs: int | None, mpc: bool, one_step_runs: int
     from viability.lab.campaign.summary import campaign_report, is_clean, summary_lines
 
     kinds = _runs(runs, mpc, one_step_runs, mpc_runs)
+    if batched is not None and not kinds.get("onestep"):
+        raise click.BadParameter("batches the one-step runs: give them a count >= 1 (not "
+                                 "--mpc)", param_hint="'--batched'")
     path = None if json_out in (None, "-") else prepare_out_file(Path(str(json_out)), "--json")
     quiet = json_out == "-"
     report = campaign_report(kinds, steps, seed, workers, done=None if quiet else (
-        lambda name, part: click.echo("\n".join(summary_lines(name, part)))))
+        lambda name, part: click.echo("\n".join(summary_lines(name, part)))),
+        batch=batched or 0)
     if path is not None:
         try:
             path.write_text(json.dumps(report, indent=1), encoding="utf-8")

@@ -37,8 +37,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "bench": ("viability.cli.bench", "bench", "Benchmarks against the baselines."),
     "campaign": ("viability.cli.campaign", "campaign",
                  "Closed-loop fuzz campaign of the guarantee (limits, faults)."),
-    "demo": ("viability.cli.demo", "demo", "Demos: 'demo ik' (the Panda in qp, pink, mink), "
-                                           "'demo rl' (thousands of arms)."),
+    "demo": ("viability.cli.demo", "demo", "Demos: 'demo ik', the Panda in qp, pink and mink; "
+                                           "'demo rl', thousands of arms."),
 }
 
 

@@ -45,6 +45,9 @@ and set kind, :data:`MPC_VARIANTS`, both backends) with a :class:`FaultyBackend`
 processes, and sums them up.
 
 Modules: :mod:`~viability.lab.campaign.cases` (what is drawn),
+:mod:`~viability.lab.campaign.batched` (the one-step loops of many cases through the batch
+filter, :class:`~viability.certify.batch.BatchStepBounds`: ``run_campaign(..., batch=R)``,
+``viability campaign --batched``),
 :mod:`~viability.lab.campaign.oracle` (the exact judge), :mod:`~viability.lab.campaign.runs`
 (the runs), :mod:`~viability.lab.campaign.summary` (what ``viability campaign`` prints),
 :mod:`~viability.lab.campaign.sweep` (the range sweep: every vertex and edge point of a

@@ -35,6 +35,7 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from itertools import pairwise
 from typing import Any
 
@@ -627,7 +628,7 @@ KINDS: tuple[str, ...] = tuple(_JOBS)
 
 
 def run_campaign(runs: int, steps: int, seed: int = 0, workers: int = 1,
-                 kind: str = "onestep", faults: bool = True) -> Outcome:
+                 kind: str = "onestep", faults: bool = True, batch: int = 0) -> Outcome:
     """Run ``runs`` random closed loops of ``steps`` steps each and sum their outcomes.
 
     Args:
@@ -640,18 +641,31 @@ def run_campaign(runs: int, steps: int, seed: int = 0, workers: int = 1,
             (:func:`mpc_run`: random variants and backends, faults in the solver and after
             the clip).
         faults: Whether to inject faults.
+        batch: 0: each one-step loop on its own; ``R >= 1``: the one-step cases' loops
+            through the batch filter, ``R`` loops per case
+            (:func:`~viability.lab.campaign.batched.batched_one_step_run`; ``runs`` then
+            counts loops).
 
     Returns:
         The summed :class:`Outcome`.
 
     Raises:
-        ValueError: ``kind`` is not one of :data:`KINDS`, or ``runs`` or ``steps`` is < 1.
+        ValueError: ``kind`` is not one of :data:`KINDS`, ``runs`` or ``steps`` is < 1, or
+            ``batch`` is negative or given for the MPC.
     """
     if kind not in _JOBS:
         raise ValueError(f"kind must be one of {', '.join(map(repr, KINDS))}, got {kind!r}")
     if runs < 1 or steps < 1:
         raise ValueError(f"runs and steps must be >= 1, got runs={runs!r}, steps={steps!r}")
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 0 or (
+            batch and kind != "onestep"):
+        raise ValueError(f"batch must be an integer >= 0 (replicas per case), and only for "
+                         f"kind='onestep', got batch={batch!r}, kind={kind!r}")
     job = _JOBS[kind]
+    if batch:
+        from viability.lab.campaign.batched import batched_job
+
+        job = partial(batched_job, replicas=batch)
     chunks = min(runs, max(1, workers) * 16)
     edges = [runs * i // chunks for i in range(chunks + 1)]
     args = [(seed, a, b, steps, faults) for a, b in pairwise(edges) if b > a]

@@ -26,7 +26,8 @@ _MUST_BE_ZERO = MUST_BE_ZERO
 
 
 def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int,
-                    done: Callable[[str, dict[str, Any]], None] | None = None) -> dict[str, Any]:
+                    done: Callable[[str, dict[str, Any]], None] | None = None,
+                    batch: int = 0) -> dict[str, Any]:
     """Run each kind's campaign of ``runs[kind]`` runs (none when 0), in the order given.
 
     Args:
@@ -35,6 +36,9 @@ def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int
         seed: Master seed of every kind.
         workers: Processes.
         done: Called with each part's key and its entry once it has run.
+        batch: ``R >= 1`` runs the one-step part batched, ``R`` loops per case
+            (:mod:`~viability.lab.campaign.batched`); its entry then has ``"batched":
+            {"replicas": R, "skipped": 0}``.
 
     Returns:
         ``{"steps_per_run", "seed", "one_step"?, "mpc"?}``, each part an outcome's counts and
@@ -45,8 +49,12 @@ def campaign_report(runs: Mapping[str, int], steps: int, seed: int, workers: int
         if count <= 0:
             continue
         t0 = time.perf_counter()
-        out = run_campaign(count, steps, seed, workers, kind=kind)
+        b = batch if kind == "onestep" else 0
+        extra: dict[str, Any] = {"batch": b} if b else {}
+        out = run_campaign(count, steps, seed, workers, kind=kind, **extra)
         report[PART[kind]] = {**out.to_dict(), "wall_time_s": time.perf_counter() - t0}
+        if b:
+            report[PART[kind]]["batched"] = {"replicas": b, "skipped": 0}
         if done is not None:
             done(PART[kind], report[PART[kind]])
     return report
@@ -60,7 +68,9 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     deceleration limit, the slow refusals, the
     MPC's fallbacks without faults and the warnings.
     """
-    lines = [f"{name}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
+    how = (f" (batched, {part['batched']['replicas']} loops per case)"
+           if part.get("batched") else "")
+    lines = [f"{name}{how}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
              f"violating steps (max {part['max_violation']:.3g}), {part['empty_inside']} empty "
              f"intervals inside, {part['left_set']} steps outside the certified set, "
              f"{part['exceptions']} exceptions, {part['refused']} refused at construction "
