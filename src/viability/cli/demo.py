@@ -287,8 +287,12 @@ def plot_rl_demo(result: Any, path: Path) -> None:
             axes[1].axvline(q, color="black", lw=0.9)
         for v in (lim.v_min[j], lim.v_max[j]):
             axes[1].axhline(v, color="black", lw=0.9)
+        span, vspan = lim.q_max[j] - lim.q_min[j], lim.v_max[j] - lim.v_min[j]
+        axes[0].set_ylim(lim.q_min[j] - 0.4 * span, lim.q_max[j] + 0.4 * span)
+        axes[1].set_xlim(lim.q_min[j] - 0.4 * span, lim.q_max[j] + 0.4 * span)
+        axes[1].set_ylim(lim.v_min[j] - 0.4 * vspan, lim.v_max[j] + 0.4 * vspan)
         name = result.joints[j]
-        axes[0].set(title=f"{name}, environment 0 ({result.policy} policy)", xlabel="t [s]",
+        axes[0].set(title=f"{name} of environment 0, {result.policy} policy", xlabel="t [s]",
                     ylabel="q [rad]")
         axes[1].set(title="phase plane", xlabel="q [rad]", ylabel="q̇ [rad/s]")
         names = [r.filter for r in result.runs]
@@ -299,9 +303,9 @@ def plot_rl_demo(result: Any, path: Path) -> None:
         axes[2].bar(x + 0.2, np.maximum(outside, 0.5), 0.4, label="outside the set",
                     color="tab:gray")
         for i, (c, o) in enumerate(zip(counts, outside, strict=True)):
-            axes[2].text(i - 0.2, max(c, 0.5), f"{c:,}", ha="center", va="bottom",
+            axes[2].text(i - 0.2, max(c, 0.5), _short(c), ha="center", va="bottom",
                          fontsize="x-small")
-            axes[2].text(i + 0.2, max(o, 0.5), f"{o:,}", ha="center", va="bottom",
+            axes[2].text(i + 0.2, max(o, 0.5), _short(o), ha="center", va="bottom",
                          fontsize="x-small")
         axes[2].set_yscale("log")
         axes[2].set_xticks(x, names)
@@ -314,3 +318,11 @@ def plot_rl_demo(result: Any, path: Path) -> None:
         fig.savefig(path, dpi=110)
     finally:
         plt.close(fig)
+
+
+def _short(count: int) -> str:
+    """``26597945`` -> ``"26.6 M"``; small counts as they are."""
+    for scale, unit in ((1e9, "G"), (1e6, "M"), (1e3, "k")):
+        if count >= scale:
+            return f"{count / scale:.3g} {unit}"
+    return str(count)

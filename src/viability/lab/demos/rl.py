@@ -37,9 +37,10 @@ adversarial policy's differ only where the states differ.
   sample's position and velocity, and the acceleration, are within their limits
   (``[max(a_min, (v_min - q̇)/T, (q_min - q - T q̇)/g), min(...)]`` with ``g = T²/2`` or
   ``T²``; for velocity actions ``v⁺ ∈ [max(v_min, (q_min - q)/T), min(v_max, (q_max - q)/T)]``
-  — the velocity and configuration limits of velocity-level IK stacks); where it is empty
-  (the joint cannot stop in time), the joint brakes towards rest as hard as its acceleration
-  limits allow, ``u = clip(-q̇/T, a_min, a_max)`` (``v⁺ = q̇ + T u``);
+  — the velocity and configuration limits of velocity-level IK stacks). Where it is empty
+  (the joint cannot stop in time), ``min(max(u, lo), hi)`` is its end towards the range, and
+  for acceleration actions it is then clipped to ``[a_min, a_max]``: the joint brakes as hard
+  as its limits allow (and, outside its range, accelerates back into it);
 * ``clamp``: ``clip``, then the simulator's state clamped after the step, ``q̇⁺`` to
   ``[v_min, v_max]`` and ``q⁺`` to ``[q_min, q_max]`` (a joint range enforced by the
   simulator, a hard stop). Its violations are counted *before* the clamp: a clamped joint is
@@ -237,9 +238,6 @@ def _baselines(lim: RobotLimits, action: str) -> dict[str, Callable[[_Arr, _Arr,
     """``clip`` and ``box`` as functions ``(q, v, wish) -> applied`` in the action's units."""
     T = PERIOD
 
-    def _stop(v: _Arr) -> _Arr:  # brake towards rest as hard as the limits allow
-        return np.asarray(np.clip(-v / T, lim.a_min, lim.a_max))
-
     if action == "acceleration":
         g = position_gain(T, "acceleration")
 
@@ -251,7 +249,7 @@ def _baselines(lim: RobotLimits, action: str) -> dict[str, Callable[[_Arr, _Arr,
                                     (lim.q_min - q - T * v) / g])
             hi = np.minimum.reduce([np.broadcast_to(lim.a_max, q.shape), (lim.v_max - v) / T,
                                     (lim.q_max - q - T * v) / g])
-            return np.where(lo <= hi, np.minimum(np.maximum(w, lo), hi), _stop(v))
+            return np.asarray(np.clip(np.minimum(np.maximum(w, lo), hi), lim.a_min, lim.a_max))
 
         return {"clip": clip, "box": box}
     k = T if action == "position_delta" else 1.0
@@ -262,7 +260,7 @@ def _baselines(lim: RobotLimits, action: str) -> dict[str, Callable[[_Arr, _Arr,
     def vbox(q: _Arr, v: _Arr, w: _Arr) -> _Arr:
         lo = k * np.maximum(lim.v_min, (lim.q_min - q) / T)
         hi = k * np.minimum(lim.v_max, (lim.q_max - q) / T)
-        return np.where(lo <= hi, np.minimum(np.maximum(w, lo), hi), k * (v + T * _stop(v)))
+        return np.asarray(np.minimum(np.maximum(w, lo), hi))
 
     return {"clip": vclip, "box": vbox}
 
