@@ -68,8 +68,8 @@ def summary_lines(name: str, part: dict[str, Any]) -> list[str]:
     deceleration limit, the slow refusals, the
     MPC's fallbacks without faults and the warnings.
     """
-    how = (f" (batched, {part['batched']['replicas']} loops per case)"
-           if part.get("batched") else "")
+    reps = part.get("batched", {}).get("replicas", 0)
+    how = f" (batched, {reps} loop{'s' if reps > 1 else ''} per case)" if reps else ""
     lines = [f"{name}{how}: {part['runs']} runs, {part['steps']} steps, {part['violation_steps']} "
              f"violating steps (max {part['max_violation']:.3g}), {part['empty_inside']} empty "
              f"intervals inside, {part['left_set']} steps outside the certified set, "
