@@ -15,7 +15,7 @@ from viability.certify.tolerance import REL_TOL, check_period, check_tol
 from viability.errors import LimitsError, SetError
 from viability.sets.geometry import ConvexPolygon
 
-__all__ = ["POLYGON_KINDS", "POSITION_MODES", "MPCConfig"]
+__all__ = ["CORES", "POLYGON_KINDS", "POSITION_MODES", "MPCConfig"]
 
 #: Position modes: no position bound, the box of Eq. 35, Eq. 8 (Eq. 36), a viable polygon.
 POSITION_MODES: tuple[str, ...] = ("none", "box", "eq8", "polygon")
@@ -23,6 +23,11 @@ POSITION_MODES: tuple[str, ...] = ("none", "box", "eq8", "polygon")
 #: system at ``period`` (:func:`viability.certify.sampled_polygon`, the default), or the
 #: paper's continuous-time optimum (refused at construction when it is not viable at ``period``).
 POLYGON_KINDS: tuple[str, ...] = ("sampled", "continuous")
+#: Which implementation runs a step: ``auto`` (the compiled core where it can run, as the
+#: ``VIABILITY_CORE`` variable allows, else the Python path), ``python`` (the reference path)
+#: or ``compiled`` (the compiled core, or a :class:`~viability.errors.SolverError` saying why
+#: not). See :mod:`viability.mpc.core`.
+CORES: tuple[str, ...] = ("auto", "python", "compiled")
 
 
 def _check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
@@ -61,6 +66,11 @@ class MPCConfig:
             called for it (:class:`~viability.mpc.backend.Screened`). Off by default: measured
             (``viability bench``), it saves time only where every joint is unconstrained
             (experiment 2, h = 4) and costs 5–10 % at the limits, where this library matters.
+        core: One of :data:`CORES`: ``auto`` (default) runs the compiled step core
+            (:mod:`viability.mpc.core`: one numba call per step, DAQP through its C
+            functions) where it can run, for the configurations it covers (``solver="daqp"``,
+            no ``screen``, no ``shift``); ``python`` the Python path; ``compiled`` requires the
+            core. Both give the same first inputs (to 1e-12) and statuses.
     """
 
     period: float = 0.008
@@ -76,6 +86,7 @@ class MPCConfig:
     max_iter: int | None = None
     tol: float = REL_TOL
     screen: bool = False
+    core: str = "auto"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "period", check_period(self.period))
@@ -86,6 +97,7 @@ class MPCConfig:
         object.__setattr__(self, "lam", lam)
         _check_choice("position_mode", self.position_mode, POSITION_MODES)
         _check_choice("polygon_kind", self.polygon_kind, POLYGON_KINDS)
+        _check_choice("core", self.core, CORES)
         object.__setattr__(self, "sides", check_int("sides", self.sides, 2, 2000))
         if not isinstance(self.solver, str) or not self.solver.isidentifier():
             raise SetError(f"solver must be a backend name such as 'daqp' or 'osqp', got "

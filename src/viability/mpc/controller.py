@@ -21,6 +21,13 @@ met by the braking law's rollout from any state of the certified set (see
 :mod:`viability.mpc.build`), so DAQP finds a solution at every step of a run that starts
 inside; an infeasible answer can only be a solver failure, and is counted as one.
 
+**Two implementations, one behaviour.** Where it can run (``MPCConfig.core``, the
+``VIABILITY_CORE`` variable, :mod:`viability._compiled`), the four stages run as one compiled
+call (:mod:`viability.mpc.core`: numba kernels driving DAQP through its C functions); the
+Python path below is the reference and the fallback, and the two give the same first inputs
+(to 1e-12) and statuses. The compiled core is loaded and warmed up at construction (one solve),
+so that the first step is as fast as the rest.
+
 **Box or no position bound** (the paper's baselines): the rows are the paper's. An infeasible
 QP is reported and, from then on, every joint brakes at its maximum deceleration to a stop,
 as the paper did; the QP is still solved at every step, so the infeasible steps are counted.
@@ -38,7 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds
-from viability.errors import LimitsError
+from viability.errors import LimitsError, SolverError
 from viability.limits import RobotLimits
 from viability.mpc.backend import (
     BatchSolution,
@@ -63,6 +70,10 @@ SecondOrderFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
 #: tolerance is. Safety does not rest on it (the applied input is clipped to its exact
 #: interval); it keeps garbage and inaccurate plans out of the prediction and the hot start.
 PLAN_TOL = 1e-9
+#: The compiled core's joint status codes (:data:`viability.mpc.core.CODES`, kept here so that
+#: a step does not import the core's module).
+_CODES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "plan_check",
+                           "outside", "guard", "braking")
 
 
 _NO_PREDICTION: tuple[NDArray[np.float64], ...] = (np.empty((0, 0)),) * 3
@@ -216,8 +227,56 @@ class JointSpaceMPC:
         self.backend: QPBackend = Screened(inner, self.qp) if cfg.screen else inner
         self._screened = cfg.screen
         self._all = np.arange(limits.n)
-        self.setup_time_s = time.perf_counter() - t0
         self.braking = False
+        self._core_backend = self.backend  # the compiled core runs while this is the backend
+        self._core: Any = self._load_core(backend is not None, settings)
+        self.setup_time_s = time.perf_counter() - t0
+
+    def _load_core(self, custom: bool, settings: Mapping[str, Any]) -> Any:
+        """The compiled core (:mod:`viability.mpc.core`) where it runs, else None.
+
+        ``core="python"``: None. A configuration the core does not cover (another solver, a
+        custom backend, ``screen``, ``shift``): None, or a :class:`SolverError` for
+        ``core="compiled"``. Otherwise ``core="compiled"`` requires it, and ``"auto"`` asks
+        :func:`viability._compiled.compiled_core` (``VIABILITY_CORE``, one warning naming why
+        where it cannot run).
+        """
+        from viability._compiled import compiled_core, core_mode, numba_module
+
+        cfg = self.config
+        if cfg.core == "python":
+            return None
+        uncovered = ("a custom backend" if custom else
+                     f"solver={cfg.solver!r}" if cfg.solver != "daqp" else
+                     "screen=True" if cfg.screen else
+                     "solver_settings shift=True" if settings.get("shift") else "")
+        if uncovered:
+            if cfg.core == "compiled":
+                raise SolverError(f"core='compiled': the compiled core runs DAQP without "
+                                  f"screening or shift, not {uncovered}")
+            return None
+        if cfg.core == "auto" and core_mode() == "python":
+            return None
+        from viability.mpc import daqp_c
+
+        lib = daqp_c.load()
+        why = lib if isinstance(lib, str) else ""
+        if cfg.core == "compiled":
+            why = numba_module()[1] or why
+            if why:
+                raise SolverError(f"core='compiled', but the compiled core cannot run: {why}")
+        elif not compiled_core("JointSpaceMPC", why_not=why):
+            return None
+        from viability.mpc.core import CompiledCore
+
+        return CompiledCore(self.qp, self.limits, self.sets, cfg.period, cfg.tol, PLAN_TOL,
+                            settings)
+
+    @property
+    def core(self) -> str:
+        """Which implementation runs :meth:`step`: ``"compiled"`` or ``"python"``."""
+        return "compiled" if self._core is not None and self.backend is self._core_backend \
+            else "python"
 
     @property
     def n(self) -> int:
@@ -233,6 +292,8 @@ class JointSpaceMPC:
         """Forget the hot starts and the braking latch (start a new run)."""
         self.braking = False
         self.backend.reset()
+        if self._core is not None:
+            self._core.reset()
 
     def step(self, x0: ArrayLike, q_ref: ArrayLike) -> StepResult:
         """One control step from state ``x0`` towards the reference ``q_ref``.
@@ -248,12 +309,50 @@ class JointSpaceMPC:
             LimitsError: When ``x0`` or ``q_ref`` has the wrong shape or is not finite.
         """
         t0 = time.perf_counter()
+        if self._core is not None and self.backend is self._core_backend:
+            return self._compiled_step(t0, x0, q_ref)
         x, ref = self._check(x0, q_ref)
         first = first_bounds(self.bounds, self.limits, x)
         vec = self.qp.vectors(x, ref, first)                          # 1. build
         sol, error = self._solve(first, vec)                          # 2. solve
         u, joint_status, viol = self._check_plans(sol, first, vec)    # 3. check
         return self._finish(t0, x, u, joint_status, viol, sol, error, first)  # 4. fall back
+
+    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult:
+        """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`."""
+        core = self._core
+        n, N = self.n, self.config.horizon
+        if (type(x0) is np.ndarray and x0.dtype.char == "d" and x0.shape == (2 * n,)
+                and type(q_ref) is np.ndarray and q_ref.dtype.char == "d"
+                and q_ref.shape == (N, n) and x0.flags.c_contiguous
+                and q_ref.flags.c_contiguous):  # the usual case: the kernel checks finiteness
+            x, ref = x0, q_ref
+        else:
+            x, ref = self._check(x0, q_ref)
+            x, ref = np.ascontiguousarray(x), np.ascontiguousarray(ref)
+        if not core.run(x, ref, self.braking):
+            self._check(x, ref)  # raises, naming what is not finite
+        out, codes, flags = core.out.copy(), core.codes.copy(), core.flags.copy()
+        ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf = core.meta.tolist()
+        self.braking = bool(latch)
+        u = out[0]
+        if py_brake:  # a joint outside its set: the least-violation braking input (Python)
+            outside = ~(out[2] <= out[3])
+            u[outside] = self.braking_law(x)[outside]
+        fb, infeasible = flags[0], flags[1]
+        status = ("braking" if self.braking else "outside" if n_out
+                  else "fallback" if n_fb else "solved")
+        res = object.__new__(StepResult)  # the fields, without the frozen __init__ (4 µs)
+        res.__dict__.update(
+            u=u, status=status, joint_status=tuple([_CODES[c] for c in codes[0].tolist()]),
+            iterations=max_it, joint_iterations=codes[1], step_time_s=0.0,
+            solver_time_s=ns * 1e-9, n_solved=n - n_out, fallback=n_fb > 0, joint_fallback=fb,
+            infeasible=n_inf > 0, joint_infeasible=infeasible, outside=n_out > 0,
+            plan_violation=out[1], error=None,
+            _predict=partial(self._prediction, x.copy(), out[4:].T, u.copy(),
+                             fb.copy() if n_fb else None))
+        res.__dict__["step_time_s"] = time.perf_counter() - t0
+        return res
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         n = self.n
