@@ -280,7 +280,7 @@ def test_an_ill_conditioned_qp_gets_the_iterations_its_horizon_needs() -> None:
 
 @pytest.mark.parametrize("bad", [np.nan, 1e300, -1e300])
 def test_a_first_input_corrupted_after_the_clip_is_never_applied(bad: float) -> None:
-    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4))
+    mpc = JointSpaceMPC(LIM, MPCConfig(sides=4, core="python"))  # the Python path's guard
     stage = mpc._check_plans
 
     def corrupted(*args: Any) -> Any:
