@@ -22,12 +22,12 @@ import pytest
 pytest.importorskip("numba")
 pytest.importorskip("daqp")
 
-from viability import _compiled  # noqa: E402
-from viability._compiled import CoreWarning  # noqa: E402
-from viability.errors import LimitsError, SetError, SolverError  # noqa: E402
-from viability.lab.bench.scenario import stress_reference  # noqa: E402
-from viability.mpc import JointSpaceMPC, MPCConfig, StepResult, daqp_c  # noqa: E402
-from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits  # noqa: E402
+from viability import _compiled
+from viability._compiled import CoreWarning
+from viability.errors import LimitsError, SetError, SolverError
+from viability.lab.bench.scenario import stress_reference
+from viability.mpc import JointSpaceMPC, MPCConfig, StepResult, daqp_c
+from viability.paper import MPC_HORIZON, MPC_PERIOD, ur10_limits
 
 LIM = ur10_limits()
 N, T, n = MPC_HORIZON, MPC_PERIOD, LIM.n
@@ -185,16 +185,16 @@ def test_the_core_is_chosen_by_the_config_and_the_environment(
 def test_another_daqp_release_is_one_warning_and_the_python_path(
         fresh_check: None, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(daqp_c, "installed_version", lambda: "0.10.0")
-    with pytest.warns(CoreWarning, match="0.10.0") as caught:
+    with pytest.warns(CoreWarning, match=r"0\.10\.0") as caught:
         first = JointSpaceMPC(LIM)
         second = JointSpaceMPC(LIM)
     assert len(caught) == 1 and first.core == second.core == "python"
     res = first.step(np.zeros(2 * n), np.zeros((N, n)))
     assert res.status == "solved"
     monkeypatch.setenv(_compiled.ENV, "compiled")
-    with pytest.raises(SolverError, match="0.10.0"):
+    with pytest.raises(SolverError, match=r"0\.10\.0"):
         JointSpaceMPC(LIM)
-    with pytest.raises(SolverError, match="0.10.0"):
+    with pytest.raises(SolverError, match=r"0\.10\.0"):
         JointSpaceMPC(LIM, MPCConfig(core="compiled"))
 
 
