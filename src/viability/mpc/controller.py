@@ -230,6 +230,13 @@ class JointSpaceMPC:
         self.braking = False
         self._core_backend = self.backend  # the compiled core runs while this is the backend
         self._core: Any = self._load_core(backend is not None, settings)
+        self._all_solved = ("solved",) * limits.n
+        if self._core is not None:  # the whole step once more, then a fresh start
+            x = np.concatenate([0.5 * (limits.q_min + limits.q_max), np.zeros(limits.n)])
+            ref = np.ascontiguousarray(np.broadcast_to(limits.q_max, (cfg.horizon, limits.n)))
+            for _ in range(3):
+                self.step(x, ref)
+            self.reset()
         self.setup_time_s = time.perf_counter() - t0
 
     def _load_core(self, custom: bool, settings: Mapping[str, Any]) -> Any:
@@ -344,7 +351,8 @@ class JointSpaceMPC:
                   else "fallback" if n_fb else "solved")
         res = object.__new__(StepResult)  # the fields, without the frozen __init__ (4 µs)
         res.__dict__.update(
-            u=u, status=status, joint_status=tuple([_CODES[c] for c in codes[0].tolist()]),
+            u=u, status=status, joint_status=tuple([_CODES[c] for c in codes[0].tolist()])
+            if n_fb else self._all_solved,
             iterations=max_it, joint_iterations=codes[1], step_time_s=0.0,
             solver_time_s=ns * 1e-9, n_solved=n - n_out, fallback=n_fb > 0, joint_fallback=fb,
             infeasible=n_inf > 0, joint_infeasible=infeasible, outside=n_out > 0,

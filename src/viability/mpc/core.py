@@ -298,22 +298,29 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], F: NDArray[np.
         # 4. the plan check: [I; G] z against the bounds, absolute, then relative
         bad = False
         for j in range(N):
-            if not abs(z[j]) <= _HUGE:
+            if not abs(z[j]) <= _HUGE:  # NaN, inf, huge: fails, not multiplied out
                 bad = True
         worst, scale = np.inf, 1.0
-        if not bad:
-            worst, top = -np.inf, 0.0
-            for j in range(N):
-                worst = _fmax(worst, _fmax(z[j] - bu[j], bl[j] - z[j]))
-                top = _fmax(top, abs(z[j]))
+        if not bad:  # every term finite: plain comparisons
             gz = vb[i, 3]
             if r_i:
                 _matvec(FG[i, N:], r_i, z, gz)
+            worst = -np.inf
+            for j in range(N):
+                w = max(z[j] - bu[j], bl[j] - z[j])
+                if w > worst:
+                    worst = w
             for r in range(r_i):
-                g = gz[r]
-                worst = _fmax(worst, _fmax(g - bu[N + r], bl[N + r] - g))
-                top = _fmax(top, abs(g))
-            scale = 1.0 + top
+                w = max(gz[r] - bu[N + r], bl[N + r] - gz[r])
+                if w > worst:
+                    worst = w
+            if worst > tol:  # the relative test, ``1 + max |[I; G] z|``
+                top = 0.0
+                for j in range(N):
+                    top = max(top, abs(z[j]))
+                for r in range(r_i):
+                    top = max(top, abs(gz[r]))
+                scale = 1.0 + top
         ok = worst <= tol or worst <= tol * scale
         if code == _SOLVED and not ok:
             code = _PLAN
@@ -491,11 +498,18 @@ class CompiledCore:
         self.meta[:] = 0
 
     def warm_up(self, limits: RobotLimits) -> None:
-        """Load (or compile) the kernels and solve once, then start from fresh workspaces."""
+        """Load (or compile) the kernels and solve once, then forget that solve.
+
+        The solve is at rest at the middle of every joint's range, towards its upper limit
+        (every joint constrained); then every working set is reset (:meth:`reset`), which
+        leaves each workspace as a fresh one would be (a test checks it), with its memory
+        already in the caches.
+        """
         x = np.concatenate([0.5 * (limits.q_min + limits.q_max), np.zeros(self.n)])
-        ref = np.ascontiguousarray(np.broadcast_to(x[:self.n], (self.horizon, self.n)))
+        ref = np.ascontiguousarray(np.broadcast_to(limits.q_max, (self.horizon, self.n)))
         self.run(x, ref)
-        self._setup()
+        self.reset()
+        self.meta[:] = 0
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the hot starts of ``joints`` (default all): their next solve starts empty."""

@@ -15,6 +15,8 @@ Part of the lab (it imports :mod:`viability.mpc`, :mod:`viability.lab.paper` and
 * ``onestep`` (:mod:`~viability.lab.bench.onestep`): the one-step robot bounds;
 * ``batch`` (:mod:`~viability.lab.bench.batch`): the batch filter on many robots at once
   (numpy, PyTorch, JAX) against a plain clip;
+* ``realtime`` (:mod:`~viability.lab.bench.realtime`): the compiled MPC step against today's
+  Python step, interleaved on the stress states, and DAQP's own C time (the floor);
 * ``jerk`` (:mod:`~viability.lab.bench.jerk`): jerk-limited joints (volume, Ruckig, klimits, the
   Panda demo); full runs only.
 

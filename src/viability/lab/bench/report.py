@@ -182,6 +182,11 @@ def _fmt_other(name: str, d: dict[str, Any]) -> list[str]:
         from viability.lab.bench.batch import format_batch
 
         return ["7. Many robots at once:", *("   " + line for line in format_batch(d))]
+    if name == "realtime":
+        from viability.lab.bench.realtime import format_realtime
+
+        return ["8. The compiled MPC step (real time):",
+                *("   " + line for line in format_realtime(d))]
     if name == "jerk":
         from viability.lab.bench.jerk import format_jerk
 

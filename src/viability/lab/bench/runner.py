@@ -5,7 +5,8 @@ Parts (:data:`PARTS`, in run order): ``polygon`` (closed form vs SLSQP on Eq. 23
 iterations/shift/screening and the worst-case step, the step profile), ``scaling`` (n = 6…48,
 every joint constrained, both backends), ``quality`` (tracking vs the full-preview optimum and
 the exact NMPC), ``batch`` (the batch filter against a plain clip, per array library and
-batch size) and ``onestep``, the one-step robot bounds: its module
+batch size), ``realtime`` (the compiled MPC step against the Python one,
+:mod:`viability.lab.bench.realtime`) and ``onestep``, the one-step robot bounds: its module
 ``viability.lab.bench.onestep`` provides ``run_onestep(quick: bool) -> dict`` and
 ``format_onestep(result) -> str``; :func:`available_parts` lists the parts a default run
 runs.
@@ -32,7 +33,8 @@ __all__ = ["FULL", "PARTS", "QUICK", "SMOKE", "Sizes", "available_parts", "forma
            "run_benchmarks", "script_main", "sizes_name", "targets"]
 
 #: The benchmark parts, in run order.
-PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "batch", "jerk")
+PARTS: tuple[str, ...] = ("polygon", "mpc", "scaling", "quality", "onestep", "batch", "realtime",
+                          "jerk")
 
 
 @dataclass(frozen=True)
@@ -173,6 +175,12 @@ def _batch(s: Sizes) -> dict[str, Any]:
     return run_batch(quick=s.quick, sizes=s.robots)
 
 
+def _realtime(s: Sizes) -> dict[str, Any]:
+    from viability.lab.bench.realtime import run_realtime
+
+    return run_realtime(s)
+
+
 def _jerk(s: Sizes) -> dict[str, Any]:
     from viability.lab.bench.jerk import bench_jerk
 
@@ -181,7 +189,7 @@ def _jerk(s: Sizes) -> dict[str, Any]:
 
 _RUNNERS: dict[str, Callable[[Sizes], dict[str, Any]]] = {
     "polygon": _polygon, "mpc": _mpc, "scaling": _scaling, "quality": _quality,
-    "onestep": _onestep, "batch": _batch, "jerk": _jerk}
+    "onestep": _onestep, "batch": _batch, "realtime": _realtime, "jerk": _jerk}
 
 
 def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
@@ -222,6 +230,20 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
             b["joint_steps_per_s"] >= 14e6)
         add("batch filter: step <= 1.5x a plain clip (numpy, 4,096 robots)",
             f"{b['clip_ratio']:.1f}x", b["clip_ratio"] <= 1.5)
+    rt = result.get("realtime", {}).get("stress")
+    if rt:
+        add("compiled MPC step, stress: median <= 0.3x today's Python step (interleaved)",
+            f"{rt['median_ratio']:.2f}x ({rt['median_s'] * 1e6:.0f} µs vs "
+            f"{rt['python_median_s'] * 1e6:.0f} µs)", rt["median_ratio"] <= 0.3)
+        add("compiled MPC step, stress: p99 <= 0.4x today's", f"{rt['p99_ratio']:.2f}x "
+            f"({rt['p99_s'] * 1e6:.0f} µs vs {rt['python_p99_s'] * 1e6:.0f} µs)",
+            rt["p99_ratio"] <= 0.4)
+        add("compiled MPC step, stress: median within 2x DAQP's own C time",
+            f"{rt['floor_ratio']:.2f}x (floor {rt['floor_median_s'] * 1e6:.0f} µs)",
+            rt["floor_ratio"] <= 2.0)
+        add("compiled MPC step, stress: 0 fallbacks, first inputs = the Python path's",
+            f"{rt['fallback_steps']} fallbacks, max |du| {rt['max_abs_du']:.2g}",
+            rt["fallback_steps"] == 0 and rt["max_abs_du"] <= 1e-12)
     sc = result.get("scaling", {})
     if sc.get("largest_n") == 48:
         p = sc["largest_n_p99_s"]
