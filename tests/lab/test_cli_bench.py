@@ -84,7 +84,7 @@ def test_every_part_runs_by_default_and_jerk_only_in_a_full_run() -> None:
 
 def test_run_benchmarks_rejects_an_unknown_part() -> None:
     with pytest.raises(ValueError, match=r"^parts must be among polygon, mpc, scaling, "
-                                         r"quality, onestep, batch, jerk, got nmpc$"):
+                                         r"quality, onestep, batch, realtime, jerk, got nmpc$"):
         runner.run_benchmarks(parts=("nmpc",))
 
 
