@@ -74,6 +74,8 @@ PLAN_TOL = 1e-9
 #: a step does not import the core's module).
 _CODES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "plan_check",
                            "outside", "guard", "braking")
+#: The compiled step (:func:`viability.mpc.core.step_kernel`), set when a core is first loaded.
+_step_kernel: Any = None
 
 
 _NO_PREDICTION: tuple[NDArray[np.float64], ...] = (np.empty((0, 0)),) * 3
@@ -274,8 +276,10 @@ class JointSpaceMPC:
                 raise SolverError(f"core='compiled', but the compiled core cannot run: {why}")
         elif not compiled_core("JointSpaceMPC", why_not=why):
             return None
-        from viability.mpc.core import CompiledCore
+        from viability.mpc.core import CompiledCore, step_kernel
 
+        global _step_kernel
+        _step_kernel = step_kernel
         return CompiledCore(self.qp, self.limits, self.sets, cfg.period, cfg.tol, PLAN_TOL,
                             settings)
 
@@ -337,10 +341,13 @@ class JointSpaceMPC:
         else:
             x, ref = self._check(x0, q_ref)
             x, ref = np.ascontiguousarray(x), np.ascontiguousarray(ref)
-        if not core.run(x, ref, self.braking):
-            self._check(x, ref)  # raises, naming what is not finite
+        meta = core.meta
+        meta[1] = self.braking
+        _step_kernel(x, ref, *core.args)
+        if meta[3]:
+            self._check(x, ref)  # not finite: raises, naming what
         out, codes, flags = core.out.copy(), core.codes.copy(), core.flags.copy()
-        ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf = core.meta.tolist()
+        ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf = meta.tolist()
         self.braking = bool(latch)
         u = out[0]
         if py_brake:  # a joint outside its set: the least-violation braking input (Python)

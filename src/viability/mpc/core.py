@@ -465,6 +465,10 @@ class CompiledCore:
         self.clock = np.zeros(2, np.int64)
         self._workspaces: list[daqp_c.Workspace] = []
         self._setup()
+        #: The kernel's arguments after ``x`` and ``ref``, in order.
+        self.args = (self.F, self.FG, self.rowc, self.par, self.rows, self.idx, self.glob,
+                     self.vb, self.vn, self.ib, self.out, self.codes, self.flags, self.meta,
+                     self.clock)
         self.warm_up(limits)
 
     def _setup(self) -> None:

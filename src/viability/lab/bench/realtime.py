@@ -158,7 +158,7 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
 
 
 def _first_step(lim: Any, q_all: Any) -> tuple[float, float]:
-    """The first step after construction, and the median of the same step after resets [s].
+    """The first step after construction, and the same step after resets: medians [s].
 
     The first step of the stress run starts every joint from an empty working set towards a
     far target (the run's costliest kind of step), so it is compared with itself, repeated.
@@ -167,16 +167,18 @@ def _first_step(lim: Any, q_all: Any) -> tuple[float, float]:
 
     n, N = lim.n, MPC_HORIZON
     x, ref = np.concatenate([q_all[0], np.zeros(n)]), q_all[1:1 + N]
-    mpc = JointSpaceMPC(lim, MPCConfig(core="compiled"))
-    s0 = time.perf_counter()
-    mpc.step(x, ref)
-    first = time.perf_counter() - s0
-    again = []
-    for _ in range(7):
-        mpc.reset()
+    firsts, again = [], []
+    for _ in range(3):  # three fresh controllers: their first steps, then the same again
+        mpc = JointSpaceMPC(lim, MPCConfig(core="compiled"))
         s0 = time.perf_counter()
         mpc.step(x, ref)
-        again.append(time.perf_counter() - s0)
+        firsts.append(time.perf_counter() - s0)
+        for _ in range(3):
+            mpc.reset()
+            s0 = time.perf_counter()
+            mpc.step(x, ref)
+            again.append(time.perf_counter() - s0)
+    first = float(np.median(firsts))
     return first, float(np.median(again))
 
 
