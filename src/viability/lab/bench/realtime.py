@@ -7,8 +7,9 @@ reference), step **interleaved, step by step, from the same state** (the Python 
 the plant), their order alternating, so that both see the same problems, the same hot starts
 and the same load; each ``step`` call is timed from outside (wall time). The **floor** is
 DAQP's own C time in the same steps: ``daqp_update_ldp`` and ``daqp_solve`` of every joint, read
-by the compiled core around its C calls (``StepResult.solver_time_s``). Each figure is the
-median over the repetitions of that repetition's median, p99 or max.
+by the compiled core around its C calls (``StepResult.solver_time_s``). Each time is the median
+over the repetitions of that repetition's median, p99 or max; each ratio is taken within one
+repetition, then the median over the repetitions.
 
 Also measured: the construction of a compiled-core controller in a fresh process (the kernels
 loaded from numba's on-disk cache, one warm-up solve; a first run on a machine also compiles
@@ -145,11 +146,14 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
                               "python_median_s": [s[0] for s in per["p"]],
                               "p99_s": [s[1] for s in per["c"]],
                               "python_p99_s": [s[1] for s in per["p"]]}}
-    stress["median_ratio"] = stress["median_s"] / stress["python_median_s"]
-    stress["p99_ratio"] = stress["p99_s"] / stress["python_p99_s"]
-    stress["max_ratio"] = stress["max_s"] / stress["python_max_s"]
-    stress["cpu_p99_ratio"] = stress["cpu_p99_s"] / stress["python_cpu_p99_s"]
-    stress["floor_ratio"] = stress["median_s"] / stress["floor_median_s"]
+    def ratio(a: str, b: str, i: int) -> float:  # within each repetition, then the median
+        return float(np.median([x[i] / y[i] for x, y in zip(per[a], per[b], strict=True)]))
+
+    stress["median_ratio"] = ratio("c", "p", 0)
+    stress["p99_ratio"] = ratio("c", "p", 1)
+    stress["max_ratio"] = ratio("c", "p", 2)
+    stress["cpu_p99_ratio"] = ratio("cc", "cp", 1)
+    stress["floor_ratio"] = ratio("c", "f", 0)
     stress["first_step_ratio"] = first / again
     return {"stress": stress, "construct_s": fresh.get("construct_s"),
             "import_s": fresh.get("import_s"), "fresh_process": fresh,
@@ -212,7 +216,7 @@ def format_realtime(d: dict[str, Any]) -> list[str]:
         lines.append(f"   construction in a fresh process: {fresh['error']}")
     else:
         lines.append(f"   fresh process: import viability {fresh['import_s'] * 1e3:.0f} ms, "
-                     f"construct (kernels from the cache, one warm-up solve) "
+                     f"construct (kernels from the cache, the step run 4 times, then reset) "
                      f"{fresh['construct_s'] * 1e3:.0f} ms")
     lines.append(f"   in this process: first construction "
                  f"{d['construct_first_in_process_s'] * 1e3:.1f} ms (numba's import and the "
