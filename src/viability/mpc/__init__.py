@@ -8,6 +8,9 @@
   :mod:`viability.mpc.osqp_`, one file each.
 * :mod:`viability.mpc.controller` — :class:`JointSpaceMPC`: build vectors → solve → check →
   fall back.
+* :mod:`viability.mpc.core` — the same step compiled (numba), one call per step, driving DAQP
+  through the C interface declared and checked in :mod:`viability.mpc.daqp_c`
+  (``MPCConfig(core=...)``, ``VIABILITY_CORE``; loaded at construction, never at import).
 * :mod:`viability.mpc.jerk` — :class:`JerkMPC`, the jerk-input MPC of jerk-limited joints
   (:mod:`viability.jerk`), on the same backends.
 
