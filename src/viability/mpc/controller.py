@@ -332,7 +332,7 @@ class JointSpaceMPC:
     def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult:
         """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`."""
         core = self._core
-        n, N = self.n, self.config.horizon
+        n, N = core.n, core.horizon
         if (type(x0) is np.ndarray and x0.dtype.char == "d" and x0.shape == (2 * n,)
                 and type(q_ref) is np.ndarray and q_ref.dtype.char == "d"
                 and q_ref.shape == (N, n) and x0.flags.c_contiguous
