@@ -223,3 +223,18 @@ def test_a_solve_that_disagrees_with_daqp_model_fails_the_check(
     assert isinstance(why, str) and "the known QP (cold)" in why
     with pytest.warns(CoreWarning, match="known QP"):
         assert JointSpaceMPC(LIM).core == "python"
+
+
+def test_kernels_that_fail_to_load_are_one_warning_and_the_python_path(
+        fresh_check: None, monkeypatch: pytest.MonkeyPatch) -> None:
+    from viability.mpc import core
+
+    def broken(*args: Any, **kwargs: Any) -> None:
+        raise RuntimeError("no LLVM today")
+
+    monkeypatch.setattr(core.CompiledCore, "__init__", broken)
+    with pytest.warns(CoreWarning, match="no LLVM today"):
+        mpc = JointSpaceMPC(LIM)
+    assert mpc.core == "python" and mpc.step(np.zeros(2 * n), np.zeros((N, n))).status == "solved"
+    with pytest.raises(SolverError, match="no LLVM today"):
+        JointSpaceMPC(LIM, MPCConfig(core="compiled"))

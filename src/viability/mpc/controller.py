@@ -276,12 +276,23 @@ class JointSpaceMPC:
                 raise SolverError(f"core='compiled', but the compiled core cannot run: {why}")
         elif not compiled_core("JointSpaceMPC", why_not=why):
             return None
-        from viability.mpc.core import CompiledCore, step_kernel
+        try:
+            from viability.mpc.core import CompiledCore, step_kernel
 
+            core = CompiledCore(self.qp, self.limits, self.sets, cfg.period, cfg.tol, PLAN_TOL,
+                                settings)
+        except SolverError:
+            raise
+        except Exception as e:  # the kernels failed to compile or load: the Python path
+            why = f"its kernels failed to load ({type(e).__name__}: {e})"
+            if cfg.core == "compiled":
+                raise SolverError(f"core='compiled', but the compiled core cannot run: "
+                                  f"{why}") from e
+            compiled_core("JointSpaceMPC", why_not=why)  # warns once (or raises: compiled)
+            return None
         global _step_kernel
         _step_kernel = step_kernel
-        return CompiledCore(self.qp, self.limits, self.sets, cfg.period, cfg.tol, PLAN_TOL,
-                            settings)
+        return core
 
     @property
     def core(self) -> str:
