@@ -11,10 +11,11 @@ by the compiled core around its C calls (``StepResult.solver_time_s``). Each tim
 over the repetitions of that repetition's median, p99 or max; each ratio is taken within one
 repetition, then the median over the repetitions.
 
-Also measured: the construction of a compiled-core controller in a fresh process (the kernels
-loaded from numba's on-disk cache, one warm-up solve; a first run on a machine also compiles
-them), the time to ``import viability`` there (nothing is compiled on import), and the first
-step after construction against the median step.
+Also measured: each path alone on the recorded states (what a control loop that runs nothing
+else sees; not the targets' protocol), the construction of a compiled-core controller in a
+fresh process (the kernels loaded from numba's on-disk cache, the step run to warm up; a first
+run on a machine also compiles them), the time to ``import viability`` there (nothing is
+compiled on import), and the first step after construction against the same step repeated.
 """
 
 from __future__ import annotations
@@ -103,13 +104,16 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
     per: dict[str, list[tuple[float, float, float]]] = {k: [] for k in keys}
     worst_du, same, fb_c, fb_p = 0.0, True, 0, 0
     clock, cpu = time.perf_counter, time.thread_time
+    states: list[Any] = []
     for r in range(reps):
         if r:
             py, cc = JointSpaceMPC(lim, MPCConfig(core="python")), \
                 JointSpaceMPC(lim, MPCConfig(core="compiled"))
         t: dict[str, list[float]] = {k: [] for k in keys}
         x = np.concatenate([q_all[0], np.zeros(n)])
+        states.clear()
         for k in range(steps):
+            states.append(x)
             ref = q_all[k + 1:k + 1 + N]
             for who in ("pc" if k % 2 else "cp"):  # the order alternates
                 s0, c0 = clock(), cpu()
@@ -134,6 +138,7 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
         return float(np.median([s[i] for s in per[key]]))
 
     first, again = _first_step(lim, q_all)
+    alone = {core: _alone(lim, core, states, q_all) for core in ("compiled", "python")}
     stress: dict[str, Any] = {"median_s": med("c", 0), "p99_s": med("c", 1), "max_s": med("c", 2),
               "python_median_s": med("p", 0), "python_p99_s": med("p", 1),
               "python_max_s": med("p", 2), "floor_median_s": med("f", 0),
@@ -142,6 +147,9 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
               "fallback_steps": fb_c, "python_fallback_steps": fb_p,
               "max_abs_du": worst_du, "same_status": bool(same), "steps": steps,
               "repeats": reps, "first_step_s": first, "first_step_again_s": again,
+              "alone_median_s": alone["compiled"][0], "alone_p99_s": alone["compiled"][1],
+              "python_alone_median_s": alone["python"][0],
+              "python_alone_p99_s": alone["python"][1],
               "repetitions": {"median_s": [s[0] for s in per["c"]],
                               "python_median_s": [s[0] for s in per["p"]],
                               "p99_s": [s[1] for s in per["c"]],
@@ -159,6 +167,20 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
             "import_s": fresh.get("import_s"), "fresh_process": fresh,
             "construct_python_s": t1 - t0, "construct_first_in_process_s": t2 - t1,
             "construct_warm_s": t3 - t2, "targets": dict(TARGETS)}
+
+
+def _alone(lim: Any, core: str, states: list[Any], q_all: Any) -> tuple[float, float, float]:
+    """One controller alone on the recorded states (nothing between its steps): its stats."""
+    from viability.mpc import JointSpaceMPC, MPCConfig
+
+    mpc = JointSpaceMPC(lim, MPCConfig(core=core))
+    times = []
+    for k, x in enumerate(states):
+        ref = q_all[k + 1:k + 1 + MPC_HORIZON]
+        s0 = time.perf_counter()
+        mpc.step(x, ref)
+        times.append(time.perf_counter() - s0)
+    return _stats(times)
 
 
 def _first_step(lim: Any, q_all: Any) -> tuple[float, float]:
@@ -218,6 +240,9 @@ def format_realtime(d: dict[str, Any]) -> list[str]:
         lines.append(f"   fresh process: import viability {fresh['import_s'] * 1e3:.0f} ms, "
                      f"construct (kernels from the cache, the step run 4 times, then reset) "
                      f"{fresh['construct_s'] * 1e3:.0f} ms")
+    lines.append(f"   alone (the same states, nothing between the steps): compiled median "
+                 f"{us(s['alone_median_s'])}, p99 {us(s['alone_p99_s'])}; python median "
+                 f"{us(s['python_alone_median_s'])}, p99 {us(s['python_alone_p99_s'])}")
     lines.append(f"   in this process: first construction "
                  f"{d['construct_first_in_process_s'] * 1e3:.1f} ms (numba's import and the "
                  f"kernels' load where no part loaded them before), next "
