@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._compiled import compiled_core
 from viability._validate import check_reals, first_non_finite
 from viability.certify.band import band_eps
 from viability.certify.braking import brake_states
@@ -57,6 +59,9 @@ from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.sets.band import VelocityBand
 from viability.sets.geometry import ConvexPolygon
+
+if TYPE_CHECKING:
+    from viability.certify.compiled import StepCore
 
 __all__ = ["StepBounds"]
 
@@ -140,6 +145,12 @@ class StepBounds:
         self._sign = np.concatenate([np.ones(n), -np.ones(n)])
         self._bound = np.concatenate([self._q_hi, -self._q_lo])
         self._T2 = T * T
+        self._core: StepCore | None = None
+        if compiled_core("StepBounds"):
+            from viability.certify.compiled import StepCore
+
+            self._core = StepCore(self)
+            self._core.warm_up()
 
     def _rows(self, eq: NDArray[np.float64], ev: NDArray[np.float64], gq: float) -> None:
         """The set rows of every joint, stacked, in each set's frame (``__init__``).
@@ -195,6 +206,20 @@ class StepBounds:
         """Number of joints."""
         return self._n
 
+    @property
+    def compiled(self) -> bool:
+        """Whether the methods run on the compiled core (:mod:`viability.certify.compiled`)."""
+        return self._core is not None
+
+    def _checked(self, x: ArrayLike) -> NDArray[np.float64]:
+        """``x`` as a contiguous float64 array of shape (2 n,) (finiteness not checked)."""
+        xs = x if type(x) is np.ndarray and x.dtype is _F64 else check_reals(
+            "x", x, "an array of numbers (q_1..q_n, qd_1..qd_n)")
+        if xs.shape != (2 * self._n,):
+            raise SetError(f"x must be the stacked state (q_1..q_n, qd_1..qd_n) of shape "
+                           f"({2 * self._n},), got shape {xs.shape}")
+        return xs if xs.flags.c_contiguous else np.ascontiguousarray(xs)
+
     def _split(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(q, q̇)`` (n,) each from a validated ``x`` (far states at their stand-in)."""
         xs = x if type(x) is np.ndarray and x.dtype is _F64 else check_reals(
@@ -218,6 +243,18 @@ class StepBounds:
         ``u_lo > u_hi`` marks a joint outside its certified set (no admissible input). Bit
         for bit the ends :func:`~viability.certify.admissible_interval` gives each joint.
         """
+        if self._core is not None:
+            xs = self._checked(x)
+            try:
+                out = self._core.box(xs)
+            except ValueError:  # a non-finite entry: the Python path's error
+                self._split(xs)
+                raise
+            return out[0], out[1]
+        return self._acceleration_box(x)
+
+    def _acceleration_box(self, x: ArrayLike) -> Interval:
+        """:meth:`acceleration_box` on the Python path (the reference)."""
         q, v = self._split(x)
         y = q - self._qc
         j = self._rj
@@ -248,12 +285,35 @@ class StepBounds:
         For a velocity-level QP whose step variable ``v⁺`` is held over the next period
         (``q⁺ = q + T v⁺``, ``integration="velocity"``).
         """
-        lo, hi = self.acceleration_box(x)
+        if self._core is not None:
+            xs = self._checked(x)
+            try:
+                out = self._core.velocity_box(xs)
+            except ValueError:
+                self._split(xs)
+                raise
+            return out[0], out[1]
+        return self._velocity_box(x)
+
+    def _velocity_box(self, x: ArrayLike) -> Interval:
+        """:meth:`velocity_box` on the Python path (the reference)."""
+        lo, hi = self._acceleration_box(x)
         v = np.asarray(x, dtype=float)[self._n:]
         return v + self.period * lo, v + self.period * hi
 
     def inside(self, x: ArrayLike) -> NDArray[np.bool_]:
         """Whether each joint's state is in its certified set (``A x ≤ b + 2h``), shape (n,)."""
+        if self._core is not None:
+            xs = self._checked(x)
+            try:
+                return self._core.inside(xs)
+            except ValueError:
+                self._split(xs)
+                raise
+        return self._inside(x)
+
+    def _inside(self, x: ArrayLike) -> NDArray[np.bool_]:
+        """:meth:`inside` on the Python path (the reference)."""
         q, v = self._split(x)
         y = q - self._qc
         viol = self._Aq * y[self._joint] + self._Av * v[self._joint] - self._inside_b
@@ -262,11 +322,36 @@ class StepBounds:
         return np.asarray((worst <= 0) & np.isfinite(q) & np.isfinite(v))
 
     def braking(self, x: ArrayLike) -> NDArray[np.float64]:
-        """The braking law (:func:`~viability.certify.braking_acceleration`) per joint, (n,)."""
-        lo, hi = self.acceleration_box(x)
+        """The braking law (:func:`~viability.certify.braking_acceleration`) per joint, (n,).
+
+        Compiled, the clip of the joints with a box runs in the kernel; the least-violation
+        search of the joints without one (outside their set: rare) stays in Python.
+        """
+        if self._core is None:
+            return self._braking(x)
+        xs = self._checked(x)
+        try:
+            u = self._core.braking(xs)
+        except ValueError:
+            self._split(xs)
+            raise
+        n = self._n
+        if u[n]:  # joints with an empty box (NaN)
+            self._recover(xs, u, np.isnan(u[:n]))
+        return u[:n]
+
+    def _braking(self, x: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`braking` on the Python path (the reference)."""
+        lo, hi = self._acceleration_box(x)
+        u = np.clip(-self._split(x)[1] / self.period, lo, hi)
+        return self._recover(x, u, ~(lo <= hi))
+
+    def _recover(self, x: ArrayLike, u: NDArray[np.float64],
+                 bad: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """``u`` with the least-violation input of each ``bad`` joint (``brake_states``)."""
+        if not bad.any():
+            return np.asarray(u, dtype=float)
         q, v = self._split(x)
-        u = np.clip(-v / self.period, lo, hi)
-        bad = ~(lo <= hi)
         for i in np.flatnonzero(bad).tolist():
             u[i] = float(brake_states(self.sets[i], self.limits.joint(i),
                                       np.array([q[i], v[i]]), self.period, self.integration,

@@ -12,15 +12,23 @@ for ever, so the law only decides how it comes to rest.
 
 Padding rows (joints with fewer rows than the longest) are ``0 · x ≤ FREE``
 (:data:`viability._numeric.FREE`): finite, so that their ratio ``FREE · 0`` is 0, not NaN.
+
+**Compiled core.** Where numba loads and ``VIABILITY_CORE`` allows it
+(:mod:`viability._compiled`), :meth:`JerkStepBounds.interval` (and so :meth:`~JerkStepBounds.braking`)
+is one compiled call (:mod:`viability.jerk.compiled`) on a float64 array of shape (n, 3): the
+same operations in the same order, the same ends bit for bit; any other input (another
+shape, another dtype, a non-finite entry) takes the numpy path, as before.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from viability._compiled import compiled_core
 from viability._numeric import FREE
 from viability.certify.kernels import intersect
 from viability.certify.tolerance import (
@@ -36,6 +44,9 @@ from viability.jerk.intervals import Interval, limit_arrays, limit_intervals, st
 from viability.jerk.polytope import JerkPolytope
 from viability.jerk.tolerance import jerk_tolerance
 from viability.limits import JerkLimits
+
+if TYPE_CHECKING:
+    from viability.jerk.compiled import JerkCore
 
 __all__ = ["JerkStepBounds", "braking_jerk"]
 
@@ -71,6 +82,7 @@ class JerkStepBounds:
         # precomputed row maps: the next state's rows are  beta - (A Φ) x  over  (A Γ) j
         Phi, Gam = step_maps(self.period)
         self._APhi = self.A @ Phi  # (n, m, 3)
+        self._APhi_cols = tuple(np.ascontiguousarray(self._APhi[:, :, k]) for k in range(3))
         g = self.A @ Gam  # (n, m)
         self._beta = self.b + RUN_LAND * self.h
         with np.errstate(divide="ignore"):
@@ -78,6 +90,12 @@ class JerkStepBounds:
         self._up_pad = np.where(g > 0, 0.0, np.inf)  # rows that bound j from above
         self._lo_pad = np.where(g < 0, 0.0, -np.inf)
         self._flat = g == 0
+        self._core: JerkCore | None = None
+        if compiled_core("JerkStepBounds"):
+            from viability.jerk.compiled import JerkCore
+
+            self._core = JerkCore(self)
+            self._core.warm_up()
 
     @property
     def n(self) -> int:
@@ -94,7 +112,10 @@ class JerkStepBounds:
         """Every requirement's interval, per joint, for states ``x`` (n, 3)."""
         xs = np.asarray(x, dtype=float)
         g = limit_intervals(self.run_lims, xs, self.period)
-        c = self._beta - np.einsum("nmk,nk->nm", self._APhi, xs)
+        # (A Φ) x in a fixed order (einsum's own order is numpy's choice), so that the compiled
+        # core (viability.jerk.compiled) gives the same numbers bit for bit
+        P0, P1, P2 = self._APhi_cols
+        c = self._beta - ((P0 * xs[:, 0:1] + P1 * xs[:, 1:2]) + P2 * xs[:, 2:3])
         r = c * self._ginv
         hi = np.min(r + self._up_pad, axis=1)
         lo = np.max(r + self._lo_pad, axis=1)
@@ -102,8 +123,26 @@ class JerkStepBounds:
         g["polytope"] = (np.where(blocked, np.inf, lo), np.where(blocked, -np.inf, hi))
         return g
 
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`interval` runs on the compiled core (:mod:`viability.jerk.compiled`)."""
+        return self._core is not None
+
     def interval(self, x: ArrayLike) -> Interval:
         """The runtime admissible jerk interval per joint, each (n,)."""
+        core = self._core
+        if (core is not None and type(x) is np.ndarray and x.dtype == np.float64
+                and x.shape == (core.n, 3) and x.flags.c_contiguous):
+            try:
+                out = core.interval(x)
+            except ValueError:  # a non-finite entry: the numpy path's answer
+                pass
+            else:
+                return out[0], out[1]
+        return self._interval(x)
+
+    def _interval(self, x: ArrayLike) -> Interval:
+        """:meth:`interval` on the numpy path (the reference)."""
         return intersect(*self.groups(x).values())
 
     def braking(self, x: ArrayLike) -> Array:

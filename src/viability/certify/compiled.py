@@ -1,0 +1,235 @@
+r"""The compiled twin of :class:`~viability.certify.StepBounds`: one numba call per step.
+
+:class:`StepCore` packs the arrays a :class:`~viability.certify.StepBounds` precomputes into
+three contiguous float64 / intp tables, and evaluates the admissible acceleration box (both
+integration schemes), the velocity box, the certified-set predicate and the braking law's
+clip for all ``n`` joints in one compiled call, with the *same operations in the same order*
+as the numpy path (:mod:`viability.certify.kernels`: ``row_value``, ``position_cap``,
+``position_bounds``), so that the results are bit for bit those of the Python path (only the
+sign of a zero end could differ: a minimum of ``0.0`` and ``-0.0``). No fused multiply-add,
+no fastmath: numba's defaults keep IEEE arithmetic.
+
+Imported only by :class:`~viability.certify.StepBounds` at construction, when
+:func:`viability._compiled.compiled_core` says the compiled core runs (this module imports
+numba; ``import viability`` does not). The kernels are cached on disk
+(``@njit(cache=True)``), so a process compiles them once per machine.
+
+Internal: the kernels take validated values only — a float64 state of shape (2 n,), the
+tables built here — and check nothing but finiteness (a non-finite entry returns a flag and
+the caller raises the Python path's error).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import partial
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from viability.certify.step import StepBounds
+
+__all__ = ["StepCore"]
+
+Array = NDArray[np.float64]
+
+# The float table F (1-D): T, then 9 per-joint rows of n (``_QC`` ...), then the rows R (4 of
+# nr: A_q, A_q̇, β, c), then the set rows S (3 of ms: A_q, A_q̇, b + 2h). The int table I:
+# n, nr, ms, accel (1 or 0), then seg (2 n + 2: upper rows of joint i are seg[i]..seg[i+1],
+# lower ones seg[n+1+i]..seg[n+2+i]), then starts (n + 1: set rows of joint i).
+_QC, _XLO_Q, _XHI_Q, _XLO_V, _XHI_V, _QLO, _QHI = range(7)
+_NP = 7
+_HEAD = 4
+
+
+@njit(cache=True)
+def _state(x: Array, F: Array, n: int, y: Array, v: Array) -> None:  # pragma: no cover
+    """``y = q - q_c`` and ``q̇`` of ``x`` at its stand-in; a ValueError on a non-finite entry."""
+    for i in range(n):
+        q, w = x[i], x[n + i]
+        if not (math.isfinite(q) and math.isfinite(w)):
+            raise ValueError("x holds a non-finite entry")
+        # the stand-in of a far state (StepBounds._split's clip; a no-op inside the box)
+        lo, hi = F[1 + _XLO_Q * n + i], F[1 + _XHI_Q * n + i]
+        if q < lo:
+            q = lo
+        elif q > hi:
+            q = hi
+        lo, hi = F[1 + _XLO_V * n + i], F[1 + _XHI_V * n + i]
+        if w < lo:
+            w = lo
+        elif w > hi:
+            w = hi
+        y[i] = q - F[1 + _QC * n + i]
+        v[i] = w
+
+
+@njit(cache=True)
+def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
+    """``position_cap`` of :mod:`viability.certify.kernels`, one element."""
+    tv = T * w
+    out = (d - tv) * (2.0 / (T * T))
+    if tv > 2.0 * d:  # the position peaks inside the period
+        out = -(w * w / (2.0 * d)) if d > 0 else -np.inf
+    if d < 0:
+        out = -np.inf
+    return out
+
+
+@njit(cache=True)
+def _box(F: Array, I: NDArray[np.intp], y: Array, v: Array,
+         out: Array) -> None:  # pragma: no cover
+    """``acceleration_box`` of :class:`StepBounds` into ``out`` (2, n), in its order."""
+    n, nr = I[0], I[1]
+    T = F[0]
+    accel = I[3] == 1
+    r0 = 1 + _NP * n  # where R starts in F
+    s = _HEAD  # where seg starts in I
+    for i in range(n):
+        yi, vi = y[i], v[i]
+        p = yi + T * vi
+        h = np.inf
+        for r in range(I[s + i], I[s + i + 1]):
+            val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
+            if val < h:
+                h = val
+        low = -np.inf
+        for r in range(I[s + n + 1 + i], I[s + n + 2 + i]):
+            val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
+            if val > low:
+                low = val
+        q_lo, q_hi = F[1 + _QLO * n + i], F[1 + _QHI * n + i]
+        if accel:
+            up = _cap(q_hi - yi, vi, T)
+            dn = -_cap(-q_lo + yi, -vi, T)
+        else:
+            T2 = T * T
+            d_hi, d_lo = q_hi - yi, yi - q_lo
+            up = (d_hi - T * vi) / T2 if d_hi >= 0 else -np.inf
+            dn = -(d_lo + T * vi) / T2 if d_lo >= 0 else np.inf
+        if up < h:
+            h = up
+        if dn > low:
+            low = dn
+        out[0, i] = low
+        out[1, i] = h
+
+
+@njit(cache=True)
+def acceleration_box(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+    """The box ``[lo; hi]``, shape (2, n), of the validated state ``x`` (2 n,)."""
+    n = I[0]
+    y, v = np.empty(n), np.empty(n)
+    _state(x, F, n, y, v)
+    out = np.empty((2, n))
+    _box(F, I, y, v, out)
+    return out
+
+
+@njit(cache=True)
+def velocity_box(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+    """``q̇ + T [lo; hi]`` of :func:`acceleration_box`, on the state as given, (2, n)."""
+    n = I[0]
+    out = acceleration_box(F, I, x)
+    T = F[0]
+    for i in range(n):
+        out[0, i] = x[n + i] + T * out[0, i]
+        out[1, i] = x[n + i] + T * out[1, i]
+    return out
+
+
+@njit(cache=True)
+def inside(F: Array, I: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pragma: no cover
+    """``A (x - x_c) ≤ b + 2h`` per joint, (n,), in StepBounds' order."""
+    n, nr, ms = I[0], I[1], I[2]
+    y, v = np.empty(n), np.empty(n)
+    _state(x, F, n, y, v)
+    out = np.empty(n, dtype=np.bool_)
+    s0 = 1 + _NP * n + 4 * nr  # where S starts in F
+    t = _HEAD + 2 * n + 2  # where starts starts in I
+    for i in range(n):
+        worst = -np.inf
+        for r in range(I[t + i], I[t + i + 1]):
+            val = F[s0 + r] * y[i] + F[s0 + ms + r] * v[i] - F[s0 + 2 * ms + r]
+            if val > worst:
+                worst = val
+        out[i] = worst <= 0
+    return out
+
+
+@njit(cache=True)
+def braking(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+    """``clip(-q̇/T, lo, hi)`` per joint, then the count of empty boxes: shape (n + 1,).
+
+    A joint with an empty box (``lo > hi``) gets NaN: it needs the least-violation search
+    (Python, rare).
+    """
+    n = I[0]
+    T = F[0]
+    y, v = np.empty(n), np.empty(n)
+    _state(x, F, n, y, v)
+    box = np.empty((2, n))
+    _box(F, I, y, v, box)
+    u = np.empty(n + 1)
+    empty = 0
+    for i in range(n):
+        lo, hi = box[0, i], box[1, i]
+        if lo <= hi:
+            w = -v[i] / T
+            if w < lo:
+                w = lo
+            if w > hi:
+                w = hi
+            u[i] = w
+        else:
+            u[i] = np.nan
+            empty += 1
+    u[n] = empty
+    return u
+
+
+class StepCore:
+    """The tables of one :class:`~viability.certify.StepBounds`, and its compiled methods.
+
+    Args:
+        sb: The step bounds whose precomputed arrays to pack (read, never changed).
+
+    Attributes ``box``, ``velocity_box``, ``inside``, ``braking``: the kernels of the same
+    names bound to this object's tables, each called with the state alone. Each takes a
+    validated float64 state of shape (2 n,), C-contiguous, and raises a
+    ``ValueError`` when it holds a non-finite entry (the caller raises its own error).
+    """
+
+    def __init__(self, sb: StepBounds) -> None:
+        n = sb.n
+        self.n = n
+        P = np.zeros((_NP, n))
+        P[_QC], P[_QLO], P[_QHI] = sb._qc, sb._q_lo, sb._q_hi
+        P[_XLO_Q], P[_XHI_Q] = sb._x_lo[:n], sb._x_hi[:n]
+        P[_XLO_V], P[_XHI_V] = sb._x_lo[n:], sb._x_hi[n:]
+        R = np.stack([sb._rAq, sb._rAv, sb._rbeta, sb._rc])
+        S = np.stack([sb._Aq, sb._Av, sb._inside_b])
+        self.F = np.ascontiguousarray(np.concatenate(
+            [[float(sb.period)], P.ravel(), R.ravel(), S.ravel()]), dtype=np.float64)
+        self.I = np.ascontiguousarray(np.concatenate(
+            [[n, R.shape[1], S.shape[1], int(sb.integration == "acceleration")],
+             sb._sp, [sb._split_at], sb._sn, [len(sb._rj)],
+             sb._starts, [S.shape[1]]]).astype(np.intp))
+
+        # One positional partial per kernel: the call costs the kernel's dispatch only.
+        self.box: Callable[[Array], Array] = partial(acceleration_box, self.F, self.I)
+        self.velocity_box: Callable[[Array], Array] = partial(velocity_box, self.F, self.I)
+        self.inside: Callable[[Array], NDArray[np.bool_]] = partial(inside, self.F, self.I)
+        self.braking: Callable[[Array], Array] = partial(braking, self.F, self.I)
+
+    def warm_up(self) -> None:
+        """Compile (or load from the disk cache) every kernel: one call each, at the origin."""
+        x = np.zeros(2 * self.n)
+        self.box(x)
+        self.velocity_box(x)
+        self.inside(x)
+        self.braking(x)
