@@ -319,10 +319,11 @@ class JerkMPC:
         settings.setdefault("max_iter", ITER_LIMIT)
         self.backend: QPBackend = load_backend(cfg.solver)(self.qp, settings)
         t2 = time.perf_counter()
-        self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1}
         self.braking = False
         self._jlo = np.array([li.j_min for li in self.limits])
         self._jhi = np.array([li.j_max for li in self.limits])
+        self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1,
+                             "warm_up": self.warm_up()}
 
     @property
     def n(self) -> int:
@@ -333,6 +334,50 @@ class JerkMPC:
         """Forget hot starts and the braking latch."""
         self.braking = False
         self.backend.reset()
+
+    def warm_up(self, x0: ArrayLike | None = None, q_ref: ArrayLike | None = None) -> float:
+        """One step's work without its effects, so that the first real step is not slower.
+
+        The first call of every code path pays for what later calls find ready: the compiled
+        jerk interval (:mod:`viability.jerk.compiled`, loaded from its cache or compiled),
+        the solver's and numpy's first-call costs. The constructor calls this once without
+        arguments; call it again with the state and reference of the first step to come to
+        start that step hot.
+
+        Args:
+            x0: The state the controller will start from, (n, 3). Without it: every joint at
+                rest at the middle of its position range, the reference there (a step whose
+                plan is at rest), and afterwards the solver's working sets are forgotten
+                (:meth:`reset`'s hot-start part), so that the first real step starts from the
+                same empty working set as without a warm-up; only the first-call costs are
+                gone.
+            q_ref: The first step's reference (N, n) [rad] (with ``x0``; default: hold
+                ``x0``'s positions). With ``x0``, the working sets this solve leaves are
+                kept: the first real step from ``x0`` towards ``q_ref`` then starts from the
+                working set it would end with (a few iterations instead of hundreds after a
+                reference jump; its jerk equal to the cold one's to the solver's tolerance).
+
+        Returns:
+            The time it took [s]. The braking latch (box mode) is left as it was.
+
+        Raises:
+            LimitsError: ``x0`` or ``q_ref`` of the wrong shape or not finite.
+        """
+        t0 = time.perf_counter()
+        N, n = self.config.horizon, self.n
+        if x0 is None:
+            x = np.zeros((n, 3))
+            x[:, 0] = [0.5 * (li.q_min + li.q_max) for li in self.limits]
+        else:
+            x = np.asarray(x0, dtype=float)
+        ref = (np.broadcast_to(x[:, 0] if x.shape == (n, 3) else np.zeros(n), (N, n))
+               if q_ref is None else q_ref)
+        latch = self.braking
+        self.step(x, ref)
+        self.braking = latch
+        if x0 is None:
+            self.backend.reset()
+        return time.perf_counter() - t0
 
     def _first(self, x: Array) -> tuple[Array, Array]:
         if self.bounds is None:
