@@ -31,7 +31,8 @@ def _random_robot(rng: np.random.Generator, integration: str, band: bool
     """A robot of 2…7 joints, each limit drawn over orders of magnitude, offsets up to 1e3."""
     T = float(rng.choice([0.001, 0.004, 0.008, 0.05]))
     n = int(rng.integers(2, 8))
-    joints, sets = [], []
+    joints: list[JointLimits] = []
+    sets: list[object] = []
     while len(joints) < n:
         L = 10.0 ** rng.uniform(-1.5, 1.5)
         off = float(rng.choice([0.0, 1.0, -37.0, 1e3])) * rng.uniform(0.5, 1.5)

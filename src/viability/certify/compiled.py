@@ -38,7 +38,7 @@ __all__ = ["StepCore"]
 Array = NDArray[np.float64]
 
 # The float table F (1-D): T, then 9 per-joint rows of n (``_QC`` ...), then the rows R (4 of
-# nr: A_q, A_q̇, β, c), then the set rows S (3 of ms: A_q, A_q̇, b + 2h). The int table I:
+# nr: A_q, A_q̇, β, c), then the set rows S (3 of ms: A_q, A_q̇, b + 2h). The int table K:
 # n, nr, ms, accel (1 or 0), then seg (2 n + 2: upper rows of joint i are seg[i]..seg[i+1],
 # lower ones seg[n+1+i]..seg[n+2+i]), then starts (n + 1: set rows of joint i).
 _QC, _XLO_Q, _XHI_Q, _XLO_V, _XHI_V, _QLO, _QHI = range(7)
@@ -81,24 +81,24 @@ def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
 
 
 @njit(cache=True)
-def _box(F: Array, I: NDArray[np.intp], y: Array, v: Array,
+def _box(F: Array, K: NDArray[np.intp], y: Array, v: Array,
          out: Array) -> None:  # pragma: no cover
     """``acceleration_box`` of :class:`StepBounds` into ``out`` (2, n), in its order."""
-    n, nr = I[0], I[1]
+    n, nr = K[0], K[1]
     T = F[0]
-    accel = I[3] == 1
+    accel = K[3] == 1
     r0 = 1 + _NP * n  # where R starts in F
-    s = _HEAD  # where seg starts in I
+    s = _HEAD  # where seg starts in K
     for i in range(n):
         yi, vi = y[i], v[i]
         p = yi + T * vi
         h = np.inf
-        for r in range(I[s + i], I[s + i + 1]):
+        for r in range(K[s + i], K[s + i + 1]):
             val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
             if val < h:
                 h = val
         low = -np.inf
-        for r in range(I[s + n + 1 + i], I[s + n + 2 + i]):
+        for r in range(K[s + n + 1 + i], K[s + n + 2 + i]):
             val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
             if val > low:
                 low = val
@@ -120,21 +120,21 @@ def _box(F: Array, I: NDArray[np.intp], y: Array, v: Array,
 
 
 @njit(cache=True)
-def acceleration_box(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+def acceleration_box(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
     """The box ``[lo; hi]``, shape (2, n), of the validated state ``x`` (2 n,)."""
-    n = I[0]
+    n = K[0]
     y, v = np.empty(n), np.empty(n)
     _state(x, F, n, y, v)
     out = np.empty((2, n))
-    _box(F, I, y, v, out)
+    _box(F, K, y, v, out)
     return out
 
 
 @njit(cache=True)
-def velocity_box(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+def velocity_box(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
     """``q̇ + T [lo; hi]`` of :func:`acceleration_box`, on the state as given, (2, n)."""
-    n = I[0]
-    out = acceleration_box(F, I, x)
+    n = K[0]
+    out = acceleration_box(F, K, x)
     T = F[0]
     for i in range(n):
         out[0, i] = x[n + i] + T * out[0, i]
@@ -143,17 +143,17 @@ def velocity_box(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: n
 
 
 @njit(cache=True)
-def inside(F: Array, I: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pragma: no cover
+def inside(F: Array, K: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pragma: no cover
     """``A (x - x_c) ≤ b + 2h`` per joint, (n,), in StepBounds' order."""
-    n, nr, ms = I[0], I[1], I[2]
+    n, nr, ms = K[0], K[1], K[2]
     y, v = np.empty(n), np.empty(n)
     _state(x, F, n, y, v)
     out = np.empty(n, dtype=np.bool_)
     s0 = 1 + _NP * n + 4 * nr  # where S starts in F
-    t = _HEAD + 2 * n + 2  # where starts starts in I
+    t = _HEAD + 2 * n + 2  # where starts starts in K
     for i in range(n):
         worst = -np.inf
-        for r in range(I[t + i], I[t + i + 1]):
+        for r in range(K[t + i], K[t + i + 1]):
             val = F[s0 + r] * y[i] + F[s0 + ms + r] * v[i] - F[s0 + 2 * ms + r]
             if val > worst:
                 worst = val
@@ -162,18 +162,18 @@ def inside(F: Array, I: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pra
 
 
 @njit(cache=True)
-def braking(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+def braking(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
     """``clip(-q̇/T, lo, hi)`` per joint, then the count of empty boxes: shape (n + 1,).
 
     A joint with an empty box (``lo > hi``) gets NaN: it needs the least-violation search
     (Python, rare).
     """
-    n = I[0]
+    n = K[0]
     T = F[0]
     y, v = np.empty(n), np.empty(n)
     _state(x, F, n, y, v)
     box = np.empty((2, n))
-    _box(F, I, y, v, box)
+    _box(F, K, y, v, box)
     u = np.empty(n + 1)
     empty = 0
     for i in range(n):
@@ -215,16 +215,16 @@ class StepCore:
         S = np.stack([sb._Aq, sb._Av, sb._inside_b])
         self.F = np.ascontiguousarray(np.concatenate(
             [[float(sb.period)], P.ravel(), R.ravel(), S.ravel()]), dtype=np.float64)
-        self.I = np.ascontiguousarray(np.concatenate(
+        self.K = np.ascontiguousarray(np.concatenate(
             [[n, R.shape[1], S.shape[1], int(sb.integration == "acceleration")],
              sb._sp, [sb._split_at], sb._sn, [len(sb._rj)],
              sb._starts, [S.shape[1]]]).astype(np.intp))
 
         # One positional partial per kernel: the call costs the kernel's dispatch only.
-        self.box: Callable[[Array], Array] = partial(acceleration_box, self.F, self.I)
-        self.velocity_box: Callable[[Array], Array] = partial(velocity_box, self.F, self.I)
-        self.inside: Callable[[Array], NDArray[np.bool_]] = partial(inside, self.F, self.I)
-        self.braking: Callable[[Array], Array] = partial(braking, self.F, self.I)
+        self.box: Callable[[Array], Array] = partial(acceleration_box, self.F, self.K)
+        self.velocity_box: Callable[[Array], Array] = partial(velocity_box, self.F, self.K)
+        self.inside: Callable[[Array], NDArray[np.bool_]] = partial(inside, self.F, self.K)
+        self.braking: Callable[[Array], Array] = partial(braking, self.F, self.K)
 
     def warm_up(self) -> None:
         """Compile (or load from the disk cache) every kernel: one call each, at the origin."""

@@ -45,7 +45,7 @@ def _p(c3: float, c2: float, c1: float, s: float) -> float:  # pragma: no cover
 @njit(cache=True)
 def _min_poly(d: float, c3: float, c2: float, c1: float,
               s0: float) -> float:  # pragma: no cover
-    """``_bounded(d, _min_poly(c3, c2, c1, s0))`` of :mod:`viability.jerk.intervals`."""
+    """The bound of :mod:`viability.jerk.intervals`: its ``_min_poly`` where ``d >= 0``."""
     if d < 0:
         return -np.inf
     if c3 < 0 or (c3 == 0 and c2 < 0) or (c3 == 0 and c2 == 0 and c1 < 0):
@@ -65,9 +65,9 @@ def _min_poly(d: float, c3: float, c2: float, c1: float,
 
 
 @njit(cache=True)
-def interval(F: Array, I: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+def interval(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
     """Every joint's ``[lo; hi]``, shape (2, n), from states ``x`` (n, 3)."""
-    n, m = I[0], I[1]
+    n, m = K[0], K[1]
     T = F[0]
     s0 = 1.0 / T
     L = 1  # the limits: 8 rows of n
@@ -128,8 +128,8 @@ class JerkCore:
             [[float(bounds.period)], lims.ravel(), bounds._APhi.ravel(),
              bounds._beta.ravel(), bounds._ginv.ravel(), bounds._up_pad.ravel(),
              bounds._lo_pad.ravel(), bounds._flat.astype(float).ravel()]), dtype=np.float64)
-        self.I = np.array([n, m], dtype=np.intp)
-        self.interval: Callable[[Array], Array] = partial(interval, self.F, self.I)
+        self.K = np.array([n, m], dtype=np.intp)
+        self.interval: Callable[[Array], Array] = partial(interval, self.F, self.K)
 
     def warm_up(self) -> None:
         """Compile (or load from the disk cache) the kernel: one call at the origin."""

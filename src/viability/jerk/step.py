@@ -14,10 +14,11 @@ Padding rows (joints with fewer rows than the longest) are ``0 · x ≤ FREE``
 (:data:`viability._numeric.FREE`): finite, so that their ratio ``FREE · 0`` is 0, not NaN.
 
 **Compiled core.** Where numba loads and ``VIABILITY_CORE`` allows it
-(:mod:`viability._compiled`), :meth:`JerkStepBounds.interval` (and so :meth:`~JerkStepBounds.braking`)
-is one compiled call (:mod:`viability.jerk.compiled`) on a float64 array of shape (n, 3): the
-same operations in the same order, the same ends bit for bit; any other input (another
-shape, another dtype, a non-finite entry) takes the numpy path, as before.
+(:mod:`viability._compiled`), :meth:`JerkStepBounds.interval` (and so
+:meth:`~JerkStepBounds.braking`) is one compiled call (:mod:`viability.jerk.compiled`) on a
+float64 array of shape (n, 3): the same operations in the same order, the same ends bit for
+bit; any other input (another shape, another dtype, a non-finite entry) takes the numpy path,
+as before.
 """
 
 from __future__ import annotations

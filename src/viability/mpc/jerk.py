@@ -285,6 +285,11 @@ class JerkMPC:
     Raises:
         SetError: A polytope cannot be certified for these limits and period.
 
+    The constructor ends with :meth:`warm_up` (one step at rest, its working sets then
+    forgotten), so that the first real step costs what the others do; where numba loads, the
+    first jerk's exact interval is the compiled one (:mod:`viability.jerk.compiled`, the same
+    numbers bit for bit). ``setup_time_s`` holds the construction's parts [s].
+
     Examples:
         >>> import numpy as np
         >>> lim = [JerkLimits.symmetric(q=1.0, v=1.0, a=5.0, j=500.0)]
