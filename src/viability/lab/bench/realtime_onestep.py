@@ -9,6 +9,9 @@ Two figures, each beside the Python path measured in the same run, interleaved:
   both alternating on the same states inside the certified sets; the median over batches of
   the mean time per call. ``checked`` counts the states on which the two boxes are equal
   (``==``, every end);
+* **jerk interval** (``jerk.interval7_s``): :meth:`JerkStepBounds.interval
+  <viability.jerk.JerkStepBounds.interval>` of the Panda's seven joints from one state inside
+  the polytopes, compiled and Python, interleaved as above;
 * **jerk MPC** (``jerk``): :class:`~viability.mpc.JerkMPC` on the Panda's seven joints
   (:func:`viability.lab.demos.jerk.panda_jerk_limits`, ``T = 1 ms``, ``N = 20``, polytopes
   ``(3, 1)``) in the demo's closed loop (the ramp into the limits, and a step to its end point),
@@ -159,6 +162,24 @@ def _jerk_run(scenario: str, steps: int, polys: Any, fast_cfg: Any) -> dict[str,
             "python_compiled": bool(slow.bounds is not None and slow.bounds.compiled)}
 
 
+def _jerk_interval7(polys: Any, period: float, quick: bool) -> dict[str, Any]:
+    """The Panda's seven jerk intervals from one state, compiled and Python, interleaved."""
+    from viability.jerk import JerkStepBounds
+
+    bounds = JerkStepBounds(polys, period)
+    rng = np.random.default_rng(1)
+    # states inside each polytope: random convex combinations of its vertices
+    states = [np.stack([rng.dirichlet(np.ones(len(P.vertices)) * 0.2) @ P.vertices
+                        for P in polys]) for _ in range(64)]
+    number, repeat = (100, 9) if quick else (400, 21)
+    med = _interleaved({"compiled": bounds.interval, "python": bounds._interval}, states,
+                       number, repeat)
+    same = sum(all(bool(np.array_equal(a, b)) for a, b in zip(
+        bounds.interval(x), bounds._interval(x), strict=True)) for x in states)
+    return {"interval7_s": med["compiled"], "interval7_python_s": med["python"],
+            "interval7_checked": f"{same}/{len(states)}"}
+
+
 def bench_jerk_mpc(quick: bool) -> dict[str, Any]:
     """The ``jerk`` part (module docstring): the ramp's figures first, the step's beside."""
     from viability.jerk import sampled_polytope
@@ -172,13 +193,14 @@ def bench_jerk_mpc(quick: bool) -> dict[str, Any]:
     JerkMPC(panda_jerk_limits(), JerkMPCConfig(period=cfg.period, horizon=cfg.horizon,
                                                polytopes=polys))
     construct = time.perf_counter() - t0
+    interval = _jerk_interval7(polys, cfg.period, quick)
     steps = 600 if quick else 2600
     ramp = _jerk_run("ramp", steps, polys, cfg)
     step = _jerk_run("step", steps, polys, cfg)
     return {**{k: ramp[k] for k in ("median_s", "p99_s", "max_s", "python_median_s",
                                     "python_p99_s", "python_max_s", "median_ratio", "first_s",
                                     "first_hot_s")},
-            "construct_s": construct,
+            "construct_s": construct, **interval,
             "met": {"p99": ramp["p99_s"] <= JERK_P99_TARGET_S,
                     "max": ramp["max_s"] <= JERK_MAX_TARGET_S},
             "runs": [ramp, step]}
@@ -226,6 +248,9 @@ def format_realtime_onestep(r: dict[str, Any]) -> str:
              f"on {r['onestep7_checked']} states",
              "  other compiled calls: " + ", ".join(
                  f"{k[9:]} {v * us:.2f} us" for k, v in r["onestep7_other_s"].items()), "",
+             f"jerk interval, Panda 7 joints: compiled {r['jerk']['interval7_s'] * us:.2f} us, "
+             f"python {r['jerk']['interval7_python_s'] * us:.1f} us; equal on "
+             f"{r['jerk']['interval7_checked']} states", "",
              f"jerk MPC, Panda 7 joints, T = 1 ms (construct {r['jerk']['construct_s']:.1f} s):",
              f"{'scenario':<8} {'median':>8} {'p99':>8} {'max':>8} {'py median':>10} "
              f"{'py p99':>8} {'py max':>8} {'ratio':>6} {'first':>7} {'hot 1st':>8} "
