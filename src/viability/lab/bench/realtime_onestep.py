@@ -22,6 +22,11 @@ Two figures, each beside the Python path measured in the same run, interleaved:
   step after :meth:`~viability.mpc.JerkMPC.warm_up` at its state and reference; the
   construction times (``construct_s``: with the polytopes; ``construct_given_polytopes_s``).
 
+``jerk.control``: a fixed workload of about 400 µs (the same small matrix products every
+time), timed after every pair of steps of the ramp: what the machine's scheduler adds to any
+step of that length (on a shared machine the p99 and worst step are its, not the
+controller's).
+
 BLAS on one thread, the garbage collector paused while timing (as :mod:`timeit` does).
 """
 
@@ -43,6 +48,8 @@ __all__ = ["ONESTEP_TARGET_S", "format_realtime_onestep", "run_realtime_onestep"
 
 #: Targets: one-step bounds of 7 joints; the jerk MPC's p99 and worst step at T = 1 ms [s].
 ONESTEP_TARGET_S, JERK_P99_TARGET_S, JERK_MAX_TARGET_S = 5e-6, 250e-6, 500e-6
+#: Length of the control workload timed beside every jerk MPC step [s].
+CONTROL_S = 400e-6
 
 _Arr = NDArray[np.float64]
 
@@ -129,7 +136,8 @@ def _jerk_run(scenario: str, steps: int, polys: Any, fast_cfg: Any) -> dict[str,
     t0 = time.perf_counter()
     hot.step(x, des[:N])
     first_hot = time.perf_counter() - t0
-    tf, ts = np.empty(steps), np.empty(steps)
+    work = _fixed_work(CONTROL_S)
+    tf, ts, tc = np.empty(steps), np.empty(steps), np.empty(steps)
     iters = np.empty(steps, dtype=int)
     not_solved = same = 0
     for k in range(steps):
@@ -142,6 +150,9 @@ def _jerk_run(scenario: str, steps: int, polys: Any, fast_cfg: Any) -> dict[str,
             dt = time.perf_counter() - t0
             out[id(mpc)] = res
             (tf if mpc is fast else ts)[k] = dt
+        t0 = time.perf_counter()
+        work()
+        tc[k] = time.perf_counter() - t0
         rf, rs = out[id(fast)], out[id(slow)]
         iters[k] = rf.iterations
         not_solved += int(rf.status != "solved")
@@ -158,6 +169,7 @@ def _jerk_run(scenario: str, steps: int, polys: Any, fast_cfg: Any) -> dict[str,
             "first_iterations": int(iters[0]), "iterations_p99": float(np.percentile(iters, 99)),
             "iterations_max": int(iters.max()), "not_solved_steps": not_solved,
             "same_jerks_steps": same, "construct_given_polytopes_s": construct_given,
+            "control": _stats(tc),
             "compiled": bool(fast.bounds is not None and fast.bounds.compiled),
             "python_compiled": bool(slow.bounds is not None and slow.bounds.compiled)}
 
@@ -178,6 +190,28 @@ def _jerk_interval7(polys: Any, period: float, quick: bool) -> dict[str, Any]:
         bounds.interval(x), bounds._interval(x), strict=True)) for x in states)
     return {"interval7_s": med["compiled"], "interval7_python_s": med["python"],
             "interval7_checked": f"{same}/{len(states)}"}
+
+
+def _fixed_work(seconds: float) -> Callable[[], None]:
+    """A fixed workload of about ``seconds``: the same small matrix products every call."""
+    a = np.random.default_rng(2).random((50, 50))
+
+    def one() -> None:
+        float((a @ a[:, 0]).sum())
+
+    per = []
+    for _ in range(7):  # the median of 7 batches: one preempted batch does not count
+        t0 = time.perf_counter()
+        for _ in range(100):
+            one()
+        per.append((time.perf_counter() - t0) / 100)
+    reps = max(1, round(seconds / float(np.median(per))))
+
+    def work() -> None:
+        for _ in range(reps):
+            one()
+
+    return work
 
 
 def bench_jerk_mpc(quick: bool) -> dict[str, Any]:
@@ -201,6 +235,7 @@ def bench_jerk_mpc(quick: bool) -> dict[str, Any]:
                                     "python_p99_s", "python_max_s", "median_ratio", "first_s",
                                     "first_hot_s")},
             "construct_s": construct, **interval,
+            "control": ramp["control"],
             "met": {"p99": ramp["p99_s"] <= JERK_P99_TARGET_S,
                     "max": ramp["max_s"] <= JERK_MAX_TARGET_S},
             "runs": [ramp, step]}
@@ -263,6 +298,9 @@ def format_realtime_onestep(r: dict[str, Any]) -> str:
             f"{run['median_ratio']:>6.2f} {run['first_s'] * us:>7.0f} "
             f"{run['first_hot_s'] * us:>8.0f} {run['iterations_p99']:>6.0f} "
             f"{run['iterations_max']:>6d}")
+    c = r["jerk"]["control"]
+    lines.append(f"control (a fixed workload, not the MPC): median {c['median_s'] * us:.0f}, "
+                 f"p99 {c['p99_s'] * us:.0f}, max {c['max_s'] * us:.0f}")
     met = r["jerk"]["met"]
     lines.append(f"targets (ramp): p99 <= {JERK_P99_TARGET_S * us:g} us "
                  f"{'met' if met['p99'] else 'MISSED'}, max <= {JERK_MAX_TARGET_S * us:g} us "
