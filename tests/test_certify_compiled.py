@@ -26,6 +26,12 @@ from viability.limits import JointLimits, RobotLimits
 pytest.importorskip("numba")
 
 
+@pytest.fixture(autouse=True)
+def _auto_core(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every test starts from the default switch, whatever the environment says."""
+    monkeypatch.setenv(core.ENV, "auto")
+
+
 def _random_robot(rng: np.random.Generator, integration: str, band: bool
                   ) -> tuple[list[object], RobotLimits, float]:
     """A robot of 2…7 joints, each limit drawn over orders of magnitude, offsets up to 1e3."""

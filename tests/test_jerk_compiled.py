@@ -22,6 +22,12 @@ from viability.mpc import JerkMPC, JerkMPCConfig
 
 pytest.importorskip("numba")
 
+
+@pytest.fixture(autouse=True)
+def _auto_core(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every test starts from the default switch, whatever the environment says."""
+    monkeypatch.setenv(core.ENV, "auto")
+
 Joints = list[tuple[JerkLimits, Any, float]]
 
 

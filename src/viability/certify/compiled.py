@@ -47,25 +47,23 @@ _HEAD = 4
 
 
 @njit(cache=True)
-def _state(x: Array, F: Array, n: int, y: Array, v: Array) -> None:  # pragma: no cover
-    """``y = q - q_c`` and ``q̇`` of ``x`` at its stand-in; a ValueError on a non-finite entry."""
-    for i in range(n):
-        q, w = x[i], x[n + i]
-        if not (math.isfinite(q) and math.isfinite(w)):
-            raise ValueError("x holds a non-finite entry")
-        # the stand-in of a far state (StepBounds._split's clip; a no-op inside the box)
-        lo, hi = F[1 + _XLO_Q * n + i], F[1 + _XHI_Q * n + i]
-        if q < lo:
-            q = lo
-        elif q > hi:
-            q = hi
-        lo, hi = F[1 + _XLO_V * n + i], F[1 + _XHI_V * n + i]
-        if w < lo:
-            w = lo
-        elif w > hi:
-            w = hi
-        y[i] = q - F[1 + _QC * n + i]
-        v[i] = w
+def _joint(x: Array, F: Array, n: int, i: int) -> tuple[float, float]:  # pragma: no cover
+    """``(q - q_c, q̇)`` of joint ``i`` at its stand-in; a ValueError on a non-finite entry."""
+    q, w = x[i], x[n + i]
+    if not (math.isfinite(q) and math.isfinite(w)):
+        raise ValueError("x holds a non-finite entry")
+    # the stand-in of a far state (StepBounds._split's clip; a no-op inside the box)
+    lo, hi = F[1 + _XLO_Q * n + i], F[1 + _XHI_Q * n + i]
+    if q < lo:
+        q = lo
+    elif q > hi:
+        q = hi
+    lo, hi = F[1 + _XLO_V * n + i], F[1 + _XHI_V * n + i]
+    if w < lo:
+        w = lo
+    elif w > hi:
+        w = hi
+    return q - F[1 + _QC * n + i], w
 
 
 @njit(cache=True)
@@ -81,8 +79,7 @@ def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
 
 
 @njit(cache=True)
-def _box(F: Array, K: NDArray[np.intp], y: Array, v: Array,
-         out: Array) -> None:  # pragma: no cover
+def _box(F: Array, K: NDArray[np.intp], x: Array, out: Array) -> None:  # pragma: no cover
     """``acceleration_box`` of :class:`StepBounds` into ``out`` (2, n), in its order."""
     n, nr = K[0], K[1]
     T = F[0]
@@ -90,7 +87,7 @@ def _box(F: Array, K: NDArray[np.intp], y: Array, v: Array,
     r0 = 1 + _NP * n  # where R starts in F
     s = _HEAD  # where seg starts in K
     for i in range(n):
-        yi, vi = y[i], v[i]
+        yi, vi = _joint(x, F, n, i)
         p = yi + T * vi
         h = np.inf
         for r in range(K[s + i], K[s + i + 1]):
@@ -123,10 +120,8 @@ def _box(F: Array, K: NDArray[np.intp], y: Array, v: Array,
 def acceleration_box(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
     """The box ``[lo; hi]``, shape (2, n), of the validated state ``x`` (2 n,)."""
     n = K[0]
-    y, v = np.empty(n), np.empty(n)
-    _state(x, F, n, y, v)
     out = np.empty((2, n))
-    _box(F, K, y, v, out)
+    _box(F, K, x, out)
     return out
 
 
@@ -146,15 +141,14 @@ def velocity_box(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: n
 def inside(F: Array, K: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pragma: no cover
     """``A (x - x_c) ≤ b + 2h`` per joint, (n,), in StepBounds' order."""
     n, nr, ms = K[0], K[1], K[2]
-    y, v = np.empty(n), np.empty(n)
-    _state(x, F, n, y, v)
     out = np.empty(n, dtype=np.bool_)
     s0 = 1 + _NP * n + 4 * nr  # where S starts in F
     t = _HEAD + 2 * n + 2  # where starts starts in K
     for i in range(n):
+        yi, vi = _joint(x, F, n, i)
         worst = -np.inf
         for r in range(K[t + i], K[t + i + 1]):
-            val = F[s0 + r] * y[i] + F[s0 + ms + r] * v[i] - F[s0 + 2 * ms + r]
+            val = F[s0 + r] * yi + F[s0 + ms + r] * vi - F[s0 + 2 * ms + r]
             if val > worst:
                 worst = val
         out[i] = worst <= 0
@@ -170,16 +164,14 @@ def braking(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cov
     """
     n = K[0]
     T = F[0]
-    y, v = np.empty(n), np.empty(n)
-    _state(x, F, n, y, v)
-    box = np.empty((2, n))
-    _box(F, K, y, v, box)
     u = np.empty(n + 1)
+    box = np.empty((2, n))
+    _box(F, K, x, box)
     empty = 0
     for i in range(n):
         lo, hi = box[0, i], box[1, i]
         if lo <= hi:
-            w = -v[i] / T
+            w = -_joint(x, F, n, i)[1] / T
             if w < lo:
                 w = lo
             if w > hi:
