@@ -1,4 +1,4 @@
-"""Bad input to the Python API: one clear ViabilityError naming what was wrong (issue 13)."""
+"""Bad input to the Python API: one clear ViabilityError naming what was wrong."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The MPC's first inputs are the exact optima of its QPs (issue 10, item 3).
+"""The MPC's first inputs are the exact optima of its QPs.
 
 On over 1,000 binding instances — steps of experiments 1 and 2 in all the paper's modes and of
 the random stress scenario, joints whose unconstrained minimiser breaks a constraint — the

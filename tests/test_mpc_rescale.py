@@ -59,6 +59,7 @@ def _closed_loop(steps: int) -> tuple[JointSpaceMPC, list[str], list[tuple[np.nd
         return sol
 
     mpc.backend.solve = recording  # type: ignore[method-assign]
+    mpc.backend.rescaled[:] = 0  # type: ignore[attr-defined]  # the construction's warm-up
     x, ref = np.zeros(2), np.full((10, 1), FAR.q_max)
     statuses = []
     for _ in range(steps):

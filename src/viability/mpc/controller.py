@@ -78,6 +78,9 @@ _CODES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", 
 _step_kernel: Any = None
 
 
+#: Joint statuses of the compiled step that the Python path retries (viable modes only).
+_SOLVER_FAILURES = frozenset(("infeasible", "iteration_limit", "failed", "plan_check"))
+
 _NO_PREDICTION: tuple[NDArray[np.float64], ...] = (np.empty((0, 0)),) * 3
 
 
@@ -332,7 +335,12 @@ class JointSpaceMPC:
         """
         t0 = time.perf_counter()
         if self._core is not None and self.backend is self._core_backend:
-            return self._compiled_step(t0, x0, q_ref)
+            res = self._compiled_step(t0, x0, q_ref)
+            if not (res.fallback and self.config.viable
+                    and _SOLVER_FAILURES.intersection(res.joint_status)):
+                return res
+            # A solver failure in a viable mode: the Python path, whose DAQP adapter solves far
+            # references exactly (viability.mpc.rescale), takes this step from the start.
         x, ref = self._check(x0, q_ref)
         first = first_bounds(self.bounds, self.limits, x)
         vec = self.qp.vectors(x, ref, first)                          # 1. build

@@ -248,4 +248,16 @@ def format_realtime(d: dict[str, Any]) -> list[str]:
                  f"kernels' load where no part loaded them before), next "
                  f"{d['construct_warm_s'] * 1e3:.1f} ms; the Python path "
                  f"{d['construct_python_s'] * 1e3:.1f} ms")
+    if "onestep7_s" in d:
+        lines.append(f"one-step bounds (StepBounds.acceleration_box), the Panda's 7 joints: "
+                     f"compiled {us(d['onestep7_s'])}, Python {us(d['onestep7_python_s'])} "
+                     f"({d['onestep7_ratio']:.1f}x); equal on {d['onestep7_checked']} states")
+    j = d.get("jerk")
+    if j:
+        c = j["control"]
+        lines.append(f"jerk MPC, Panda, T = 1 ms (construction {j['construct_s']:.1f} s): "
+                     f"compiled median {us(j['median_s'])}, p99 {us(j['p99_s'])}, max "
+                     f"{us(j['max_s'])}; Python median {us(j['python_median_s'])}, p99 "
+                     f"{us(j['python_p99_s'])}; a fixed workload beside each step: p99 "
+                     f"{us(c['p99_s'])}, max {us(c['max_s'])}")
     return lines

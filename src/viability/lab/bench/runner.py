@@ -177,8 +177,13 @@ def _batch(s: Sizes) -> dict[str, Any]:
 
 def _realtime(s: Sizes) -> dict[str, Any]:
     from viability.lab.bench.realtime import run_realtime
+    from viability.lab.bench.realtime_onestep import bench_jerk_mpc, bench_onestep7
 
-    return run_realtime(s)
+    out = run_realtime(s)
+    out.update(bench_onestep7(s.quick))
+    if not s.quick:  # the Panda's jerk polytopes at 1 ms take 20-75 s to build
+        out["jerk"] = bench_jerk_mpc(False)
+    return out
 
 
 def _jerk(s: Sizes) -> dict[str, Any]:
@@ -244,6 +249,19 @@ def targets(result: dict[str, Any]) -> list[dict[str, Any]]:
         add("compiled MPC step, stress: 0 fallbacks, first inputs = the Python path's",
             f"{rt['fallback_steps']} fallbacks, max |du| {rt['max_abs_du']:.2g}",
             rt["fallback_steps"] == 0 and rt["max_abs_du"] <= 1e-12)
+    rt_all = result.get("realtime", {})
+    if "onestep7_s" in rt_all:
+        add("compiled one-step bounds, Panda's 7 joints, one state: <= 5 µs",
+            f"{rt_all['onestep7_s'] * 1e6:.2f} µs (Python {rt_all['onestep7_python_s'] * 1e6:.1f}"
+            " µs)", rt_all["onestep7_s"] <= 5e-6)
+    jk = rt_all.get("jerk")
+    if jk:
+        add("compiled jerk MPC, Panda, T = 1 ms: p99 <= 250 µs",
+            f"{jk['p99_s'] * 1e6:.0f} µs (median {jk['median_s'] * 1e6:.0f} µs; the same "
+            f"machine's fixed work: p99 {jk['control']['p99_s'] * 1e6:.0f} µs)",
+            jk["p99_s"] <= 250e-6)
+        add("compiled jerk MPC: worst step <= 500 µs", f"{jk['max_s'] * 1e6:.0f} µs",
+            jk["max_s"] <= 500e-6)
     sc = result.get("scaling", {})
     if sc.get("largest_n") == 48:
         p = sc["largest_n_p99_s"]
