@@ -20,6 +20,7 @@ nav:
   - IK integrations: ik.md
   - Many robots at once: batch.md
   - The MPC: mpc.md
+  - The compiled core: realtime.md
   - Jerk-limited joints: jerk.md
   - Performance: performance.md
   - Verification: verification.md
