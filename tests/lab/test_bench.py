@@ -37,6 +37,8 @@ from viability.mpc import JointSpaceMPC, MPCConfig
 from viability.paper import ur10_joint1, ur10_limits
 from viability.sets import MaximalSet, optimal_polygon, quarter_area_ratio
 
+from .bench_parts import batch_part, realtime_part
+
 T, N = 0.008, 20
 
 
@@ -376,7 +378,11 @@ def test_markdown_page_of_a_smoke_run_has_every_part_and_is_deterministic(smoke)
                  "## MPC stress test: ours (DAQP) vs the OSQP backend",
                  "## MPC: ours vs cvxpy with Parameters", "## MPC: the DAQP backend",
                  "## MPC: where a step's time goes", "## Scaling with the number of joints",
-                 "## Tracking quality", "## One-step robot bounds", "## Targets",
+                 "## Tracking quality", "## One-step robot bounds",
+                 "## Batch safety filter: many robots against a plain clip",
+                 "## Real-time: the compiled MPC step against the Python step",
+                 "## Real-time: the compiled one-step bounds",
+                 "## Real-time: the compiled jerk MPC\n\nMeasured only in a full run", "## Targets",
                  "## Where we lose", "## Run time"):
         assert text in page, text
     assert "## Jerk-limited joints" not in page  # not in a smoke run
@@ -471,3 +477,84 @@ def test_markdown_jerk_part_tables_and_losses():
     page = render_markdown(res)
     assert "the jerk-viable MPC violated a limit 2 times" in page
     assert "the box MPC tracks better without violating a limit: RMS error 0.0500 rad" in page
+
+
+def test_markdown_batch_section_rows_targets_and_losses():
+    res = {"machine": {"cpu": "X", "cores": 2}, "seconds": {}, "batch": batch_part()}
+    page = render_markdown(res)
+    assert "## Batch safety filter: many robots against a plain clip" in page
+    assert "median over 3 rounds of the mean time per step. PyTorch ran on one thread." in page
+    assert "| NumPy | 4,096 | 6.05 ms | 167.4 µs | 36.1× | 4.74 M | 171 M |" in page
+    assert "| JAX (`jax.jit`) | 1 | 675.0 µs | 8.6 µs | 78.5× |" in page
+    assert ("The targets, NumPy at 4,096 robots: at least 14 M joint-steps/s (measured "
+            "4.74 M): **missed**; at most 1.50× a clip (measured 36.1×): **missed**.") in page
+    assert ("- The batch filter costs 36.1× on NumPy at 4,096 robots (6.05 ms against "
+            "167.4 µs a step), 72.3× on PyTorch (eager, CPU)") in page
+    assert "Not installed" not in page
+    for B in ("1", "256", "4096"):  # the filter as cheap as the clip: no loss on NumPy
+        res["batch"]["numpy"][B]["clip_ratio"] = 0.75
+    page = render_markdown(res)
+    assert "| NumPy | 4,096 | 6.05 ms | 167.4 µs | 0.75× |" in page
+    assert "The batch filter costs 72.3× on PyTorch" in page and "on NumPy at" not in page
+    res["batch"] = batch_part(("numpy",))  # PyTorch and JAX not installed
+    page = render_markdown(res)
+    assert "Not installed in this run, so not measured: PyTorch (eager, CPU), JAX" in page
+    assert "| PyTorch" not in page and "one thread" not in page
+
+
+def test_markdown_realtime_sections_targets_and_losses():
+    res = {"machine": {"cpu": "X", "cores": 2}, "seconds": {}, "realtime": realtime_part()}
+    page = render_markdown(res)
+    for text in ("## Real-time: the compiled MPC step against the Python step",
+                 "1,500 steps × 1 repetition, each",
+                 "| median step | 95.0 µs | 306.4 µs | 0.31× | ≤ 0.30×: **missed** |",
+                 "| p99 step | 182.7 µs | 468.7 µs | 0.39× | ≤ 0.40×: met |",
+                 "| alone: median step | 76.9 µs | 291.1 µs | 0.26× |  |",
+                 "| median | 95.0 µs | 54.0 µs | 1.76× | ≤ 2.00×: met |",
+                 "inputs are equal, bit for bit, on every step; the joints' statuses are the "
+                 "same", "| construction in a fresh process (the kernels from numba's on-disk "
+                 "cache, the warm-up steps) | 600.00 ms | – |",
+                 "## Real-time: the compiled one-step bounds",
+                 "| `acceleration_box` | 2.9 µs | 23.6 µs | 0.12× |", "on 64/64 states",
+                 "## Real-time: the compiled jerk MPC\n\nMeasured only in a full run; not in "
+                 "this one.",
+                 "- The compiled MPC step's median is 0.31× the Python step's (95.0 µs against "
+                 "306.4 µs), over the target of 0.30×; alone on the same states, 0.26×.",
+                 "- The compiled MPC step gains less in the tail than at the median"):
+        assert text in page, text
+    assert "fell back" not in page and "disagree" not in page and "jerk MPC misses" not in page
+    s = res["realtime"]["stress"]
+    s.update(p99_ratio=0.45, max_abs_du=1e-9, same_status=False, fallback_steps=3)
+    page = render_markdown(res)
+    assert ("p99 is 0.45× the Python step's (182.7 µs against 468.7 µs), over the target of "
+            "0.40×; in CPU time 0.41×") in page
+    assert "gains less in the tail" not in page
+    assert "differ by at most 1e-09 rad/s²; the joints' statuses are **not** the same" in page
+    assert ("disagree: inputs up to 1e-09 rad/s² apart, and the joints' statuses differ on "
+            "some step") in page
+    assert "fell back to the braking law on 3 of 1,500 stress steps" in page
+
+
+def test_markdown_realtime_jerk_mpc_tail_against_the_machines_own():
+    res = {"machine": {"cpu": "X", "cores": 2}, "seconds": {},
+           "realtime": realtime_part(jerk=True)}
+    page = render_markdown(res)
+    assert "Measured only in a full run" not in page
+    assert ("| ramp | 450.0 µs | 717.0 µs | 4.80 ms | 1.59× | 430.0 µs | 760.0 µs | 4.60 ms | "
+            "1.77× |") in page
+    assert "| step | 2,600 | 450.0 µs | 720.0 µs |" in page
+    assert "Python 215.6 µs (compiled ÷ Python 0.015×); equal on 64/64 states" in page
+    assert "p99 **missed**, worst step **missed**" in page
+    assert ("- The compiled jerk MPC misses its p99 and worst-step targets on the ramp: p99 "
+            "717.0 µs, max 4.80 ms, median 450.0 µs. Fixed work of 430.0 µs on the same "
+            "machine had a p99 of 760.0 µs") in page
+    assert "tail on the ramp is longer" not in page  # 1.59× its median against 1.77×
+    res["realtime"] = realtime_part(jerk=True, control_p99=500e-6)
+    page = render_markdown(res)
+    assert ("The compiled jerk MPC's tail on the ramp is longer than the machine's own: its "
+            "p99 is 1.59× its median, fixed work's 1.16×") in page
+    res["realtime"]["targets_s"] = {"onestep7": 5e-6, "jerk_p99": 250e-6, "jerk_max": 500e-6}
+    page = render_markdown(res)
+    assert "The target of at most 5.0 µs a call: met." in page
+    assert "p99 at most 250.0 µs **missed**, worst step at most 500.0 µs **missed**" in page
+    assert "(the median alone is over the p99 target of 250.0 µs)" in page

@@ -18,6 +18,8 @@ from viability.lab.bench import runner
 from viability.lab.bench.markdown import render_markdown
 from viability.lab.bench.results import read_results
 
+from .bench_parts import batch_part, realtime_part
+
 ROOT = Path(__file__).parents[2]
 #: The recorded results file and the page rendered from it.
 RESULTS, PAGE = ROOT / "docs" / "data" / "bench.json", ROOT / "docs" / "performance.md"
@@ -144,11 +146,32 @@ def test_help_texts_hold_no_tracker_words_and_no_unmeasured_duration() -> None:
 
 def test_no_tracker_words_in_the_bench_package_scripts_or_page() -> None:
     files = [*sorted((ROOT / "src" / "viability" / "bench").glob("*.py")),
+             *sorted((ROOT / "src" / "viability" / "lab" / "bench").rglob("*.py")),
              *sorted((ROOT / "benchmarks").glob("*.py")), ROOT / "src" / "viability" / "cli" /
              "bench.py", PAGE]
     hits = [(f.name, m.group(0)) for f in files
             for m in TRACKER_WORDS.finditer(f.read_text(encoding="utf-8"))]
     assert hits == []
+
+
+def test_batch_and_realtime_sections_render_skip_or_fail_without_tracker_words() -> None:
+    bare: dict[str, Any] = {"machine": {"cpu": "X", "cores": 2}, "seconds": {}}
+    page = render_markdown(bare)
+    assert "## Batch" not in page and "## Real-time" not in page
+    full = {**bare, "batch": batch_part(), "realtime": realtime_part(jerk=True)}
+    page = render_markdown(full)
+    for title in ("## Batch safety filter", "## Real-time: the compiled MPC step",
+                  "## Real-time: the compiled one-step bounds",
+                  "## Real-time: the compiled jerk MPC\n\n`JerkMPC`"):
+        assert title in page, title
+    assert page.index("## Batch") < page.index("## Real-time") < page.index("## Where we lose")
+    assert TRACKER_WORDS.search(page) is None, TRACKER_WORDS.search(page)
+    failed = {**bare, "batch": {"error": "batch needs numpy"},
+              "realtime": {"error": "realtime needs numba"}}
+    page = render_markdown(failed)
+    assert "## Batch safety filter\n\nNot measured in this run: batch needs numpy" in page
+    assert "## Real-time: the compiled MPC step\n\nNot measured in this run: realtime" in page
+    assert "## Where we lose" not in page
 
 
 def test_markdown_renders_the_results_file_to_stdout_or_out(tmp_path: Path) -> None:

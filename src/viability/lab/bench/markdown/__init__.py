@@ -13,6 +13,10 @@ load average at start and end, then gives one section per part the result holds,
 * ``scaling``: step time against the number of joints, against OSQP;
 * ``quality``: tracking RMS against the full-preview optimum and the exact NMPC;
 * ``onestep``: the one-step robot bounds against a per-joint loop;
+* ``batch``: the batch safety filter against a plain clip, per array library and batch size;
+* ``realtime``: the compiled MPC step against the Python step (DAQP's C time as the floor,
+  start-up), the compiled one-step bounds, and in a full run the compiled jerk MPC beside a
+  fixed workload;
 * ``jerk``: jerk-limited joints (volume, Ruckig, klimits, the Panda demo);
 
 then the targets met or missed, and *Where we lose*: statements computed from the numbers of

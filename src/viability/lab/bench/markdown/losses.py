@@ -5,6 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 from ._format import _g, _pct, _q, _settings, _stress_side, _t, _x
+from .batch import _batch_losses
+from .realtime import _realtime_losses
 
 
 def _losses(res: dict[str, Any]) -> list[str]:
@@ -15,7 +17,8 @@ def _losses(res: dict[str, Any]) -> list[str]:
             *_stress_losses(mpc.get("stress")), *_cvxpy_losses(mpc.get("cvxpy", {})),
             *_daqp_losses(mpc.get("daqp")), *_profile_losses(mpc.get("profile", {})),
             *_scaling_losses(ok.get("scaling")), *_quality_losses(ok.get("quality")),
-            *_onestep_losses(ok.get("onestep")), *_jerk_losses(ok.get("jerk"))]
+            *_onestep_losses(ok.get("onestep")), *_batch_losses(ok.get("batch")),
+            *_realtime_losses(ok.get("realtime")), *_jerk_losses(ok.get("jerk"))]
 
 
 def _targets_missed(targets: list[dict[str, Any]]) -> list[str]:

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ._format import _table
+from .batch import _batch
 from .header import _header
 from .jerk import _jerk
 from .losses import _losses
@@ -13,6 +14,7 @@ from .mpc import _mpc
 from .onestep import _onestep
 from .polygon import _polygon
 from .quality import _quality
+from .realtime import _realtime
 from .scaling import _scaling
 
 __all__ = ["render_markdown"]
@@ -22,7 +24,9 @@ _Part = Callable[[dict[str, Any]], list[str]]
 _PARTS: dict[str, tuple[str, _Part]] = {
     "polygon": ("Optimal polygon", _polygon), "mpc": ("MPC", _mpc),
     "scaling": ("Scaling", _scaling), "quality": ("Tracking quality", _quality),
-    "onestep": ("One-step robot bounds", _onestep), "jerk": ("Jerk-limited joints", _jerk)}
+    "onestep": ("One-step robot bounds", _onestep), "batch": ("Batch safety filter", _batch),
+    "realtime": ("Real-time: the compiled MPC step", _realtime),
+    "jerk": ("Jerk-limited joints", _jerk)}
 
 
 def render_markdown(result: dict[str, Any]) -> str:
