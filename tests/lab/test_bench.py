@@ -488,14 +488,15 @@ def test_markdown_batch_section_rows_targets_and_losses():
     assert "| JAX (`jax.jit`) | 1 | 675.0 µs | 8.6 µs | 78.5× |" in page
     assert ("The targets, NumPy at 4,096 robots: at least 14 M joint-steps/s (measured "
             "4.74 M): **missed**; at most 1.50× a clip (measured 36.1×): **missed**.") in page
-    assert ("- The batch filter costs 36.1× on NumPy at 4,096 robots (6.05 ms against "
-            "167.4 µs a step), 72.3× on PyTorch (eager, CPU)") in page
+    assert ("- The batch filter takes a multiple of a plain clip's time (the clip certifies "
+            "nothing, but it is what the filter replaces): 36.1× on NumPy at 4,096 robots "
+            "(6.05 ms against 167.4 µs a step), 72.3× on PyTorch (eager, CPU)") in page
     assert "Not installed" not in page
     for B in ("1", "256", "4096"):  # the filter as cheap as the clip: no loss on NumPy
         res["batch"]["numpy"][B]["clip_ratio"] = 0.75
     page = render_markdown(res)
     assert "| NumPy | 4,096 | 6.05 ms | 167.4 µs | 0.75× |" in page
-    assert "The batch filter costs 72.3× on PyTorch" in page and "on NumPy at" not in page
+    assert "replaces): 72.3× on PyTorch" in page and "on NumPy at" not in page
     res["batch"] = batch_part(("numpy",))  # PyTorch and JAX not installed
     page = render_markdown(res)
     assert "Not installed in this run, so not measured: PyTorch (eager, CPU), JAX" in page

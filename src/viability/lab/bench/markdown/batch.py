@@ -82,9 +82,10 @@ def _batch_losses(b: dict[str, Any] | None) -> list[str]:
         worst = max(sizes, key=lambda B: float(by[B]["clip_ratio"]))
         parts.append(f"{_x(big['clip_ratio'])} on {name} at {int(sizes[-1]):,} robots "
                      f"({_t(big['step_s'])} against {_t(big['clip_s'])} a step"
-                     + (f"; {_x(by[worst]['clip_ratio'])} at {int(worst):,}"
-                        if worst != sizes[-1] else "") + ")")
+                     + (f"; {_x(by[worst]['clip_ratio'])} at {int(worst):,} "
+                        f"robot{'s' if worst != '1' else ''}" if worst != sizes[-1] else "")
+                     + ")")
     if not parts:
         return []
-    return ["The batch filter costs " + ", ".join(parts) + " a plain clip: the clip "
-            "certifies nothing, but it is what the filter replaces."]
+    return ["The batch filter takes a multiple of a plain clip's time (the clip certifies "
+            "nothing, but it is what the filter replaces): " + ", ".join(parts) + "."]
