@@ -177,10 +177,18 @@ def _batch(s: Sizes) -> dict[str, Any]:
 
 def _realtime(s: Sizes) -> dict[str, Any]:
     from viability.lab.bench.realtime import run_realtime
-    from viability.lab.bench.realtime_onestep import bench_jerk_mpc, bench_onestep7
+    from viability.lab.bench.realtime_onestep import (
+        JERK_MAX_TARGET_S,
+        JERK_P99_TARGET_S,
+        ONESTEP_TARGET_S,
+        bench_jerk_mpc,
+        bench_onestep7,
+    )
 
     out = run_realtime(s)
     out.update(bench_onestep7(s.quick))
+    out["targets_s"] = {"onestep7": ONESTEP_TARGET_S, "jerk_p99": JERK_P99_TARGET_S,
+                        "jerk_max": JERK_MAX_TARGET_S}
     if not s.quick:  # the Panda's jerk polytopes at 1 ms take 20-75 s to build
         out["jerk"] = bench_jerk_mpc(False)
     return out
