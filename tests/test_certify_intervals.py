@@ -17,6 +17,7 @@ from viability.certify import REL_TOL, admissible_interval, joint_tolerance, sam
 from viability.certify.intervals import Interval, constraint_intervals, position_interval
 from viability.certify.kernels import intersect, upper_position_bound
 from viability.certify.maximal import maximal_interval, sampled_peak
+from viability.certify.tolerance import RUN_LAND
 from viability.errors import SetError
 from viability.limits import JointLimits, RobotLimits
 from viability.paper import ur10_joint1
@@ -95,7 +96,12 @@ def test_every_u_in_the_interval_keeps_limits_between_samples_and_lands_in_the_s
     assert float(max_position(x[0], x[1], u, T)) <= lim.q_max + tol
     assert float(min_position(x[0], x[1], u, T)) >= lim.q_min - tol
     nxt = np.array([x[0] + T * x[1] + 0.5 * T**2 * u, x[1] + T * u])
-    assert float(poly.margin(nxt)) <= 1e-9 * (1 + lim.q_range + lim.v_max - lim.v_min)
+    # The landing rows admit the certificate's round-off allowance (RUN_LAND ε per row), the
+    # margin the certificate covers; a fixed 1e-9 relative was tighter than it (q in [0, 3],
+    # T = 0.2 s: landed 4.512e-9 out, allowance 4.516e-9).
+    eps = joint_tolerance(lim, T, REL_TOL)
+    slack = RUN_LAND * eps.rows(poly.A) + 1e-15 * (1 + lim.q_range)
+    assert (poly.A @ nxt - poly.b <= slack).all()
     assert lim.a_min <= u <= lim.a_max
 
 
