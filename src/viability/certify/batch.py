@@ -43,11 +43,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from viability._compiled import compiled_core
 from viability.certify import kernels
 from viability.certify.scheme import position_gain
 from viability.certify.step import StepBounds
@@ -56,6 +57,9 @@ from viability.errors import SetError
 from viability.limits import RobotLimits
 from viability.sets.band import VelocityBand
 from viability.sets.geometry import ConvexPolygon
+
+if TYPE_CHECKING:
+    from viability.certify.batch_compiled import BatchCore
 
 __all__ = ["BatchStepBounds"]
 
@@ -286,11 +290,111 @@ class BatchStepBounds:
         self._np: _Tables = {k: np.ascontiguousarray(np.moveaxis(a, -1, 0))
                              if k[0] in "uli" else a for k, a in stacked.items()}
         self._cache: dict[Any, dict[str, Any]] = {}
+        self._core: BatchCore | None = None
+        if compiled_core("BatchStepBounds"):
+            from viability.certify.batch_compiled import BatchCore
+
+            self._core = BatchCore(every)
+            self._core.warm_up()
 
     @property
     def n(self) -> int:
         """Number of joints of each robot."""
         return self._n
+
+    @property
+    def compiled(self) -> bool:
+        """Whether numpy states run on the compiled core (:mod:`viability.certify.batch_compiled`).
+
+        PyTorch and JAX always take the array-API path; so does numpy where the compiled
+        core is off (``VIABILITY_CORE=python``, or numba missing) or an action's shape
+        broadcasts beyond the states'.
+        """
+        return self._core is not None
+
+    # -- the compiled numpy path -----------------------------------------------------------
+
+    def _flat(self, xs: NDArray[np.float64]
+              ) -> tuple[NDArray[np.float64], tuple[int, ...]] | None:
+        """States as (M, 2 n) C-contiguous rows and the leading shape of the results.
+
+        With ``E`` environments the leading shape is broadcast to end in ``E`` (robot ``m``
+        of the rows is then in environment ``m mod E``); None where it does not broadcast
+        (the array-API path raises numpy's error).
+        """
+        lead = tuple(xs.shape[:-1])
+        full = lead
+        if self.envs is not None:
+            try:
+                full = tuple(np.broadcast_shapes(lead, (self.envs,)))
+            except ValueError:
+                return None
+            if full != lead:
+                xs = np.broadcast_to(xs, (*full, 2 * self._n))
+        return np.ascontiguousarray(xs).reshape(-1, 2 * self._n), full
+
+    def _recover_at(self, X: NDArray[np.float64], mask: NDArray[np.bool_]
+                    ) -> NDArray[np.float64]:
+        """The least-violation braking input of the ``mask`` joints of rows ``X`` (M, 2 n).
+
+        The array-API path's search (:func:`_recover`) on just those joints, their tables
+        gathered per joint and environment as :func:`_where_needed` gathers them.
+        """
+        from viability.certify.batch_compiled import gathered
+
+        rows, joints = np.nonzero(mask)
+        env = None if self.envs is None else rows % self.envs
+        t = self._np
+        n = self._n
+        with np.errstate(all="ignore"):
+            q = np.minimum(np.maximum(X[rows, joints], gathered(t["x_lo"], env, joints)),
+                           gathered(t["x_hi"], env, joints))
+            v = np.minimum(np.maximum(X[rows, n + joints], gathered(t["x_lo"], env, n + joints)),
+                           gathered(t["x_hi"], env, n + joints))
+            sub = {k: gathered(t[k], env, joints) for k in _RECOVERY}
+            T = self.period
+            return np.asarray(_recover(np, q, v, sub, T, position_gain(T, self.integration),
+                                       self.integration), dtype=float)
+
+    def _compiled_box(self, xs: NDArray[np.float64], mode: int) -> tuple[Any, Any] | None:
+        assert self._core is not None
+        flat = self._flat(xs)
+        if flat is None:
+            return None
+        X, full = flat
+        lo, hi = self._core.boxes(X, mode)
+        shape = (*full, self._n)
+        return lo.reshape(shape), hi.reshape(shape)
+
+    def _compiled_project(self, xs: NDArray[np.float64], ws: NDArray[np.float64], mode: int
+                          ) -> tuple[Any, Any, Any] | None:
+        assert self._core is not None
+        flat = self._flat(xs)
+        if flat is None:
+            return None
+        X, full = flat
+        n = self._n
+        shape = (*full, n)
+        try:
+            if tuple(np.broadcast_shapes(tuple(ws.shape), shape)) != shape:
+                return None  # an action broadcasting beyond the states: the array-API path
+        except ValueError:
+            return None
+        W = np.ascontiguousarray(np.broadcast_to(ws, shape)).reshape(-1, n)
+        out, moved, braked, pending, count = self._core.project(X, W, mode)
+        if count:
+            s = self._recover_at(X, pending)
+            if mode:  # the next velocity q̇ + T u (times T for a position delta)
+                rows, joints = np.nonzero(pending)
+                s = X[rows, n + joints] + self.period * s
+                if mode == 2:
+                    s = self.period * s
+            out[pending] = s
+            r = np.flatnonzero(pending.any(axis=1))
+            with np.errstate(all="ignore"):
+                moved[r] = np.max(np.where(np.isfinite(W[r]), np.abs(out[r] - W[r]), _INF),
+                                  axis=-1)
+        return out.reshape(shape), moved.reshape(full)[()], braked.reshape(shape)
 
     # -- the step --------------------------------------------------------------------------
 
@@ -360,12 +464,20 @@ class BatchStepBounds:
         :meth:`StepBounds.acceleration_box` of each robot.
         """
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            got = self._compiled_box(xs, 0)
+            if got is not None:
+                return got
         lo, hi = _quiet(xp, lambda: self._box(xp, xs, t))
         return lo, hi
 
     def velocity_box(self, x: Any) -> tuple[Any, Any]:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s], (..., n) each: :meth:`StepBounds.velocity_box`."""
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            got = self._compiled_box(xs, 1)
+            if got is not None:
+                return got
         lo, hi = _quiet(xp, lambda: self._vbox(xp, xs, t))
         return lo, hi
 
@@ -386,6 +498,12 @@ class BatchStepBounds:
                 velocity one).
         """
         self._need_velocity("position_delta_box")
+        if self._core is not None:
+            xp, xs, _ = self._prepare(x)
+            if xp is np:
+                got = self._compiled_box(xs, 2)
+                if got is not None:
+                    return got
         lo, hi = self.velocity_box(x)
         return self.period * lo, self.period * hi
 
@@ -395,6 +513,10 @@ class BatchStepBounds:
         :meth:`StepBounds.inside` of each robot (``A x ≤ b + 2h``, finite states only).
         """
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            flat = self._flat(xs)
+            if flat is not None:
+                return self._core.inside(flat[0]).reshape(*flat[1], self._n)
 
         def run() -> Any:
             q, v = self._split(xp, xs, t)
@@ -413,6 +535,14 @@ class BatchStepBounds:
         joints that need it where the library allows a data-dependent branch).
         """
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            flat = self._flat(xs)
+            if flat is not None:
+                X, full = flat
+                u, bad, count = self._core.braking(X)
+                if count:
+                    u[bad] = self._recover_at(X, bad)
+                return u.reshape(*full, self._n)
         return _quiet(xp, lambda: self._brake(xp, xs, t, *self._box(xp, xs, t)))
 
     def _brake(self, xp: Any, xs: Any, t: dict[str, Any], lo: Any, hi: Any) -> Any:
@@ -489,6 +619,10 @@ class BatchStepBounds:
     def _project(self, xp: Any, xs: Any, w: Any, name: str, t: dict[str, Any], *,
                  velocity: bool, delta: bool = False) -> tuple[Any, Any, Any]:
         ws = self._action(xp, w, name, xs)
+        if self._core is not None and xp is np:
+            got = self._compiled_project(xs, ws, (2 if delta else 1) if velocity else 0)
+            if got is not None:
+                return got
         lo_a, hi_a = lo, hi = self._box(xp, xs, t)
         T = self.period
         if velocity:

@@ -5,9 +5,11 @@ three contiguous float64 / intp tables, and evaluates the admissible acceleratio
 integration schemes), the velocity box, the certified-set predicate and the braking law's
 clip for all ``n`` joints in one compiled call, with the *same operations in the same order*
 as the numpy path (:mod:`viability.certify.kernels`: ``row_value``, ``position_cap``,
-``position_bounds``), so that the results are bit for bit those of the Python path (only the
-sign of a zero end could differ: a minimum of ``0.0`` and ``-0.0``). No fused multiply-add,
-no fastmath: numba's defaults keep IEEE arithmetic.
+``position_bounds``), so that the results are bit for bit those of the Python path: every
+minimum and maximum is numpy's (NaN first, a tie of ``0.0`` and ``-0.0`` gives the second),
+folded over the rows in numpy's order. No fused multiply-add, no fastmath: numba's defaults
+keep IEEE arithmetic. The per-joint bodies (:func:`stand_in`, :func:`joint_box`,
+:func:`joint_inside`) also serve the batch kernels of :mod:`viability.certify.batch_compiled`.
 
 Imported only by :class:`~viability.certify.StepBounds` at construction, when
 :func:`viability._compiled.compiled_core` says the compiled core runs (this module imports
@@ -37,7 +39,7 @@ __all__ = ["StepCore"]
 
 Array = NDArray[np.float64]
 
-# The float table F (1-D): T, then 9 per-joint rows of n (``_QC`` ...), then the rows R (4 of
+# The float table F (1-D): T, then 7 per-joint rows of n (``_QC`` ...), then the rows R (4 of
 # nr: A_q, A_q̇, β, c), then the set rows S (3 of ms: A_q, A_q̇, b + 2h). The int table K:
 # n, nr, ms, accel (1 or 0), then seg (2 n + 2: upper rows of joint i are seg[i]..seg[i+1],
 # lower ones seg[n+1+i]..seg[n+2+i]), then starts (n + 1: set rows of joint i).
@@ -48,7 +50,7 @@ _HEAD = 4
 
 @njit(cache=True)
 def _joint(x: Array, F: Array, n: int, i: int) -> tuple[float, float]:  # pragma: no cover
-    """``(q - q_c, q̇)`` of joint ``i`` at its stand-in; a ValueError on a non-finite entry."""
+    """``(q, q̇)`` of joint ``i`` at its stand-in; a ValueError on a non-finite entry."""
     q, w = x[i], x[n + i]
     if not (math.isfinite(q) and math.isfinite(w)):
         raise ValueError("x holds a non-finite entry")
@@ -63,12 +65,24 @@ def _joint(x: Array, F: Array, n: int, i: int) -> tuple[float, float]:  # pragma
         w = lo
     elif w > hi:
         w = hi
-    return q - F[1 + _QC * n + i], w
+    return q, w
+
+
+@njit(cache=True)
+def _max2(a: float, b: float) -> float:  # pragma: no cover
+    """``np.maximum(a, b)`` exactly: NaN propagates (``a``'s first), a tie gives ``b``."""
+    return a if (a > b or a != a) else b
+
+
+@njit(cache=True)
+def _min2(a: float, b: float) -> float:  # pragma: no cover
+    """``np.minimum(a, b)`` exactly: NaN propagates (``a``'s first), a tie gives ``b``."""
+    return a if (a < b or a != a) else b
 
 
 @njit(cache=True)
 def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
-    """``position_cap`` of :mod:`viability.certify.kernels`, one element."""
+    """``position_cap`` of :mod:`viability.certify.kernels`, one element (NaN stays NaN)."""
     tv = T * w
     out = (d - tv) * (2.0 / (T * T))
     if tv > 2.0 * d:  # the position peaks inside the period
@@ -79,41 +93,82 @@ def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
 
 
 @njit(cache=True)
+def _row(F: Array, r0: int, nr: int, r: int, p: float, w: float) -> float:  # pragma: no cover
+    """Row ``r``'s bound ``((β - A_q p) - A_q̇ q̇) / c`` (``row_value``'s order)."""
+    return (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * w) / F[r0 + 3 * nr + r]
+
+
+@njit(cache=True)
+def joint_box(F: Array, fo: int, K: NDArray[np.intp], ko: int, q: float, w: float, i: int,
+              neg: float) -> tuple[float, float]:  # pragma: no cover
+    """``(lo, hi)`` of joint ``i`` at its stand-in ``(q, q̇)``: the one body of every box.
+
+    The tables ``F``, ``K`` of one robot start at ``fo``, ``ko`` (:class:`StepCore`'s
+    layout). numpy's order and ties (:func:`_max2`, :func:`_min2`: each reduction folds its
+    rows first to last), so the ends are bit for bit numpy's, NaN included. ``neg`` is
+    ``-1.0``, passed as a value read at run time: ``neg * y`` is then a multiplication, as
+    numpy's ``sign * y`` (a NaN keeps its sign), not a negation.
+    """
+    n, nr = K[ko], K[ko + 1]
+    T = F[fo]
+    r0 = fo + 1 + _NP * n  # where R starts in F
+    s = ko + _HEAD  # where seg starts in K
+    y = q - F[fo + 1 + _QC * n + i]
+    p = y + T * w
+    a, b = K[s + i], K[s + i + 1]
+    hi = _row(F, r0, nr, a, p, w)
+    for r in range(a + 1, b):
+        hi = _min2(hi, _row(F, r0, nr, r, p, w))
+    a, b = K[s + n + 1 + i], K[s + n + 2 + i]
+    lo = _row(F, r0, nr, a, p, w)
+    for r in range(a + 1, b):
+        lo = _max2(lo, _row(F, r0, nr, r, p, w))
+    q_lo, q_hi = F[fo + 1 + _QLO * n + i], F[fo + 1 + _QHI * n + i]
+    if K[ko + 3] == 1:  # acceleration scheme: bound - sign y, sign q̇ (StepBounds' order)
+        hi = _min2(hi, _cap(q_hi - y, w, T))
+        lo = _max2(lo, -_cap(-q_lo - neg * y, neg * w, T))
+    else:
+        T2 = T * T
+        d_hi, d_lo = q_hi - y, y - q_lo
+        hi = _min2(hi, (d_hi - T * w) / T2 if d_hi >= 0 else -np.inf)
+        lo = _max2(lo, -(d_lo + T * w) / T2 if d_lo >= 0 else np.inf)
+    return lo, hi
+
+
+@njit(cache=True)
+def stand_in(F: Array, fo: int, n: int, x: Array, base: int,
+             i: int) -> tuple[float, float]:  # pragma: no cover
+    """``(q, q̇)`` of joint ``i`` of the state at ``x[base:]``, clipped to the stand-in box
+    (``minimum(maximum(x, x_lo), x_hi)``: NaN stays NaN)."""
+    q = _min2(_max2(x[base + i], F[fo + 1 + _XLO_Q * n + i]), F[fo + 1 + _XHI_Q * n + i])
+    w = _min2(_max2(x[base + n + i], F[fo + 1 + _XLO_V * n + i]),
+              F[fo + 1 + _XHI_V * n + i])
+    return q, w
+
+
+@njit(cache=True)
+def joint_inside(F: Array, fo: int, K: NDArray[np.intp], ko: int, q: float, w: float,
+                 i: int) -> bool:  # pragma: no cover
+    """``A (x - x_c) ≤ b + 2h`` of joint ``i`` at its stand-in (False for NaN)."""
+    n, nr, ms = K[ko], K[ko + 1], K[ko + 2]
+    s0 = fo + 1 + _NP * n + 4 * nr  # where S starts in F
+    t = ko + _HEAD + 2 * n + 2  # where starts starts in K
+    y = q - F[fo + 1 + _QC * n + i]
+    worst = -np.inf
+    for r in range(K[t + i], K[t + i + 1]):
+        worst = _max2(worst, F[s0 + r] * y + F[s0 + ms + r] * w - F[s0 + 2 * ms + r])
+    return worst <= 0 and q == q and w == w
+
+
+@njit(cache=True)
 def _box(F: Array, K: NDArray[np.intp], x: Array, out: Array) -> None:  # pragma: no cover
     """``acceleration_box`` of :class:`StepBounds` into ``out`` (2, n), in its order."""
-    n, nr = K[0], K[1]
-    T = F[0]
-    accel = K[3] == 1
-    r0 = 1 + _NP * n  # where R starts in F
-    s = _HEAD  # where seg starts in K
+    n = K[0]
     for i in range(n):
-        yi, vi = _joint(x, F, n, i)
-        p = yi + T * vi
-        h = np.inf
-        for r in range(K[s + i], K[s + i + 1]):
-            val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
-            if val < h:
-                h = val
-        low = -np.inf
-        for r in range(K[s + n + 1 + i], K[s + n + 2 + i]):
-            val = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * vi) / F[r0 + 3 * nr + r]
-            if val > low:
-                low = val
-        q_lo, q_hi = F[1 + _QLO * n + i], F[1 + _QHI * n + i]
-        if accel:
-            up = _cap(q_hi - yi, vi, T)
-            dn = -_cap(-q_lo + yi, -vi, T)
-        else:
-            T2 = T * T
-            d_hi, d_lo = q_hi - yi, yi - q_lo
-            up = (d_hi - T * vi) / T2 if d_hi >= 0 else -np.inf
-            dn = -(d_lo + T * vi) / T2 if d_lo >= 0 else np.inf
-        if up < h:
-            h = up
-        if dn > low:
-            low = dn
-        out[0, i] = low
-        out[1, i] = h
+        q, w = _joint(x, F, n, i)
+        lo, hi = joint_box(F, 0, K, 0, q, w, i, -1.0)
+        out[0, i] = lo
+        out[1, i] = hi
 
 
 @njit(cache=True)
@@ -140,18 +195,11 @@ def velocity_box(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: n
 @njit(cache=True)
 def inside(F: Array, K: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:  # pragma: no cover
     """``A (x - x_c) ≤ b + 2h`` per joint, (n,), in StepBounds' order."""
-    n, nr, ms = K[0], K[1], K[2]
+    n = K[0]
     out = np.empty(n, dtype=np.bool_)
-    s0 = 1 + _NP * n + 4 * nr  # where S starts in F
-    t = _HEAD + 2 * n + 2  # where starts starts in K
     for i in range(n):
-        yi, vi = _joint(x, F, n, i)
-        worst = -np.inf
-        for r in range(K[t + i], K[t + i + 1]):
-            val = F[s0 + r] * yi + F[s0 + ms + r] * vi - F[s0 + 2 * ms + r]
-            if val > worst:
-                worst = val
-        out[i] = worst <= 0
+        qi, vi = _joint(x, F, n, i)
+        out[i] = joint_inside(F, 0, K, 0, qi, vi, i)
     return out
 
 
