@@ -375,12 +375,14 @@ class BatchStepBounds:
         X, full = flat
         n = self._n
         shape = (*full, n)
-        try:
-            if tuple(np.broadcast_shapes(tuple(ws.shape), shape)) != shape:
-                return None  # an action broadcasting beyond the states: the array-API path
-        except ValueError:
-            return None
-        W = np.ascontiguousarray(np.broadcast_to(ws, shape)).reshape(-1, n)
+        if ws.shape != shape:
+            try:
+                if tuple(np.broadcast_shapes(tuple(ws.shape), shape)) != shape:
+                    return None  # an action broadcasting beyond the states: array-API path
+            except ValueError:
+                return None
+            ws = np.broadcast_to(ws, shape)
+        W = np.ascontiguousarray(ws).reshape(-1, n)
         out, moved, braked, pending, count = self._core.project(X, W, mode)
         if count:
             s = self._recover_at(X, pending)
@@ -572,6 +574,10 @@ class BatchStepBounds:
             SetError: ``x`` or ``u`` of the wrong shape.
         """
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            got = self._compiled_project(xs, self._action(np, u, "u", xs), 0)
+            if got is not None:
+                return got
         out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, u, "u", t,
                                                               velocity=False))
         return out, moved, braked
@@ -588,6 +594,10 @@ class BatchStepBounds:
             robot (``moved`` (...,) [rad/s]); a braked joint gets ``q̇ + T u_brake``.
         """
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            got = self._compiled_project(xs, self._action(np, v_next, "v_next", xs), 1)
+            if got is not None:
+                return got
         out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, v_next, "v_next", t,
                                                               velocity=True))
         return out, moved, braked
@@ -607,6 +617,10 @@ class BatchStepBounds:
         """
         self._need_velocity("project_position_delta")
         xp, xs, t = self._prepare(x)
+        if self._core is not None and xp is np:
+            got = self._compiled_project(xs, self._action(np, dq, "dq", xs), 2)
+            if got is not None:
+                return got
         out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, dq, "dq", t,
                                                               velocity=True, delta=True))
         return out, moved, braked
@@ -619,10 +633,6 @@ class BatchStepBounds:
     def _project(self, xp: Any, xs: Any, w: Any, name: str, t: dict[str, Any], *,
                  velocity: bool, delta: bool = False) -> tuple[Any, Any, Any]:
         ws = self._action(xp, w, name, xs)
-        if self._core is not None and xp is np:
-            got = self._compiled_project(xs, ws, (2 if delta else 1) if velocity else 0)
-            if got is not None:
-                return got
         lo_a, hi_a = lo, hi = self._box(xp, xs, t)
         T = self.period
         if velocity:

@@ -65,9 +65,11 @@ ACCELERATION, VELOCITY, DELTA = 0, 1, 2
 @njit(cache=True)
 def _stand_ins(F: Array, fo: int, n: int, X: Array, e: int, E: int, i: int, Y: Array,
                V: Array) -> None:  # pragma: no cover
-    """``y = q - q_c`` and ``q̇`` of joint ``i`` at its stand-in, for the robots of
-    environment ``e`` (row ``e + k E`` into ``Y[k]``, ``V[k]``): the clip of
-    :func:`~viability.certify.compiled.stand_in`."""
+    """``y = q - q_c`` and ``q̇`` of joint ``i`` at its stand-in, for environment ``e``.
+
+    Row ``e + k E`` into ``Y[k]``, ``V[k]``: the clip of
+    :func:`~viability.certify.compiled.stand_in`.
+    """
     qc = F[fo + 1 + _QC * n + i]
     xlq, xhq = F[fo + 1 + _XLO_Q * n + i], F[fo + 1 + _XHI_Q * n + i]
     xlv, xhv = F[fo + 1 + _XLO_V * n + i], F[fo + 1 + _XHI_V * n + i]
@@ -80,8 +82,10 @@ def _stand_ins(F: Array, fo: int, n: int, X: Array, e: int, E: int, i: int, Y: A
 @njit(cache=True)
 def _fold(F: Array, r0: int, nr: int, a: int, b: int, P: Array, V: Array, out: Array,
           upper: bool) -> None:  # pragma: no cover
-    """Rows ``a..b-1`` folded first to last (numpy's reduction): the minimum of their bounds
-    (``upper``) or the maximum, per robot into ``out``; one row at a time over the robots."""
+    """Rows ``a..b-1`` folded first to last (numpy's reduction), per robot into ``out``.
+
+    The minimum of their bounds (``upper``) or the maximum; one row at a time over the robots.
+    """
     Aq, Av, beta, c = F[r0 + a], F[r0 + nr + a], F[r0 + 2 * nr + a], F[r0 + 3 * nr + a]
     for k in range(P.shape[0]):
         out[k] = (beta - Aq * P[k] - Av * V[k]) / c
@@ -99,9 +103,11 @@ def _fold(F: Array, r0: int, nr: int, a: int, b: int, P: Array, V: Array, out: A
 def _joint_boxes(F: Array, fo: int, K: IntArray, ko: int, X: Array, e: int, E: int, i: int,
                  g: float, Y: Array, V: Array, P: Array, L: Array,
                  H: Array) -> None:  # pragma: no cover
-    """The box ``[L, H]`` of joint ``i`` of environment ``e``'s robots (and their stand-ins
-    ``Y``, ``V``): :func:`~viability.certify.compiled.joint_box`'s operations, one row at a
-    time over the robots (a loop the compiler vectorises)."""
+    """The box ``[L, H]`` of joint ``i`` of environment ``e``'s robots (stand-ins ``Y``, ``V``).
+
+    :func:`~viability.certify.compiled.joint_box`'s operations, one row at a time over the
+    robots (a loop the compiler vectorises).
+    """
     n, nr = K[ko], K[ko + 1]
     T = F[fo]
     _stand_ins(F, fo, n, X, e, E, i, Y, V)
@@ -156,8 +162,10 @@ def _boxes(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array, neg: Arr
 @njit(cache=True)
 def _inside(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array,
             out: NDArray[np.bool_]) -> None:  # pragma: no cover
-    """Every robot's ``inside`` into ``out`` (M, n):
-    :func:`~viability.certify.compiled.joint_inside`'s operations, a row at a time."""
+    """Every robot's ``inside`` into ``out`` (M, n).
+
+    :func:`~viability.certify.compiled.joint_inside`'s operations, a row at a time.
+    """
     M = X.shape[0]
     E = Fo.shape[0]
     n = K[Ko[0]]
@@ -329,6 +337,8 @@ class BatchCore:
 
 
 def gathered(table: Any, env: NDArray[np.intp] | None, joint: NDArray[np.intp]) -> Any:
-    """Entries of a joint table ((n,) / (E, n), or with a last axis of rows) at the given
-    environments and joints: one row per element (as ``broadcast_to(table)[mask]``)."""
+    """Entries of a joint table at the given environments and joints, one per element.
+
+    ``table`` (n,) or (E, n), or with a last axis of rows; as ``broadcast_to(table)[mask]``.
+    """
     return table[joint] if env is None else table[env, joint]

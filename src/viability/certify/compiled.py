@@ -95,7 +95,8 @@ def _cap(d: float, w: float, T: float) -> float:  # pragma: no cover
 @njit(cache=True)
 def _row(F: Array, r0: int, nr: int, r: int, p: float, w: float) -> float:  # pragma: no cover
     """Row ``r``'s bound ``((β - A_q p) - A_q̇ q̇) / c`` (``row_value``'s order)."""
-    return (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * w) / F[r0 + 3 * nr + r]
+    out: float = (F[r0 + 2 * nr + r] - F[r0 + r] * p - F[r0 + nr + r] * w) / F[r0 + 3 * nr + r]
+    return out
 
 
 @njit(cache=True)
@@ -138,8 +139,10 @@ def joint_box(F: Array, fo: int, K: NDArray[np.intp], ko: int, q: float, w: floa
 @njit(cache=True)
 def stand_in(F: Array, fo: int, n: int, x: Array, base: int,
              i: int) -> tuple[float, float]:  # pragma: no cover
-    """``(q, q̇)`` of joint ``i`` of the state at ``x[base:]``, clipped to the stand-in box
-    (``minimum(maximum(x, x_lo), x_hi)``: NaN stays NaN)."""
+    """``(q, q̇)`` of joint ``i`` of the state at ``x[base:]``, clipped to the stand-in box.
+
+    ``minimum(maximum(x, x_lo), x_hi)``: NaN stays NaN.
+    """
     q = _min2(_max2(x[base + i], F[fo + 1 + _XLO_Q * n + i]), F[fo + 1 + _XHI_Q * n + i])
     w = _min2(_max2(x[base + n + i], F[fo + 1 + _XLO_V * n + i]),
               F[fo + 1 + _XHI_V * n + i])

@@ -15,10 +15,16 @@ figure is the median over rounds of the mean time per step:
 * ``<library>.<B>.step_s``, ``clip_s`` [s]; ``joint_steps_per_s`` = ``7 B / step_s``;
   ``clip_ratio`` = ``step_s / clip_s``;
 * ``<library>.clip_ratio``: that of the largest batch run (4,096 in a quick run).
+
+``numpy`` is what a numpy user gets by default: the compiled numpy path where numba loads
+(:mod:`viability.certify.batch_compiled`; ``numpy.path`` says ``"compiled"``, else
+``"array API"``); ``numpy_array_api`` is the array-API path on numpy
+(``VIABILITY_CORE=python``), timed in the same rounds' run, for comparison.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -126,15 +132,26 @@ def run_batch(quick: bool = False, sizes: tuple[int, ...] | None = None,
 
     Returns:
         ``machine``, the setting, and per library ``{"<B>": {"step_s", "clip_s",
-        "joint_steps_per_s", "clip_ratio"}, "clip_ratio": …}``; ``target`` and ``met`` (numpy,
-        4,096 robots, where that size ran).
+        "joint_steps_per_s", "clip_ratio"}, "clip_ratio": …}`` (numpy also ``path``, and
+        ``numpy_array_api`` beside it); ``target`` and ``met`` (numpy, 4,096 robots, where
+        that size ran).
     """
+    from viability._compiled import ENV
     from viability.certify.batch import BatchStepBounds
     from viability.lab.demos.ik import PERIOD, panda_constraints
 
     rc = panda_constraints("acceleration")
     lim = rc.description.robot_limits()
     bb = BatchStepBounds(rc.polygons, lim, PERIOD)
+    old = os.environ.get(ENV)
+    os.environ[ENV] = "python"
+    try:
+        bb_api = BatchStepBounds(rc.polygons, lim, PERIOD)
+    finally:
+        if old is None:
+            del os.environ[ENV]
+        else:
+            os.environ[ENV] = old
     n = lim.n
     run_sizes = sizes if sizes is not None else (1, 256, 4096) if quick else SIZES
     budget, rounds = (0.02, 3) if quick else (0.05, 7)
@@ -155,6 +172,12 @@ def run_batch(quick: bool = False, sizes: tuple[int, ...] | None = None,
         for name, (to_array, step_of, clip_of) in libs.items():
             out[name] = _one_library(bb, states, wishes, run_sizes, budget, rounds, n,
                                      to_array, step_of, clip_of, lim)
+            if name == "numpy":
+                out[name]["path"] = "compiled" if bb.compiled else "array API"
+                out["numpy_array_api"] = _one_library(
+                    bb_api, states, wishes, run_sizes, budget, rounds, n, to_array, step_of,
+                    clip_of, lim)
+                out["numpy_array_api"]["path"] = "array API"
     finally:
         if threads is not None:
             _torch_threads(threads)
@@ -175,16 +198,20 @@ def format_batch(result: dict[str, Any]) -> list[str]:
              f"{result['sides']}, T = {result['period'] * 1e3:g} ms; project_acceleration vs "
              f"clip(u, a_min, a_max), median of {result['rounds']} rounds",
              f"machine: {m['cpu']}, {m['cores']} cores, load {m.get('load_average')}", "",
-             f"{'library':<8} {'robots':>7} {'step [us]':>11} {'clip [us]':>10} "
-             f"{'joint-steps/s':>14} {'step/clip':>10}", "-" * 65]
-    for lib in ("numpy", "torch", "jax"):
+             f"{'library':<11} {'robots':>7} {'step [us]':>11} {'clip [us]':>10} "
+             f"{'joint-steps/s':>14} {'step/clip':>10}", "-" * 68]
+    for lib, label in (("numpy", "numpy"), ("numpy_array_api", "numpy (api)"),
+                       ("torch", "torch"), ("jax", "jax")):
         by = result.get(lib)
         if not by:
             continue
+        if lib == "numpy" and by.get("path") == "compiled":
+            label = "numpy (jit)"
         for B in result["sizes"]:
             r = by[str(B)]
-            lines.append(f"{lib:<8} {B:>7,} {r['step_s'] * 1e6:>11.1f} {r['clip_s'] * 1e6:>10.1f}"
-                         f" {r['joint_steps_per_s']:>14,.0f} {r['clip_ratio']:>9.1f}x")
+            lines.append(f"{label:<11} {B:>7,} {r['step_s'] * 1e6:>11.1f} "
+                         f"{r['clip_s'] * 1e6:>10.1f} {r['joint_steps_per_s']:>14,.0f} "
+                         f"{r['clip_ratio']:>9.1f}x")
     met = result.get("met")
     if met:
         t = result["target"]
