@@ -33,6 +33,15 @@ converted); a namespace without float64 (JAX without ``jax_enable_x64``) is refu
 some joint needs it: numpy and PyTorch test it (in PyTorch, one boolean read from the device
 per step), JAX under ``jax.jit`` with ``lax.cond`` (no round-trip to the host).
 
+**Compiled on numpy.** Where numba loads (the ``fast`` extra) and
+:func:`viability._compiled.compiled_core` says so (``VIABILITY_CORE``), numpy states take
+the kernels of :mod:`viability.certify.batch_compiled` instead, chosen at construction
+(:attr:`BatchStepBounds.compiled`): one pass over the states per joint, the same
+operations in the same order, so every result has the array-API path's bits (NaN
+included); the least-violation search of the joints outside their set still runs on the
+array-API path, for just those joints. An action broadcasting beyond the states' shape
+takes the array-API path. PyTorch and JAX always take the array-API path.
+
 **No checks in the step.** A step checks shapes (static, so free under a tracer) but not
 values: a check of values would need a round-trip to the host. A non-finite state gives NaN
 ends (an empty box: ``lo <= hi`` is False), ``inside`` False and a NaN braking input; a

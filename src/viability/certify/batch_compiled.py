@@ -58,50 +58,53 @@ __all__ = ["BatchCore"]
 Array = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
+#: Robots per pass: every joint of a chunk of robots, then the next chunk (in the caches).
+_CHUNK = 256
 #: What a box kernel returns: the acceleration box, the velocity box or the position deltas.
 ACCELERATION, VELOCITY, DELTA = 0, 1, 2
 
 
 @njit(cache=True)
-def _stand_ins(F: Array, fo: int, n: int, X: Array, e: int, E: int, i: int, Y: Array,
-               V: Array) -> None:  # pragma: no cover
+def _stand_ins(F: Array, fo: int, n: int, X: Array, e: int, E: int, i: int, k0: int, nk: int,
+               Y: Array, V: Array) -> None:  # pragma: no cover
     """``y = q - q_c`` and ``q̇`` of joint ``i`` at its stand-in, for environment ``e``.
 
-    Row ``e + k E`` into ``Y[k]``, ``V[k]``: the clip of
+    Robot ``k0 + j`` of the environment (row ``e + (k0 + j) E``) into ``Y[j]``, ``V[j]``, for
+    ``j < nk``: the clip of
     :func:`~viability.certify.compiled.stand_in`.
     """
     qc = F[fo + 1 + _QC * n + i]
     xlq, xhq = F[fo + 1 + _XLO_Q * n + i], F[fo + 1 + _XHI_Q * n + i]
     xlv, xhv = F[fo + 1 + _XLO_V * n + i], F[fo + 1 + _XHI_V * n + i]
-    for k in range(Y.shape[0]):
-        m = e + k * E
-        Y[k] = _min2(_max2(X[m, i], xlq), xhq) - qc
-        V[k] = _min2(_max2(X[m, n + i], xlv), xhv)
+    for j in range(nk):
+        m = e + (k0 + j) * E
+        Y[j] = _min2(_max2(X[m, i], xlq), xhq) - qc
+        V[j] = _min2(_max2(X[m, n + i], xlv), xhv)
 
 
 @njit(cache=True)
-def _fold(F: Array, r0: int, nr: int, a: int, b: int, P: Array, V: Array, out: Array,
+def _fold(F: Array, r0: int, nr: int, a: int, b: int, nk: int, P: Array, V: Array, out: Array,
           upper: bool) -> None:  # pragma: no cover
     """Rows ``a..b-1`` folded first to last (numpy's reduction), per robot into ``out``.
 
     The minimum of their bounds (``upper``) or the maximum; one row at a time over the robots.
     """
     Aq, Av, beta, c = F[r0 + a], F[r0 + nr + a], F[r0 + 2 * nr + a], F[r0 + 3 * nr + a]
-    for k in range(P.shape[0]):
+    for k in range(nk):
         out[k] = (beta - Aq * P[k] - Av * V[k]) / c
     for r in range(a + 1, b):
         Aq, Av, beta, c = F[r0 + r], F[r0 + nr + r], F[r0 + 2 * nr + r], F[r0 + 3 * nr + r]
         if upper:
-            for k in range(P.shape[0]):
+            for k in range(nk):
                 out[k] = _min2(out[k], (beta - Aq * P[k] - Av * V[k]) / c)
         else:
-            for k in range(P.shape[0]):
+            for k in range(nk):
                 out[k] = _max2(out[k], (beta - Aq * P[k] - Av * V[k]) / c)
 
 
 @njit(cache=True)
 def _joint_boxes(F: Array, fo: int, K: IntArray, ko: int, X: Array, e: int, E: int, i: int,
-                 g: float, Y: Array, V: Array, P: Array, L: Array,
+                 k0: int, nk: int, g: float, Y: Array, V: Array, P: Array, L: Array,
                  H: Array) -> None:  # pragma: no cover
     """The box ``[L, H]`` of joint ``i`` of environment ``e``'s robots (stand-ins ``Y``, ``V``).
 
@@ -110,22 +113,22 @@ def _joint_boxes(F: Array, fo: int, K: IntArray, ko: int, X: Array, e: int, E: i
     """
     n, nr = K[ko], K[ko + 1]
     T = F[fo]
-    _stand_ins(F, fo, n, X, e, E, i, Y, V)
-    for k in range(Y.shape[0]):
+    _stand_ins(F, fo, n, X, e, E, i, k0, nk, Y, V)
+    for k in range(nk):
         P[k] = Y[k] + T * V[k]
     r0 = fo + 1 + _NP * n
     s = ko + _HEAD
-    _fold(F, r0, nr, K[s + i], K[s + i + 1], P, V, H, True)
-    _fold(F, r0, nr, K[s + n + 1 + i], K[s + n + 2 + i], P, V, L, False)
+    _fold(F, r0, nr, K[s + i], K[s + i + 1], nk, P, V, H, True)
+    _fold(F, r0, nr, K[s + n + 1 + i], K[s + n + 2 + i], nk, P, V, L, False)
     q_lo, q_hi = F[fo + 1 + _QLO * n + i], F[fo + 1 + _QHI * n + i]
     if K[ko + 3] == 1:
-        for k in range(Y.shape[0]):
+        for k in range(nk):
             y, w = Y[k], V[k]
             H[k] = _min2(H[k], _cap(q_hi - y, w, T))
             L[k] = _max2(L[k], -_cap(-q_lo - g * y, g * w, T))
     else:
         T2 = T * T
-        for k in range(Y.shape[0]):
+        for k in range(nk):
             y, w = Y[k], V[k]
             d_hi, d_lo = q_hi - y, y - q_lo
             H[k] = _min2(H[k], (d_hi - T * w) / T2 if d_hi >= 0 else -np.inf)
@@ -142,21 +145,24 @@ def _boxes(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array, neg: Arr
     T = F[Fo[0]]
     g = neg[0]
     cnt = M // E
-    Y, V, P, L, H = np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt)
+    ch = min(cnt, _CHUNK)
+    Y, V, P, L, H = np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch)
     for e in range(E):
         fo, ko = Fo[e], Ko[e]
-        for i in range(n):
-            _joint_boxes(F, fo, K, ko, X, e, E, i, g, Y, V, P, L, H)
-            for k in range(cnt):
-                m = e + k * E
-                a, b = L[k], H[k]
-                if mode != ACCELERATION:
-                    v = X[m, n + i]
-                    a, b = v + T * a, v + T * b
-                    if mode == DELTA:
-                        a, b = T * a, T * b
-                lo[m, i] = a
-                hi[m, i] = b
+        for k0 in range(0, cnt, _CHUNK):
+            nk = min(_CHUNK, cnt - k0)
+            for i in range(n):
+                _joint_boxes(F, fo, K, ko, X, e, E, i, k0, nk, g, Y, V, P, L, H)
+                for k in range(nk):
+                    m = e + (k0 + k) * E
+                    a, b = L[k], H[k]
+                    if mode != ACCELERATION:
+                        v = X[m, n + i]
+                        a, b = v + T * a, v + T * b
+                        if mode == DELTA:
+                            a, b = T * a, T * b
+                    lo[m, i] = a
+                    hi[m, i] = b
 
 
 @njit(cache=True)
@@ -170,21 +176,24 @@ def _inside(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array,
     E = Fo.shape[0]
     n = K[Ko[0]]
     cnt = M // E
-    Y, V, Wst = np.empty(cnt), np.empty(cnt), np.empty(cnt)
+    ch = min(cnt, _CHUNK)
+    Y, V, Wst = np.empty(ch), np.empty(ch), np.empty(ch)
     for e in range(E):
         fo, ko = Fo[e], Ko[e]
         nr, ms = K[ko + 1], K[ko + 2]
         s0 = fo + 1 + _NP * n + 4 * nr
         t = ko + _HEAD + 2 * n + 2
-        for i in range(n):
-            _stand_ins(F, fo, n, X, e, E, i, Y, V)
-            Wst[:] = -np.inf
-            for r in range(K[t + i], K[t + i + 1]):
-                Aq, Av, b = F[s0 + r], F[s0 + ms + r], F[s0 + 2 * ms + r]
-                for k in range(cnt):
-                    Wst[k] = _max2(Wst[k], Aq * Y[k] + Av * V[k] - b)
-            for k in range(cnt):
-                out[e + k * E, i] = Wst[k] <= 0 and Y[k] == Y[k] and V[k] == V[k]
+        for k0 in range(0, cnt, _CHUNK):
+            nk = min(_CHUNK, cnt - k0)
+            for i in range(n):
+                _stand_ins(F, fo, n, X, e, E, i, k0, nk, Y, V)
+                Wst[:] = -np.inf
+                for r in range(K[t + i], K[t + i + 1]):
+                    Aq, Av, b = F[s0 + r], F[s0 + ms + r], F[s0 + 2 * ms + r]
+                    for k in range(nk):
+                        Wst[k] = _max2(Wst[k], Aq * Y[k] + Av * V[k] - b)
+                for k in range(nk):
+                    out[e + (k0 + k) * E, i] = Wst[k] <= 0 and Y[k] == Y[k] and V[k] == V[k]
 
 
 @njit(cache=True)
@@ -197,19 +206,22 @@ def _braking(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array, neg: A
     T = F[Fo[0]]
     g = neg[0]
     cnt = M // E
-    Y, V, P, L, H = np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt)
+    ch = min(cnt, _CHUNK)
+    Y, V, P, L, H = np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch)
     count = 0
     for e in range(E):
         fo, ko = Fo[e], Ko[e]
-        for i in range(n):
-            _joint_boxes(F, fo, K, ko, X, e, E, i, g, Y, V, P, L, H)
-            for k in range(cnt):
-                m = e + k * E
-                a, b = L[k], H[k]
-                u[m, i] = _min2(_max2(-V[k] / T, a), b)
-                empty = not (a <= b)
-                bad[m, i] = empty
-                count += empty
+        for k0 in range(0, cnt, _CHUNK):
+            nk = min(_CHUNK, cnt - k0)
+            for i in range(n):
+                _joint_boxes(F, fo, K, ko, X, e, E, i, k0, nk, g, Y, V, P, L, H)
+                for k in range(nk):
+                    m = e + (k0 + k) * E
+                    a, b = L[k], H[k]
+                    u[m, i] = _min2(_max2(-V[k] / T, a), b)
+                    empty = not (a <= b)
+                    bad[m, i] = empty
+                    count += empty
     return count
 
 
@@ -230,39 +242,42 @@ def _project(F: Array, Fo: IntArray, K: IntArray, Ko: IntArray, X: Array, W: Arr
     T = F[Fo[0]]
     g = neg[0]
     cnt = M // E
-    Y, V, P, L, H = np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt), np.empty(cnt)
+    ch = min(cnt, _CHUNK)
+    Y, V, P, L, H = np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch), np.empty(ch)
     count = 0
     for e in range(E):
         fo, ko = Fo[e], Ko[e]
-        for i in range(n):
-            _joint_boxes(F, fo, K, ko, X, e, E, i, g, Y, V, P, L, H)
-            for k in range(cnt):
-                m = e + k * E
-                la, ha = L[k], H[k]
-                a, b = la, ha
-                v = X[m, n + i]
-                if mode != ACCELERATION:
-                    a, b = v + T * a, v + T * b
-                    if mode == DELTA:
-                        a, b = T * a, T * b
-                wi = W[m, i]
-                o = _min2(_max2(wi, a), b)
-                br = not (a <= b)
-                pend = False
-                if br or not np.isfinite(wi):
-                    if la <= ha:
-                        o = _min2(_max2(-V[k] / T, la), ha)
-                        if mode != ACCELERATION:
-                            o = v + T * o
-                            if mode == DELTA:
-                                o = T * o
-                    else:
-                        o = np.nan
-                        pend = True
-                        count += 1
-                out[m, i] = o
-                braked[m, i] = br
-                pending[m, i] = pend
+        for k0 in range(0, cnt, _CHUNK):
+            nk = min(_CHUNK, cnt - k0)
+            for i in range(n):
+                _joint_boxes(F, fo, K, ko, X, e, E, i, k0, nk, g, Y, V, P, L, H)
+                for k in range(nk):
+                    m = e + (k0 + k) * E
+                    la, ha = L[k], H[k]
+                    a, b = la, ha
+                    v = X[m, n + i]
+                    if mode != ACCELERATION:
+                        a, b = v + T * a, v + T * b
+                        if mode == DELTA:
+                            a, b = T * a, T * b
+                    wi = W[m, i]
+                    o = _min2(_max2(wi, a), b)
+                    br = not (a <= b)
+                    pend = False
+                    if br or not np.isfinite(wi):
+                        if la <= ha:
+                            o = _min2(_max2(-V[k] / T, la), ha)
+                            if mode != ACCELERATION:
+                                o = v + T * o
+                                if mode == DELTA:
+                                    o = T * o
+                        else:
+                            o = np.nan
+                            pend = True
+                            count += 1
+                    out[m, i] = o
+                    braked[m, i] = br
+                    pending[m, i] = pend
     for m in range(M):  # the largest change over the joints, folded as numpy's max
         mv = 0.0
         for i in range(n):
