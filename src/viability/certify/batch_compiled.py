@@ -4,13 +4,14 @@ r"""The compiled numpy path of :class:`~viability.certify.batch.BatchStepBounds`
 :class:`~viability.certify.StepBounds` as :class:`~viability.certify.compiled.StepCore` does
 for one robot, one after the other, and its kernels loop over the robots of a batch of
 states (the flattened leading axes, ``(M, 2 n)``; robot ``m`` is in environment ``m mod E``)
-and their joints, evaluating each joint with the per-joint bodies of
-:mod:`viability.certify.compiled` (:func:`~viability.certify.compiled.stand_in`,
-:func:`~viability.certify.compiled.joint_box`,
-:func:`~viability.certify.compiled.joint_inside`): the operations of the array-API path in
+and their joints, with the elements of :mod:`viability.certify.compiled` (its tables, its
+numpy-exact minimum and maximum, its position cap) and the operations of its per-joint
+bodies (:func:`~viability.certify.compiled.joint_box`,
+:func:`~viability.certify.compiled.joint_inside`), which are those of the array-API path in
 its order, numpy's minimum and maximum (NaN first, ties to the second), so that every
-result is bit for bit the array-API numpy path's. One pass over the states: no temporary
-array per row, the state read once.
+result is bit for bit the array-API numpy path's. Every joint of a chunk of robots
+(:data:`_CHUNK`), then the next chunk: each row of a set is one loop over the chunk's
+robots (which the compiler vectorises), no temporary array of the batch.
 
 What the kernels leave to Python: the braking law's least-violation search of the joints
 whose box is empty (outside the set; rare), which runs on the array-API path for just those
@@ -19,8 +20,9 @@ joints (:meth:`BatchCore.recover`).
 Imported only by :class:`~viability.certify.batch.BatchStepBounds` at construction, when
 :func:`viability._compiled.compiled_core` says the compiled core runs. Kernels cached on
 disk (``@njit(cache=True)``). Serial loops: on the 2 shared cores this was measured on,
-``parallel=True`` (``prange``) was no faster at 4,096 robots (thread start-up and the other
-processes' load), so the kernels stay on one thread.
+``parallel=True`` (``prange`` over the robots, on an earlier scalar form of these kernels)
+was four times slower at 4,096 robots and its results were not identical, so the kernels
+stay on one thread.
 
 Internal: the kernels take validated float64 arrays, C-contiguous, of the shapes named.
 """
@@ -70,8 +72,7 @@ def _stand_ins(F: Array, fo: int, n: int, X: Array, e: int, E: int, i: int, k0: 
     """``y = q - q_c`` and ``q̇`` of joint ``i`` at its stand-in, for environment ``e``.
 
     Robot ``k0 + j`` of the environment (row ``e + (k0 + j) E``) into ``Y[j]``, ``V[j]``, for
-    ``j < nk``: the clip of
-    :func:`~viability.certify.compiled.stand_in`.
+    ``j < nk``: ``minimum(maximum(x, x_lo), x_hi)`` (NaN stays NaN).
     """
     qc = F[fo + 1 + _QC * n + i]
     xlq, xhq = F[fo + 1 + _XLO_Q * n + i], F[fo + 1 + _XHI_Q * n + i]

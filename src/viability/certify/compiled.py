@@ -8,8 +8,9 @@ as the numpy path (:mod:`viability.certify.kernels`: ``row_value``, ``position_c
 ``position_bounds``), so that the results are bit for bit those of the Python path: every
 minimum and maximum is numpy's (NaN first, a tie of ``0.0`` and ``-0.0`` gives the second),
 folded over the rows in numpy's order. No fused multiply-add, no fastmath: numba's defaults
-keep IEEE arithmetic. The per-joint bodies (:func:`stand_in`, :func:`joint_box`,
-:func:`joint_inside`) also serve the batch kernels of :mod:`viability.certify.batch_compiled`.
+keep IEEE arithmetic. The batch kernels of :mod:`viability.certify.batch_compiled` share
+these tables and elements and repeat the per-joint bodies (:func:`joint_box`,
+:func:`joint_inside`) one row at a time over many robots.
 
 Imported only by :class:`~viability.certify.StepBounds` at construction, when
 :func:`viability._compiled.compiled_core` says the compiled core runs (this module imports
@@ -134,19 +135,6 @@ def joint_box(F: Array, fo: int, K: NDArray[np.intp], ko: int, q: float, w: floa
         hi = _min2(hi, (d_hi - T * w) / T2 if d_hi >= 0 else -np.inf)
         lo = _max2(lo, -(d_lo + T * w) / T2 if d_lo >= 0 else np.inf)
     return lo, hi
-
-
-@njit(cache=True)
-def stand_in(F: Array, fo: int, n: int, x: Array, base: int,
-             i: int) -> tuple[float, float]:  # pragma: no cover
-    """``(q, q̇)`` of joint ``i`` of the state at ``x[base:]``, clipped to the stand-in box.
-
-    ``minimum(maximum(x, x_lo), x_hi)``: NaN stays NaN.
-    """
-    q = _min2(_max2(x[base + i], F[fo + 1 + _XLO_Q * n + i]), F[fo + 1 + _XHI_Q * n + i])
-    w = _min2(_max2(x[base + n + i], F[fo + 1 + _XLO_V * n + i]),
-              F[fo + 1 + _XHI_V * n + i])
-    return q, w
 
 
 @njit(cache=True)
