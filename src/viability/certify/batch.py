@@ -73,6 +73,9 @@ if TYPE_CHECKING:
 __all__ = ["BatchStepBounds"]
 
 _BISECT = 64
+#: What a box or a projection is of: the acceleration, the next velocity or the position delta
+#: (the codes the compiled kernels of :mod:`viability.certify.batch_compiled` take).
+_ACCELERATION, _VELOCITY, _DELTA = 0, 1, 2
 _INF = math.inf
 
 #: Tables of one environment, ``{name: array}``; the row tables have a last axis of rows.
@@ -395,10 +398,10 @@ class BatchStepBounds:
         out, moved, braked, pending, count = self._core.project(X, W, mode)
         if count:
             s = self._recover_at(X, pending)
-            if mode:  # the next velocity q̇ + T u (times T for a position delta)
+            if mode != _ACCELERATION:  # the next velocity q̇ + T u (times T for a position delta)
                 rows, joints = np.nonzero(pending)
                 s = X[rows, n + joints] + self.period * s
-                if mode == 2:
+                if mode == _DELTA:
                     s = self.period * s
             out[pending] = s
             r = np.flatnonzero(pending.any(axis=1))
@@ -476,7 +479,7 @@ class BatchStepBounds:
         """
         xp, xs, t = self._prepare(x)
         if self._core is not None and xp is np:
-            got = self._compiled_box(xs, 0)
+            got = self._compiled_box(xs, _ACCELERATION)
             if got is not None:
                 return got
         lo, hi = _quiet(xp, lambda: self._box(xp, xs, t))
@@ -486,7 +489,7 @@ class BatchStepBounds:
         """Per-joint ``[v⁺_lo, v⁺_hi]`` [rad/s], (..., n) each: :meth:`StepBounds.velocity_box`."""
         xp, xs, t = self._prepare(x)
         if self._core is not None and xp is np:
-            got = self._compiled_box(xs, 1)
+            got = self._compiled_box(xs, _VELOCITY)
             if got is not None:
                 return got
         lo, hi = _quiet(xp, lambda: self._vbox(xp, xs, t))
@@ -512,7 +515,7 @@ class BatchStepBounds:
         if self._core is not None:
             xp, xs, _ = self._prepare(x)
             if xp is np:
-                got = self._compiled_box(xs, 2)
+                got = self._compiled_box(xs, _DELTA)
                 if got is not None:
                     return got
         lo, hi = self.velocity_box(x)
@@ -582,14 +585,7 @@ class BatchStepBounds:
         Raises:
             SetError: ``x`` or ``u`` of the wrong shape.
         """
-        xp, xs, t = self._prepare(x)
-        if self._core is not None and xp is np:
-            got = self._compiled_project(xs, self._action(np, u, "u", xs), 0)
-            if got is not None:
-                return got
-        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, u, "u", t,
-                                                              velocity=False))
-        return out, moved, braked
+        return self._projection(x, u, "u", _ACCELERATION)
 
     def project_velocity(self, x: Any, v_next: Any) -> tuple[Any, Any, Any]:
         """Next velocities clipped to :meth:`velocity_box`: :meth:`project_acceleration`'s twin.
@@ -602,14 +598,7 @@ class BatchStepBounds:
             ``(v_safe, moved, braked)`` as :meth:`StepBounds.project_velocity` gives them per
             robot (``moved`` (...,) [rad/s]); a braked joint gets ``q̇ + T u_brake``.
         """
-        xp, xs, t = self._prepare(x)
-        if self._core is not None and xp is np:
-            got = self._compiled_project(xs, self._action(np, v_next, "v_next", xs), 1)
-            if got is not None:
-                return got
-        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, v_next, "v_next", t,
-                                                              velocity=True))
-        return out, moved, braked
+        return self._projection(x, v_next, "v_next", _VELOCITY)
 
     def project_position_delta(self, x: Any, dq: Any) -> tuple[Any, Any, Any]:
         """Position deltas ``Δq = T v⁺`` [rad] clipped to :meth:`position_delta_box`.
@@ -625,13 +614,21 @@ class BatchStepBounds:
             SetError: The filter is for the acceleration scheme, or bad shapes.
         """
         self._need_velocity("project_position_delta")
+        return self._projection(x, dq, "dq", _DELTA)
+
+    def _projection(self, x: Any, w: Any, name: str, mode: int) -> tuple[Any, Any, Any]:
+        """The three projections: the compiled path where it takes them, else the array API.
+
+        ``mode``: :data:`_ACCELERATION`, :data:`_VELOCITY` or :data:`_DELTA` (the action is
+        ``u``, ``v⁺`` or ``T v⁺``).
+        """
         xp, xs, t = self._prepare(x)
         if self._core is not None and xp is np:
-            got = self._compiled_project(xs, self._action(np, dq, "dq", xs), 2)
+            got = self._compiled_project(xs, self._action(np, w, name, xs), mode)
             if got is not None:
                 return got
-        out, moved, braked = _quiet(xp, lambda: self._project(xp, xs, dq, "dq", t,
-                                                              velocity=True, delta=True))
+        out, moved, braked = _quiet(xp, lambda: self._project(
+            xp, xs, w, name, t, velocity=mode != _ACCELERATION, delta=mode == _DELTA))
         return out, moved, braked
 
     def _need_velocity(self, what: str) -> None:

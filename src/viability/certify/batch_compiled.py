@@ -36,6 +36,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from viability.certify.batch import _ACCELERATION as ACCELERATION
+from viability.certify.batch import _DELTA as DELTA
+from viability.certify.batch import _VELOCITY as VELOCITY
 from viability.certify.compiled import (
     _HEAD,
     _NP,
@@ -62,8 +65,6 @@ IntArray = NDArray[np.intp]
 
 #: Robots per pass: every joint of a chunk of robots, then the next chunk (in the caches).
 _CHUNK = 256
-#: What a box kernel returns: the acceleration box, the velocity box or the position deltas.
-ACCELERATION, VELOCITY, DELTA = 0, 1, 2
 
 
 @njit(cache=True)
