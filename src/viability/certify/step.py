@@ -23,8 +23,8 @@ joints at once, so that every joint's box is bit for bit its
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -64,6 +64,8 @@ if TYPE_CHECKING:
     from viability.certify.compiled import StepCore
 
 __all__ = ["StepBounds"]
+
+_T = TypeVar("_T")
 
 _F64 = np.dtype(np.float64)
 
@@ -220,6 +222,19 @@ class StepBounds:
                            f"({2 * self._n},), got shape {xs.shape}")
         return xs if xs.flags.c_contiguous else np.ascontiguousarray(xs)
 
+    def _compiled(self, kernel: Callable[[NDArray[np.float64]], _T],
+                  xs: NDArray[np.float64]) -> _T:
+        """``kernel(xs)`` on a :meth:`_checked` state; a non-finite entry: the Python error.
+
+        The kernels signal a non-finite entry with a ValueError; :meth:`_split` then raises
+        the :class:`SetError` naming it, exactly as the Python path does.
+        """
+        try:
+            return kernel(xs)
+        except ValueError:
+            self._split(xs)
+            raise
+
     def _split(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(q, q̇)`` (n,) each from a validated ``x`` (far states at their stand-in)."""
         xs = x if type(x) is np.ndarray and x.dtype is _F64 else check_reals(
@@ -244,12 +259,7 @@ class StepBounds:
         for bit the ends :func:`~viability.certify.admissible_interval` gives each joint.
         """
         if self._core is not None:
-            xs = self._checked(x)
-            try:
-                out = self._core.box(xs)
-            except ValueError:  # a non-finite entry: the Python path's error
-                self._split(xs)
-                raise
+            out = self._compiled(self._core.box, self._checked(x))
             return out[0], out[1]
         return self._acceleration_box(x)
 
@@ -286,12 +296,7 @@ class StepBounds:
         (``q⁺ = q + T v⁺``, ``integration="velocity"``).
         """
         if self._core is not None:
-            xs = self._checked(x)
-            try:
-                out = self._core.velocity_box(xs)
-            except ValueError:
-                self._split(xs)
-                raise
+            out = self._compiled(self._core.velocity_box, self._checked(x))
             return out[0], out[1]
         return self._velocity_box(x)
 
@@ -304,12 +309,7 @@ class StepBounds:
     def inside(self, x: ArrayLike) -> NDArray[np.bool_]:
         """Whether each joint's state is in its certified set (``A x ≤ b + 2h``), shape (n,)."""
         if self._core is not None:
-            xs = self._checked(x)
-            try:
-                return self._core.inside(xs)
-            except ValueError:
-                self._split(xs)
-                raise
+            return self._compiled(self._core.inside, self._checked(x))
         return self._inside(x)
 
     def _inside(self, x: ArrayLike) -> NDArray[np.bool_]:
@@ -330,11 +330,7 @@ class StepBounds:
         if self._core is None:
             return self._braking(x)
         xs = self._checked(x)
-        try:
-            u = self._core.braking(xs)
-        except ValueError:
-            self._split(xs)
-            raise
+        u = self._compiled(self._core.braking, xs)
         n = self._n
         if u[n]:  # joints with an empty box (NaN)
             self._recover(xs, u, np.isnan(u[:n]))
