@@ -282,7 +282,7 @@ class JointSpaceMPC:
         try:
             from viability.mpc.core import CompiledCore, step_kernel
 
-            core = CompiledCore(self.qp, self.limits, self.sets, cfg.period, cfg.tol, PLAN_TOL,
+            core = CompiledCore(self.qp, self.limits, self.bounds, cfg.period, PLAN_TOL,
                                 settings)
         except SolverError:
             raise

@@ -3,10 +3,11 @@ r"""The compiled step of :class:`~viability.mpc.JointSpaceMPC`: one numba call p
 One call of :func:`step_kernel` does what the Python path's four stages do
 (:mod:`viability.mpc.controller`), for every joint, with no Python object made in between:
 
-1. the exact first-input interval of each joint (the arithmetic of
-   :meth:`~viability.certify.StepBounds.acceleration_box`, expression for expression, on the
-   same per-row arrays built here from the certified sets: bit for bit its ends), or the
-   acceleration limits in ``box``/``none`` mode;
+1. the exact first-input interval of each joint (the controller's
+   :meth:`~viability.certify.StepBounds.acceleration_box` itself: its compiled body,
+   :func:`viability.certify.compiled.joint_box`, on the tables of its
+   :class:`~viability.certify.compiled.StepCore`), or the acceleration limits in
+   ``box``/``none`` mode;
 2. the QP vectors (:meth:`~viability.mpc.build.CondensedQP.vectors`), written in place into
    the buffers each joint's DAQP problem points at;
 3. DAQP's own ``daqp_update_ldp`` and ``daqp_solve`` on each joint's workspace, called from
@@ -36,7 +37,7 @@ solve; their sum is the step's ``solver_time_s``: DAQP's own C time, the floor o
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import llvmlite.binding as llb
@@ -47,15 +48,12 @@ from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 from viability._numeric import FREE
-from viability.certify.far import reach_box
-from viability.certify.kernels import frame, input_gain, row_limits
-from viability.certify.scheme import position_gain
-from viability.certify.tolerance import RUN_LAND, RUN_LIMIT, allowance
+from viability.certify.compiled import _XHI_Q, _XHI_V, _XLO_Q, _XLO_V, StepCore, joint_box
+from viability.certify.step import StepBounds
 from viability.errors import SolverError
 from viability.limits import RobotLimits
 from viability.mpc import daqp_c
 from viability.mpc.build import CondensedQP
-from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["CODES", "CompiledCore", "step_kernel"]
 
@@ -63,13 +61,14 @@ __all__ = ["CODES", "CompiledCore", "step_kernel"]
 CODES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "plan_check",
                           "outside", "guard", "braking")
 _SOLVED, _INFEASIBLE, _ITER, _FAILED, _PLAN, _OUTSIDE, _GUARD, _BRAKING = range(8)
-#: Columns of the per-joint scalars ``par``.
-_ZLO, _ZHI, _AS, _QC, _BHI, _BLO, _XQLO, _XQHI, _XVLO, _XVHI, _ALO, _AHI = range(12)
-#: Columns of the per-joint integers ``idx``: interval rows (upper from, to; lower from, to),
-#: the DAQP workspace, problem and result addresses, the real row count, the hot-start flag.
-_UP0, _UP1, _LO0, _LO1, _WORK, _PROB, _RES, _ROWS, _CLEAR = range(9)
-#: Entries of ``glob``: T, 2/T², the plan tolerance, viable (1.0/0.0), clock id, then t (N).
-_T, _C2, _TOL, _VIABLE, _CLOCK, _TIMES = range(6)
+#: Columns of the per-joint scalars ``par``: input limits in ``z``, the input scale, the
+#: acceleration limits.
+_ZLO, _ZHI, _AS, _ALO, _AHI = range(5)
+#: Columns of the per-joint integers ``idx``: the DAQP workspace, problem and result
+#: addresses, the real row count, the hot-start flag.
+_WORK, _PROB, _RES, _ROWS, _CLEAR = range(5)
+#: Entries of ``glob``: T, the plan tolerance, viable (1.0/0.0), clock id, then t (N).
+_T, _TOL, _VIABLE, _CLOCK, _TIMES = range(5)
 #: Entries of ``meta`` (int64): C time [ns], braking latch in/out, a joint needs Python braking,
 #: the input was not finite, joints outside, joints that fell back, largest iteration count,
 #: joints DAQP called infeasible.
@@ -156,48 +155,39 @@ def _fmax(a: float, b: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _cap(d: float, w: float, T: float, c2: float) -> float:
-    """``U(d, w)`` of :func:`viability.certify.kernels.position_cap`, one element."""
-    tv = T * w
-    out = (d - tv) * c2
-    if tv > 2.0 * d:  # the position peaks inside the period
-        out = -(w * w / (2.0 * d)) if d > 0 else -np.inf
-    if d < 0:
-        out = -np.inf
-    return out
-
-
-@njit(cache=True, nogil=True)
 def interval_kernel(x: NDArray[np.float64], par: NDArray[np.float64],
-                    rows: NDArray[np.float64], idx: NDArray[np.int64],
+                    SF: NDArray[np.float64], SK: NDArray[np.intp],
                     glob: NDArray[np.float64], lo: NDArray[np.float64],
                     hi: NDArray[np.float64]) -> None:
-    """The exact first-input interval of every joint into ``lo``, ``hi`` (n,) [rad/s²]."""
+    """The exact first-input interval of every joint into ``lo``, ``hi`` (n,) [rad/s²].
+
+    Viable modes: :class:`~viability.certify.StepBounds`' own box, its compiled body
+    (:func:`viability.certify.compiled.joint_box` on the tables ``SF``, ``SK`` of its
+    :class:`~viability.certify.compiled.StepCore`) at each joint's stand-in; otherwise the
+    acceleration limits.
+    """
     n = x.shape[0] // 2
-    T, c2 = glob[_T], glob[_C2]
     for i in range(n):
         if glob[_VIABLE] == 0.0:
             lo[i], hi[i] = par[i, _ALO], par[i, _AHI]
             continue
-        q = min(max(x[i], par[i, _XQLO]), par[i, _XQHI])  # far states at their stand-in
-        v = min(max(x[n + i], par[i, _XVLO]), par[i, _XVHI])
-        y = q - par[i, _QC]
-        p = y + T * v
-        h = np.inf
-        for r in range(idx[i, _UP0], idx[i, _UP1]):
-            h = _fmin(h, (rows[r, 2] - rows[r, 0] * p - rows[r, 1] * v) / rows[r, 3])
-        lw = -np.inf
-        for r in range(idx[i, _LO0], idx[i, _LO1]):
-            lw = _fmax(lw, (rows[r, 2] - rows[r, 0] * p - rows[r, 1] * v) / rows[r, 3])
-        h = _fmin(h, _cap(par[i, _BHI] - 1.0 * y, 1.0 * v, T, c2))
-        lw = _fmax(lw, -_cap(par[i, _BLO] - -1.0 * y, -1.0 * v, T, c2))
-        lo[i], hi[i] = lw, h
+        q, v = _stand_in(x, SF, n, i)
+        lo[i], hi[i] = joint_box(SF, 0, SK, 0, q, v, i, -1.0)
+
+
+@njit(cache=True, nogil=True)
+def _stand_in(x: NDArray[np.float64], SF: NDArray[np.float64], n: int,
+              i: int) -> tuple[float, float]:
+    """Joint ``i``'s ``(q, q̇)`` at its stand-in (a far state clipped to its reach box)."""
+    q = min(max(x[i], SF[1 + _XLO_Q * n + i]), SF[1 + _XHI_Q * n + i])
+    v = min(max(x[n + i], SF[1 + _XLO_V * n + i]), SF[1 + _XHI_V * n + i])
+    return q, v
 
 
 @njit(cache=True, nogil=True)
 def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], F: NDArray[np.float64],
                 FG: NDArray[np.float64], rowc: NDArray[np.float64], par: NDArray[np.float64],
-                rows: NDArray[np.float64], idx: NDArray[np.int64],
+                SF: NDArray[np.float64], SK: NDArray[np.intp], idx: NDArray[np.int64],
                 glob: NDArray[np.float64], vb: NDArray[np.float64],
                 vn: NDArray[np.float64], ib: NDArray[np.int32], out: NDArray[np.float64],
                 codes: NDArray[np.int64], flags: NDArray[np.bool_], meta: NDArray[np.int64],
@@ -210,10 +200,11 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], F: NDArray[np.
         F: The cost maps ``f = F[i] e``, (n, N, N) (the Python path's own array).
         FG: Per joint ``[F; G]``: the cost map (N rows) then the padded rows (m), (n, N + m, N).
         rowc: Per joint ``cl, cu, cq, cv``, (n, 4, m).
-        par: Per-joint scalars (columns ``_ZLO`` ...), (n, 12).
-        rows: Interval rows ``(A_q, A_q̇, β, c)``, (k, 4).
-        idx: Per-joint integers (columns ``_UP0`` ...), (n, 9).
-        glob: ``T, 2/T², tol, viable, clock id, t_1..t_N``.
+        par: Per-joint scalars (columns ``_ZLO`` ...), (n, 5).
+        SF: The float table of the controller's ``StepBounds`` (``StepCore.F``).
+        SK: Its integer table (``StepCore.K``).
+        idx: Per-joint integers (columns ``_WORK`` ...), (n, 5).
+        glob: ``T, tol, viable, clock id, t_1..t_N``.
         vb: Per joint DAQP's ``bupper``, ``blower``, ``lam``, then ``G z``, (n, 4, N + m).
         vn: Per joint DAQP's ``f``, its solution ``x``, then ``e`` and ``z``, (n, 3, N).
         ib: Per joint DAQP's ``sense`` then its ``DAQPResult`` (int32 words), (n, w).
@@ -243,7 +234,7 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], F: NDArray[np.
     which = int(glob[_CLOCK])
     res0 = ib.shape[1] - daqp_c.RESULT_WORDS
     lo, hi = out[2], out[3]
-    interval_kernel(x, par, rows, idx, glob, lo, hi)
+    interval_kernel(x, par, SF, SK, glob, lo, hi)
     ns = 0
     any_infeasible = False
     for i in range(n):
@@ -350,54 +341,10 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], F: NDArray[np.
                 if not lo[i] <= hi[i]:
                     meta[_PYBRAKE] = 1  # the least-violation input: Python's
                     continue
-                vb_ = min(max(x[n + i], par[i, _XVLO]), par[i, _XVHI])
+                vb_ = _stand_in(x, SF, n, i)[1]
             else:
                 vb_ = x[n + i]
             out[0, i] = _fmin(_fmax(-vb_ / T, lo[i]), hi[i])
-
-
-def _interval_rows(sets: Sequence[ConvexPolygon], limits: RobotLimits, T: float,
-                   rho: float) -> tuple[NDArray[np.float64], NDArray[np.int64],
-                                        NDArray[np.float64]]:
-    """The per-row arrays of :class:`~viability.certify.StepBounds`, acceleration scheme.
-
-    Returns:
-        ``rows`` (k, 4) ``(A_q, A_q̇, β, c)``: per joint its upper rows then its lower rows;
-        ``spans`` (n, 4): upper from, to, lower from, to; ``par`` (n, 12) with the frame,
-        the position bounds in it, the reach box and the acceleration limits.
-    """
-    n = limits.n
-    eps = [allowance(j, T, rho) for j in limits]
-    eq = np.array([e.q for e in eps])
-    ev = np.array([e.v for e in eps])
-    q_lo, q_hi = limits.q_min + RUN_LIMIT * eq, limits.q_max - RUN_LIMIT * eq
-    v_lo, v_hi = limits.v_min + RUN_LIMIT * ev, limits.v_max - RUN_LIMIT * ev
-    gq = position_gain(T, "acceleration")
-    out: list[list[float]] = []
-    spans = np.zeros((n, 4), np.int64)
-    par = np.zeros((n, 12))
-    for i, (s, j) in enumerate(zip(sets, limits, strict=True)):
-        fr = frame(s)
-        A, b = fr.A, fr.b
-        h = eq[i] * np.abs(A[:, 0]) + ev[i] * np.abs(A[:, 1])
-        c = input_gain(A[:, 0], A[:, 1], T, gq)
-        pos, neg = row_limits(c, np.linalg.norm(A, axis=1), T)
-        if not (pos | neg).all():
-            raise SolverError("a set row does not act on the input; the compiled core needs "
-                              "the rows StepBounds accepts")
-        beta = b + RUN_LAND * h
-        spans[i, 0] = len(out)
-        out += [[A[r, 0], A[r, 1], beta[r], c[r]] for r in np.flatnonzero(pos)]
-        out += [[0.0, 1.0, v_hi[i], T], [0.0, 0.0, j.a_max, 1.0]]
-        spans[i, 1] = spans[i, 2] = len(out)
-        out += [[A[r, 0], A[r, 1], beta[r], c[r]] for r in np.flatnonzero(neg)]
-        out += [[0.0, -1.0, -1.0 * v_lo[i], -1.0 * T], [0.0, 0.0, j.a_min, 1.0]]
-        spans[i, 3] = len(out)
-        box = reach_box(j, T)
-        par[i, _QC] = fr.qc
-        par[i, _BHI], par[i, _BLO] = q_hi[i] - fr.qc, -(q_lo[i] - fr.qc)
-        par[i, _XQLO], par[i, _XQHI], par[i, _XVLO], par[i, _XVHI] = box
-    return np.array(out, dtype=np.float64).reshape(-1, 4), spans, par
 
 
 class CompiledCore:
@@ -406,9 +353,9 @@ class CompiledCore:
     Args:
         qp: The controller's condensed QPs.
         limits: Its limits.
-        sets: Its certified sets (polygons; ``None`` each in ``box``/``none`` mode).
+        bounds: Its exact one-step bounds (viable modes; ``None`` in ``box``/``none`` mode):
+            the first-input interval is their compiled box.
         period: ``T`` [s].
-        tol: The allowance's relative tolerance (viable modes).
         plan_tol: The plan check's tolerance.
         settings: DAQP settings (the controller's, as :class:`~viability.mpc.daqp_.DAQPBackend`
             takes them).
@@ -418,8 +365,8 @@ class CompiledCore:
     """
 
     def __init__(self, qp: CondensedQP, limits: RobotLimits,
-                 sets: Sequence[ConvexPolygon | None], period: float, tol: float,
-                 plan_tol: float, settings: Mapping[str, Any]) -> None:
+                 bounds: StepBounds | None, period: float, plan_tol: float,
+                 settings: Mapping[str, Any]) -> None:
         lib = daqp_c.load()
         if isinstance(lib, str):
             raise SolverError(f"the compiled MPC core cannot run: {lib}")
@@ -428,23 +375,22 @@ class CompiledCore:
         self._lib = lib
         n, N, m = qp.n, qp.horizon, qp.m
         self.n, self.horizon = n, N
-        viable = all(s is not None for s in sets)
+        viable = bounds is not None
         L = N + m
         self.F = qp.F  # the Python path's own array: the same memory, the same BLAS path
         self.FG = np.ascontiguousarray(np.concatenate([qp.F, qp.G], axis=1))
         self.rowc = np.ascontiguousarray(np.stack([qp.cl, qp.cu, qp.cq, qp.cv], axis=1))
-        if viable:
-            polys = [s for s in sets if s is not None]
-            self.rows, spans, self.par = _interval_rows(polys, limits, period, tol)
+        if bounds is not None:  # StepBounds' own tables, compiled or not
+            step = bounds._core if bounds._core is not None else StepCore(bounds)
+            self.SF, self.SK = step.F, step.K
         else:
-            self.rows, spans, self.par = np.zeros((0, 4)), np.zeros((n, 4), np.int64), \
-                np.zeros((n, 12))
+            self.SF, self.SK = np.zeros(1), np.zeros(1, np.intp)
+        self.par = np.zeros((n, 5))
         self.par[:, _ZLO], self.par[:, _ZHI], self.par[:, _AS] = qp.z_lo, qp.z_hi, qp.a_scale
         self.par[:, _ALO], self.par[:, _AHI] = limits.a_min, limits.a_max
-        self.idx = np.zeros((n, 9), np.int64)
-        self.idx[:, :4] = spans
+        self.idx = np.zeros((n, 5), np.int64)
         self.idx[:, _ROWS] = qp.rows
-        self.glob = np.concatenate([[period, 2.0 / (period * period), plan_tol,
+        self.glob = np.concatenate([[period, plan_tol,
                                      1.0 if viable else 0.0, float(time.CLOCK_MONOTONIC)],
                                     qp.t]).astype(np.float64)
         opts: dict[str, Any] = {"primal_tol": 1e-10}
@@ -466,7 +412,7 @@ class CompiledCore:
         self._workspaces: list[daqp_c.Workspace] = []
         self._setup()
         #: The kernel's arguments after ``x`` and ``ref``, in order.
-        self.args = (self.F, self.FG, self.rowc, self.par, self.rows, self.idx, self.glob,
+        self.args = (self.F, self.FG, self.rowc, self.par, self.SF, self.SK, self.idx, self.glob,
                      self.vb, self.vn, self.ib, self.out, self.codes, self.flags, self.meta,
                      self.clock)
         self.warm_up(limits)
@@ -534,16 +480,14 @@ class CompiledCore:
             False where ``x`` or ``ref`` is not finite (nothing was done).
         """
         self.meta[_LATCH] = 1 if latch else 0
-        step_kernel(x, ref, self.F, self.FG, self.rowc, self.par, self.rows, self.idx, self.glob,
-                    self.vb, self.vn, self.ib, self.out, self.codes, self.flags, self.meta,
-                    self.clock)
+        step_kernel(x, ref, *self.args)
         return not self.meta[_NAN]
 
     def interval(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64],
                                                         NDArray[np.float64]]:
         """The first-input interval alone (for tests): ``(lo, hi)``, each (n,)."""
         lo, hi = np.empty(self.n), np.empty(self.n)
-        interval_kernel(x, self.par, self.rows, self.idx, self.glob, lo, hi)
+        interval_kernel(x, self.par, self.SF, self.SK, self.glob, lo, hi)
         return lo, hi
 
     def close(self) -> None:
