@@ -16,7 +16,7 @@ import pytest
 
 import viability._compiled as core
 from viability.errors import SolverError
-from viability.jerk import JerkStepBounds, sampled_polytope
+from viability.jerk import JerkStepBounds, braking_jerk, sampled_polytope
 from viability.limits import JerkLimits
 from viability.mpc import JerkMPC, JerkMPCConfig
 
@@ -67,7 +67,7 @@ def _states(rng: np.random.Generator, lims: list[JerkLimits], count: int) -> np.
     return np.ascontiguousarray(x)
 
 
-def test_interval_equals_the_numpy_path_on_random_states(joints: Joints) -> None:
+def test_interval_and_braking_equal_the_numpy_path_on_random_states(joints: Joints) -> None:
     """10⁵ states: each call is 3,000 "joints" (the polytopes of a period repeated) at once."""
     rng = np.random.default_rng(32)
     empty = nonempty = 0
@@ -83,6 +83,9 @@ def test_interval_equals_the_numpy_path_on_random_states(joints: Joints) -> None
             plo, phi = bounds._interval(x)
             np.testing.assert_array_equal(lo, plo)
             np.testing.assert_array_equal(hi, phi)
+            # the braking law's jerk at that interval: the numpy law's, to the last bit
+            np.testing.assert_array_equal(
+                bounds.braking(x), braking_jerk(bounds.limits, x, T, plo, phi))
             empty += int((lo > hi).sum())
             nonempty += int((lo <= hi).sum())
     assert empty + nonempty >= 100_000
@@ -97,6 +100,7 @@ def test_interval_of_other_inputs_takes_the_numpy_path(joints: Joints) -> None:
     plo, phi = bounds._interval(x)
     np.testing.assert_array_equal(lo, plo)
     np.testing.assert_array_equal(hi, phi)
+    np.testing.assert_array_equal(bounds.braking(x), braking_jerk(bounds.limits, x, T, plo, phi))
     xs = [[0.5 * (lim.q_min + lim.q_max), 0, 0]] * 2  # a list of integers and floats
     np.testing.assert_array_equal(bounds.interval(xs)[1], bounds._interval(np.array(xs))[1])
 

@@ -15,12 +15,16 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Callable
 from functools import cache
 from types import ModuleType
+from typing import TypeVar
 
 from viability.errors import SolverError
 
-__all__ = ["ENV", "CoreWarning", "compiled_core", "core_mode", "numba_module"]
+__all__ = ["ENV", "CoreWarning", "compiled_core", "core_mode", "load_core", "numba_module"]
+
+_Core = TypeVar("_Core")
 
 #: The environment variable that chooses the core: ``auto``, ``python`` or ``compiled``.
 ENV = "VIABILITY_CORE"
@@ -89,3 +93,54 @@ def compiled_core(part: str, why_not: str = "") -> bool:
         warnings.warn(f"{part} runs on the Python path (same results, slower): {reason}",
                       CoreWarning, stacklevel=3)
     return False
+
+
+def load_core(part: str, choice: str, uncovered: str, why_not: Callable[[], str],
+              build: Callable[[], _Core]) -> _Core | None:
+    """A controller's compiled step core as its ``core`` setting asks, or None (Python path).
+
+    Args:
+        part: The controller (``"JointSpaceMPC"``, ``"JerkMPC"``): named in warnings.
+        choice: Its ``config.core``: ``"auto"``, ``"python"`` or ``"compiled"``.
+        uncovered: What in its configuration the core does not cover (another solver, a
+            custom backend, ...); empty when it covers all.
+        why_not: Called once the core is wanted: a reason it cannot run (e.g. the check of
+            DAQP's C interface failed), empty when it can.
+        build: Makes the core (loads or compiles its kernels; may raise).
+
+    Returns:
+        The core, or None: ``choice="python"``, an uncovered configuration, ``VIABILITY_CORE``
+        says python, or (``"auto"``) the core cannot run or load (one :class:`CoreWarning`
+        per part naming why).
+
+    Raises:
+        SolverError: ``choice="compiled"`` and the core cannot run, does not cover the
+            configuration or fails to load (naming why); or ``VIABILITY_CORE=compiled`` and
+            it cannot run.
+    """
+    if choice == "python":
+        return None
+    if uncovered:
+        if choice == "compiled":
+            raise SolverError(f"core='compiled': the compiled core does not cover {uncovered}")
+        return None
+    if choice == "auto" and core_mode() == "python":
+        return None
+    why = why_not()
+    if choice == "compiled":
+        why = numba_module()[1] or why
+        if why:
+            raise SolverError(f"core='compiled', but the compiled core cannot run: {why}")
+    elif not compiled_core(part, why_not=why):
+        return None
+    try:
+        return build()
+    except SolverError:
+        raise
+    except Exception as e:  # the kernels failed to compile or load: the Python path
+        why = f"its kernels failed to load ({type(e).__name__}: {e})"
+        if choice == "compiled":
+            raise SolverError(f"core='compiled', but the compiled core cannot run: "
+                              f"{why}") from e
+        compiled_core(part, why_not=why)  # warns once (or raises: VIABILITY_CORE=compiled)
+        return None

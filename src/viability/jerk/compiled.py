@@ -1,11 +1,14 @@
-r"""The compiled twin of :meth:`JerkStepBounds.interval <viability.jerk.JerkStepBounds.interval>`.
+r"""The compiled twins of :class:`~viability.jerk.JerkStepBounds`' interval and braking law.
 
-One numba call gives every joint's runtime admissible jerk interval: the limit requirements
+One numba call gives every joint's runtime admissible jerk interval (:func:`interval`; the
+jerk MPC's compiled step calls :func:`interval_into`): the limit requirements
 of :func:`~viability.jerk.intervals.limit_intervals` (jerk, acceleration, velocity and
 position at and between samples, the closed-form minimum of
 :func:`~viability.jerk.intervals._min_poly`) and the landing rows of the polytope, with the
 *same operations in the same order* as the numpy path, so that the ends are bit for bit the
 same (only the sign of a zero end could differ). No fastmath: IEEE arithmetic throughout.
+:func:`braking` is the braking law's jerk at that interval (:func:`braking_jerk_one`, the
+numpy :func:`~viability.jerk.braking_jerk` of one joint, its operations in its order).
 
 Imported only by :class:`~viability.jerk.JerkStepBounds` at construction, when
 :func:`viability._compiled.compiled_core` says the compiled core runs (this module imports
@@ -64,9 +67,9 @@ def _min_poly(d: float, c3: float, c2: float, c1: float,
     return val
 
 
-@njit(cache=True)
-def interval(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
-    """Every joint's ``[lo; hi]``, shape (2, n), from states ``x`` (n, 3)."""
+@njit(cache=True, nogil=True)
+def interval_into(F: Array, K: NDArray[np.intp], x: Array, out: Array) -> None:  # pragma: no cover
+    """Every joint's ``[lo; hi]`` into ``out`` (2, n), from states ``x`` (n, 3)."""
     n, m = K[0], K[1]
     T = F[0]
     s0 = 1.0 / T
@@ -74,7 +77,6 @@ def interval(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no co
     A = L + 8 * n  # A Φ: (n, m, 3)
     B = A + 3 * n * m  # β, then 1/g, the up and low pads, flat: (n, m) each
     G, U, D, Z = B + n * m, B + 2 * n * m, B + 3 * n * m, B + 4 * n * m
-    out = np.empty((2, n))
     for i in range(n):
         x0, x1, x2 = x[i, 0], x[i, 1], x[i, 2]
         if not (math.isfinite(x0) and math.isfinite(x1) and math.isfinite(x2)):
@@ -107,6 +109,62 @@ def interval(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no co
             p_lo, p_hi = np.inf, -np.inf
         out[0, i] = max(lo, p_lo)
         out[1, i] = min(hi, p_hi)
+
+
+@njit(cache=True, nogil=True)
+def interval(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+    """Every joint's ``[lo; hi]``, shape (2, n), from states ``x`` (n, 3)."""
+    out = np.empty((2, x.shape[0]))
+    interval_into(F, K, x, out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _clip(x: float, lo: float, hi: float) -> float:  # pragma: no cover
+    """``np.clip`` of one number: ``minimum(maximum(x, lo), hi)``, NaN propagating."""
+    y = x if (x != x or x >= lo) else lo
+    if lo != lo:
+        y = lo
+    if y != y:
+        return y
+    if hi != hi:
+        return hi
+    return y if y <= hi else hi
+
+
+@njit(cache=True, nogil=True)
+def braking_jerk_one(v: float, a: float, j_min: float, j_max: float, a_min: float,
+                     a_max: float, period: float, lo: float,
+                     hi: float) -> float:  # pragma: no cover
+    """:func:`~viability.jerk.braking_jerk` of one joint, the same operations in its order."""
+    den = -2.0 * j_min if a > 0 else 2.0 * j_max
+    sigma = v + a * abs(a) / den
+    J = -j_min if sigma > 0 else j_max
+    sign = 1.0 if sigma > 0 else -1.0 if sigma < 0 else sigma  # np.sign (0 and NaN kept)
+    a_ref = -sign * math.sqrt(2.0 * J * abs(sigma))
+    a_ref = _clip(a_ref, a_min, a_max)
+    j_stop = _clip((a_ref - a) / period, j_min, j_max)
+    j0 = -(v + 1.5 * period * a) / (period * period)
+    j1 = -a / period - j0
+    if j0 >= j_min and j0 <= j_max and j1 >= j_min and j1 <= j_max:
+        j_stop = j0
+    if lo <= hi:
+        return _clip(j_stop, lo, hi if hi >= lo else lo)
+    fallback = _clip(0.5 * (lo + hi), j_min, j_max)
+    return fallback if math.isfinite(fallback) else j_stop
+
+
+@njit(cache=True, nogil=True)
+def braking(F: Array, K: NDArray[np.intp], x: Array) -> Array:  # pragma: no cover
+    """The braking law's jerk per joint (n,) from states ``x`` (n, 3), at their interval."""
+    n = x.shape[0]
+    box = np.empty((2, n))
+    interval_into(F, K, x, box)
+    R = 1 + 8 * n + 8 * n * K[1]  # the raw limits: j_min, j_max, a_min, a_max, n each
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = braking_jerk_one(x[i, 1], x[i, 2], F[R + i], F[R + n + i], F[R + 2 * n + i],
+                                  F[R + 3 * n + i], F[0], box[0, i], box[1, i])
     return out
 
 
@@ -127,10 +185,15 @@ class JerkCore:
         self.F = np.ascontiguousarray(np.concatenate(
             [[float(bounds.period)], lims.ravel(), bounds._APhi.ravel(),
              bounds._beta.ravel(), bounds._ginv.ravel(), bounds._up_pad.ravel(),
-             bounds._lo_pad.ravel(), bounds._flat.astype(float).ravel()]), dtype=np.float64)
+             bounds._lo_pad.ravel(), bounds._flat.astype(float).ravel(),
+             [li.j_min for li in bounds.limits], [li.j_max for li in bounds.limits],
+             [li.a_min for li in bounds.limits], [li.a_max for li in bounds.limits]]),
+            dtype=np.float64)
         self.K = np.array([n, m], dtype=np.intp)
         self.interval: Callable[[Array], Array] = partial(interval, self.F, self.K)
+        self.braking: Callable[[Array], Array] = partial(braking, self.F, self.K)
 
     def warm_up(self) -> None:
-        """Compile (or load from the disk cache) the kernel: one call at the origin."""
+        """Compile (or load from the disk cache) the kernels: one call each at the origin."""
         self.interval(np.zeros((self.n, 3)))
+        self.braking(np.zeros((self.n, 3)))

@@ -14,8 +14,8 @@ Padding rows (joints with fewer rows than the longest) are ``0 · x ≤ FREE``
 (:data:`viability._numeric.FREE`): finite, so that their ratio ``FREE · 0`` is 0, not NaN.
 
 **Compiled core.** Where numba loads and ``VIABILITY_CORE`` allows it
-(:mod:`viability._compiled`), :meth:`JerkStepBounds.interval` (and so
-:meth:`~JerkStepBounds.braking`) is one compiled call (:mod:`viability.jerk.compiled`) on a
+(:mod:`viability._compiled`), :meth:`JerkStepBounds.interval` and
+:meth:`~JerkStepBounds.braking` are each one compiled call (:mod:`viability.jerk.compiled`) on a
 float64 array of shape (n, 3): the same operations in the same order, the same ends bit for
 bit; any other input (another shape, another dtype, a non-finite entry) takes the numpy path,
 as before.
@@ -148,8 +148,15 @@ class JerkStepBounds:
 
     def braking(self, x: ArrayLike) -> Array:
         """The braking law's jerk per joint [rad/s³], shape (n,) (:func:`braking_jerk`)."""
+        core = self._core
+        if (core is not None and type(x) is np.ndarray and x.dtype == np.float64
+                and x.shape == (core.n, 3) and x.flags.c_contiguous):
+            try:
+                return core.braking(x)
+            except ValueError:  # a non-finite entry: the numpy path's answer
+                pass
         xs = np.asarray(x, dtype=float)
-        lo, hi = self.interval(xs)
+        lo, hi = self._interval(xs)
         return braking_jerk(self.limits, xs, self.period, lo, hi)
 
 
@@ -190,7 +197,8 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
     j_stop = np.where(near, j0, j_stop)
     lo_a, hi_a = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     ok = lo_a <= hi_a
-    fallback = np.clip(0.5 * (lo_a + hi_a), jmin, jmax)
+    with np.errstate(invalid="ignore"):  # a blocked row's (inf, -inf): NaN, then j_stop
+        fallback = np.clip(0.5 * (lo_a + hi_a), jmin, jmax)
     fallback = np.where(np.isfinite(fallback), fallback, j_stop)
     return np.asarray(np.where(ok, np.clip(j_stop, lo_a, np.maximum(lo_a, hi_a)), fallback),
                       dtype=float)

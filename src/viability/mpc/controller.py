@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from viability.certify import StepBounds
-from viability.errors import LimitsError, SolverError
+from viability.errors import LimitsError
 from viability.limits import RobotLimits
 from viability.mpc.backend import (
     BatchSolution,
@@ -55,7 +55,13 @@ from viability.mpc.backend import (
     load_backend,
 )
 from viability.mpc.build import CondensedQP, QPVectors, build_qp, first_bounds, joint_sets
-from viability.mpc.config import MPCConfig, check_step_inputs
+from viability.mpc.config import (
+    CORE_STATUSES,
+    MPCConfig,
+    check_step_inputs,
+    kernel_inputs,
+    python_retry,
+)
 from viability.sets.geometry import ConvexPolygon
 
 __all__ = ["PLAN_TOL", "JointSpaceMPC", "SecondOrderFactory", "StepResult", "stop_braking"]
@@ -70,16 +76,9 @@ SecondOrderFactory = Callable[[CondensedQP, Mapping[str, Any]], QPBackend]
 #: tolerance is. Safety does not rest on it (the applied input is clipped to its exact
 #: interval); it keeps garbage and inaccurate plans out of the prediction and the hot start.
 PLAN_TOL = 1e-9
-#: The compiled core's joint status codes (:data:`viability.mpc.core.CODES`, kept here so that
-#: a step does not import the core's module).
-_CODES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed", "plan_check",
-                           "outside", "guard", "braking")
 #: The compiled step (:func:`viability.mpc.core.step_kernel`), set when a core is first loaded.
 _step_kernel: Any = None
 
-
-#: Joint statuses of the compiled step that the Python path retries (viable modes only).
-_SOLVER_FAILURES = frozenset(("infeasible", "iteration_limit", "failed", "plan_check"))
 
 _NO_PREDICTION: tuple[NDArray[np.float64], ...] = (np.empty((0, 0)),) * 3
 
@@ -233,6 +232,8 @@ class JointSpaceMPC:
         self._screened = cfg.screen
         self._all = np.arange(limits.n)
         self.braking = False
+        #: Steps the compiled core handed to the Python path (a far reference, a solver failure).
+        self.python_steps = 0
         self._core_backend = self.backend  # the compiled core runs while this is the backend
         self._core: Any = self._load_core(backend is not None, settings)
         self._all_solved = ("solved",) * limits.n
@@ -242,60 +243,36 @@ class JointSpaceMPC:
             for _ in range(3):
                 self.step(x, ref)
             self.reset()
+            self.python_steps = 0  # the warm-up's do not count
         self.setup_time_s = time.perf_counter() - t0
 
     def _load_core(self, custom: bool, settings: Mapping[str, Any]) -> Any:
         """The compiled core (:mod:`viability.mpc.core`) where it runs, else None.
 
-        ``core="python"``: None. A configuration the core does not cover (another solver, a
-        custom backend, ``screen``, ``shift``): None, or a :class:`SolverError` for
-        ``core="compiled"``. Otherwise ``core="compiled"`` requires it, and ``"auto"`` asks
-        :func:`viability._compiled.compiled_core` (``VIABILITY_CORE``, one warning naming why
-        where it cannot run).
+        The core does not cover another solver, a custom backend, ``screen`` or ``shift``;
+        :func:`viability._compiled.load_core` decides the rest (``core``, ``VIABILITY_CORE``,
+        one warning naming why where it cannot run, or a :class:`SolverError` where the core
+        is required).
         """
-        from viability._compiled import compiled_core, core_mode, numba_module
+        from viability._compiled import load_core
+        from viability.mpc import daqp_c
 
         cfg = self.config
-        if cfg.core == "python":
-            return None
         uncovered = ("a custom backend" if custom else
                      f"solver={cfg.solver!r}" if cfg.solver != "daqp" else
                      "screen=True" if cfg.screen else
                      "solver_settings shift=True" if settings.get("shift") else "")
-        if uncovered:
-            if cfg.core == "compiled":
-                raise SolverError(f"core='compiled': the compiled core runs DAQP without "
-                                  f"screening or shift, not {uncovered}")
-            return None
-        if cfg.core == "auto" and core_mode() == "python":
-            return None
-        from viability.mpc import daqp_c
 
-        lib = daqp_c.load()
-        why = lib if isinstance(lib, str) else ""
-        if cfg.core == "compiled":
-            why = numba_module()[1] or why
-            if why:
-                raise SolverError(f"core='compiled', but the compiled core cannot run: {why}")
-        elif not compiled_core("JointSpaceMPC", why_not=why):
-            return None
-        try:
+        def build() -> Any:
+            global _step_kernel
             from viability.mpc.core import CompiledCore, step_kernel
 
             core = CompiledCore(self.qp, self.limits, self.bounds, cfg.period, PLAN_TOL,
                                 settings)
-        except SolverError:
-            raise
-        except Exception as e:  # the kernels failed to compile or load: the Python path
-            why = f"its kernels failed to load ({type(e).__name__}: {e})"
-            if cfg.core == "compiled":
-                raise SolverError(f"core='compiled', but the compiled core cannot run: "
-                                  f"{why}") from e
-            compiled_core("JointSpaceMPC", why_not=why)  # warns once (or raises: compiled)
-            return None
-        global _step_kernel
-        _step_kernel = step_kernel
-        return core
+            _step_kernel = step_kernel
+            return core
+
+        return load_core("JointSpaceMPC", cfg.core, uncovered, daqp_c.why_not, build)
 
     @property
     def core(self) -> str:
@@ -336,11 +313,12 @@ class JointSpaceMPC:
         t0 = time.perf_counter()
         if self._core is not None and self.backend is self._core_backend:
             res = self._compiled_step(t0, x0, q_ref)
-            if not (res.fallback and self.config.viable
-                    and _SOLVER_FAILURES.intersection(res.joint_status)):
+            if not (res.fallback and python_retry(res.joint_status, self.config.viable)):
                 return res
-            # A solver failure in a viable mode: the Python path, whose DAQP adapter solves far
-            # references exactly (viability.mpc.rescale), takes this step from the start.
+            self.python_steps += 1
+            # A far reference, or a solver failure in a viable mode: the Python path, whose
+            # DAQP adapter solves far references exactly (viability.mpc.rescale), takes this
+            # step from the start.
         x, ref = self._check(x0, q_ref)
         first = first_bounds(self.bounds, self.limits, x)
         vec = self.qp.vectors(x, ref, first)                          # 1. build
@@ -351,22 +329,15 @@ class JointSpaceMPC:
     def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult:
         """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`."""
         core = self._core
-        n, N = core.n, core.horizon
-        if (type(x0) is np.ndarray and x0.dtype.char == "d" and x0.shape == (2 * n,)
-                and type(q_ref) is np.ndarray and q_ref.dtype.char == "d"
-                and q_ref.shape == (N, n) and x0.flags.c_contiguous
-                and q_ref.flags.c_contiguous):  # the usual case: the kernel checks finiteness
-            x, ref = x0, q_ref
-        else:
-            x, ref = self._check(x0, q_ref)
-            x, ref = np.ascontiguousarray(x), np.ascontiguousarray(ref)
+        n = core.n
+        x, ref = kernel_inputs(x0, q_ref, (2 * n,), (core.horizon, n))
         meta = core.meta
         meta[1] = self.braking
         _step_kernel(x, ref, *core.args)
         if meta[3]:
             self._check(x, ref)  # not finite: raises, naming what
         out, codes, flags = core.out.copy(), core.codes.copy(), core.flags.copy()
-        ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf = meta.tolist()
+        ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf, _ = meta.tolist()
         self.braking = bool(latch)
         u = out[0]
         if py_brake:  # a joint outside its set: the least-violation braking input (Python)
@@ -377,7 +348,7 @@ class JointSpaceMPC:
                   else "fallback" if n_fb else "solved")
         res = object.__new__(StepResult)  # the fields, without the frozen __init__ (4 µs)
         res.__dict__.update(
-            u=u, status=status, joint_status=tuple([_CODES[c] for c in codes[0].tolist()])
+            u=u, status=status, joint_status=tuple([CORE_STATUSES[c] for c in codes[0].tolist()])
             if n_fb else self._all_solved,
             iterations=max_it, joint_iterations=codes[1], step_time_s=0.0,
             solver_time_s=ns * 1e-9, n_solved=n - n_out, fallback=n_fb > 0, joint_fallback=fb,

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 __all__ = ["DAQP_VERSION", "FUNCTIONS", "SETTINGS_AT", "UPDATE_D", "UPDATE_SENSE", "UPDATE_V",
            "WORKSPACE_SIZE", "DAQPLibrary", "DAQPProblem", "DAQPResult", "DAQPSettings",
-           "Workspace", "installed_version", "load"]
+           "Workspace", "installed_version", "load", "why_not"]
 
 #: The daqp release whose C interface is declared here (the ``fast`` extra pins it).
 DAQP_VERSION = "0.11.0"
@@ -447,3 +447,9 @@ def load() -> DAQPLibrary | str:
     except Exception as e:  # a missing symbol, a failed setup: the core does not run
         return f"daqp's C interface failed its check ({type(e).__name__}: {e})"
     return f"daqp's C interface failed its check: {why}" if why else lib
+
+
+def why_not() -> str:
+    """Why the compiled MPC steps cannot drive the installed daqp (:func:`load`); '' if they can."""
+    lib = load()
+    return lib if isinstance(lib, str) else ""

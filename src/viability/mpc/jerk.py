@@ -55,7 +55,13 @@ from viability.jerk import (
 )
 from viability.limits import JerkLimits
 from viability.mpc.backend import BatchSolution, QPBackend, checked_solution, load_backend
-from viability.mpc.config import check_step_inputs
+from viability.mpc.config import (
+    CORE_STATUSES,
+    CORES,
+    check_step_inputs,
+    kernel_inputs,
+    python_retry,
+)
 from viability.mpc.qp import FREE, BatchQP, QPVectors, Row, stack_rows
 
 __all__ = ["JERK_MODES", "JerkMPC", "JerkMPCConfig", "JerkQP", "JerkStep", "build_jerk_qp",
@@ -95,6 +101,11 @@ class JerkMPCConfig:
         solver: Backend module name (``"daqp"``, ``"osqp"``).
         solver_settings: Settings handed to the backend.
         polytopes: Per-joint polytopes to use instead of building them.
+        core: ``"auto"`` (default: the compiled step, :mod:`viability.mpc.jerk_core`, where it
+            runs: DAQP without ``shift``, numba and the checked daqp installed,
+            ``VIABILITY_CORE`` not ``python``), ``"python"`` or ``"compiled"`` (required: a
+            :class:`~viability.errors.SolverError` naming why where it cannot run). Both give
+            the same jerks and statuses.
     """
 
     horizon: int = 20
@@ -108,6 +119,7 @@ class JerkMPCConfig:
     solver: str = "daqp"
     solver_settings: Mapping[str, Any] | None = None
     polytopes: Sequence[JerkPolytope] | None = None
+    core: str = "auto"
 
     def __post_init__(self) -> None:
         check_int("horizon", self.horizon, 1, 1000)
@@ -116,6 +128,8 @@ class JerkMPCConfig:
             raise SetError(f"lam must be a number >= 0, got {self.lam!r}")
         if self.mode not in JERK_MODES:
             raise SetError(f"mode must be one of {', '.join(JERK_MODES)}, got {self.mode!r}")
+        if self.core not in CORES:
+            raise SetError(f"core must be one of {', '.join(CORES)}, got {self.core!r}")
 
 
 def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
@@ -178,8 +192,16 @@ class JerkQP(BatchQP):
                           * x0[:, 2:3] - q_ref.T, dtype=float)
 
     def offsets(self, x0: Array) -> Array:
-        """``C[i] @ x0_i`` per joint and row, shape (n, m); ``x0`` (n, 3)."""
-        return np.asarray(np.einsum("nmk,nk->nm", self.C, x0), dtype=float)
+        """``C[i] @ x0_i`` per joint and row, shape (n, m); ``x0`` (n, 3).
+
+        Summed in component order (``q``, then ``q̇``, then ``q̈``), as the compiled step
+        (:mod:`viability.mpc.jerk_core`) sums it.
+        """
+        C = self.C
+        off: Array = C[:, :, 0] * x0[:, 0:1]
+        off += C[:, :, 1] * x0[:, 1:2]
+        off += C[:, :, 2] * x0[:, 2:3]
+        return off
 
     def predict(self, x0: Array, j: Array) -> Array:
         """Predicted states at steps ``1..N`` from jerks ``j`` (n, N): shape (N, n, 3)."""
@@ -327,8 +349,42 @@ class JerkMPC:
         self.braking = False
         self._jlo = np.array([li.j_min for li in self.limits])
         self._jhi = np.array([li.j_max for li in self.limits])
-        self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1,
+        self._all_solved = ("solved",) * len(self.limits)
+        #: Steps the compiled core handed to the Python path (a far reference, a solver failure).
+        self.python_steps = 0
+        self._core_backend = self.backend  # the compiled step runs while this is the backend
+        self._core: Any = self._load_core(settings)
+        t3 = time.perf_counter()
+        self.setup_time_s = {"sets": t1 - t0, "qp_and_backend": t2 - t1, "core": t3 - t2,
                              "warm_up": self.warm_up()}
+        self.python_steps = 0  # the warm-up's do not count
+
+    def _load_core(self, settings: Mapping[str, Any]) -> Any:
+        """The compiled step (:mod:`viability.mpc.jerk_core`) where it runs, else None.
+
+        It covers DAQP without ``shift``; :func:`viability._compiled.load_core` decides the
+        rest (``core``, ``VIABILITY_CORE``, one warning naming why where it cannot run).
+        """
+        from viability._compiled import load_core
+        from viability.mpc import daqp_c
+
+        cfg = self.config
+        uncovered = (f"solver={cfg.solver!r}" if cfg.solver != "daqp" else
+                     "solver_settings shift=True" if settings.get("shift") else "")
+
+        def build() -> Any:
+            from viability.mpc.jerk_core import JerkCompiledCore
+
+            return JerkCompiledCore(self.qp, self.limits, self.bounds, cfg.period, PLAN_TOL,
+                                    settings)
+
+        return load_core("JerkMPC", cfg.core, uncovered, daqp_c.why_not, build)
+
+    @property
+    def core(self) -> str:
+        """Which implementation runs :meth:`step`: ``"compiled"`` or ``"python"``."""
+        return "compiled" if self._core is not None and self.backend is self._core_backend \
+            else "python"
 
     @property
     def n(self) -> int:
@@ -338,7 +394,13 @@ class JerkMPC:
     def reset(self) -> None:
         """Forget hot starts and the braking latch."""
         self.braking = False
+        self._forget()
+
+    def _forget(self) -> None:
+        """Forget the solvers' hot starts (both paths')."""
         self.backend.reset()
+        if self._core is not None:
+            self._core.reset()
 
     def warm_up(self, x0: ArrayLike | None = None, q_ref: ArrayLike | None = None) -> float:
         """One step's work without its effects, so that the first real step is not slower.
@@ -381,7 +443,7 @@ class JerkMPC:
         self.step(x, ref)
         self.braking = latch
         if x0 is None:
-            self.backend.reset()
+            self._forget()
         return time.perf_counter() - t0
 
     def _first(self, x: Array) -> tuple[Array, Array]:
@@ -403,6 +465,14 @@ class JerkMPC:
             LimitsError: Wrong shapes or non-finite values.
         """
         t0 = time.perf_counter()
+        if self._core is not None and self.backend is self._core_backend:
+            res = self._compiled_step(t0, x0, q_ref)
+            if not python_retry(res.joint_status, self.bounds is not None):
+                return res
+            self.python_steps += 1
+            # A far reference, or a solver failure in polytope mode: the Python path, whose
+            # DAQP adapter solves far references exactly (viability.mpc.rescale), takes this
+            # step from the start.
         x, ref = self._check(x0, q_ref)
         first = self._first(x)
         vec = self.qp.vectors(x, ref, first)
@@ -425,6 +495,26 @@ class JerkMPC:
                         infeasible=infeasible, step_time_s=time.perf_counter() - t0,
                         solver_time_s=t_solve, iterations=iters,
                         predicted=self.qp.predict(x, zz))
+
+    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> JerkStep:
+        """:meth:`step` on the compiled core: one call, then the same :class:`JerkStep`."""
+        core = self._core
+        x, ref = kernel_inputs(x0, q_ref, (core.n, 3), (core.horizon, core.n))
+        if not core.run(x, ref, self.braking):
+            self._check(x, ref)  # not finite: raises, naming what
+        ns, latch, _, _, n_out, n_fb, max_it, n_inf, _ = core.meta.tolist()
+        self.braking = bool(latch)
+        status = ("braking" if self.braking else "outside" if n_out
+                  else "fallback" if n_fb else "solved")
+        res = object.__new__(JerkStep)  # the fields, without the frozen __init__
+        res.__dict__.update(
+            j=core.out[0].copy(), status=status,
+            joint_status=tuple([CORE_STATUSES[c] for c in core.codes[0].tolist()]) if n_fb
+            else self._all_solved,
+            infeasible=n_inf > 0, step_time_s=0.0, solver_time_s=ns * 1e-9,
+            iterations=max_it, predicted=core.pred.copy())
+        res.__dict__["step_time_s"] = time.perf_counter() - t0
+        return res
 
     def _solve(self, joints: NDArray[np.intp], vec: QPVectors
                ) -> tuple[Array, list[str], int, float]:
@@ -458,9 +548,10 @@ class JerkMPC:
                 iters, t_solve = int(sol.iterations.max(initial=0)), sol.solve_time_s
         solved = np.array([s == "solved" for s in status])
         z[~solved] = np.nan  # a failed solve's numbers are not a plan
-        viol, scale = self.qp.check(z, vec)
-        for i, st in enumerate(status):
-            if st == "solved" and not viol[i] <= PLAN_TOL * scale[i]:
+        done = np.flatnonzero(solved)  # the others have no plan to check (nor bounds: outside)
+        viol, scale = self.qp.check(z[done], vec, done)
+        for k, i in enumerate(done.tolist()):
+            if not viol[k] <= PLAN_TOL * scale[k]:
                 status[i] = "plan_check"
                 z[i] = np.nan  # nor is a plan that failed the check (1e308 is not multiplied)
         return z, status, iters, t_solve
