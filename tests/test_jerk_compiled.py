@@ -71,8 +71,9 @@ def test_interval_and_braking_equal_the_numpy_path_on_random_states(joints: Join
     """10⁵ states: each call is 3,000 "joints" (the polytopes of a period repeated) at once."""
     rng = np.random.default_rng(32)
     empty = nonempty = 0
-    for T, calls in ((0.01, 12), (0.02, 12), (0.005, 12)):
-        group = [(lim, P) for lim, P, t in joints if t == T]
+    for T, calls in ((0.01, 12), (0.02, 12), (0.005, 12), (0.0397, 1)):
+        group = [(lim, P) for lim, P, t in joints if t == T] or [
+            (lim, P) for lim, P, t in joints if t == 0.01]  # T·T ≠ T**2 here: the braking law
         reps = 3000 // len(group)
         lims = [g[0] for g in group] * reps
         bounds = JerkStepBounds([g[1] for g in group] * reps, T)  # type: ignore[misc]
@@ -88,7 +89,7 @@ def test_interval_and_braking_equal_the_numpy_path_on_random_states(joints: Join
                 bounds.braking(x), braking_jerk(bounds.limits, x, T, plo, phi))
             empty += int((lo > hi).sum())
             nonempty += int((lo <= hi).sum())
-    assert empty + nonempty >= 100_000
+    assert empty + nonempty >= 100_000  # (the last period runs other joints' polytopes)
     assert empty > 10_000 and nonempty > 10_000  # inside and outside the sets
 
 

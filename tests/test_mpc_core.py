@@ -95,6 +95,20 @@ def test_fallbacks_at_an_iteration_cap_are_the_python_paths() -> None:
     assert worst <= TOL and "fallback" in statuses
 
 
+@pytest.mark.parametrize("mode", ["polygon", "box"])
+def test_a_far_reference_takes_the_python_path_for_that_step(mode: str) -> None:
+    """A target 1e9 ranges away: the Python path's scaled, certified solve, on both paths."""
+    py, cc = _pair(position_mode=mode)
+    x = np.concatenate([0.5 * (LIM.q_min + LIM.q_max), np.zeros(n)])
+    ref = np.ascontiguousarray(np.tile(LIM.q_max + 1e9 * (LIM.q_max - LIM.q_min), (N, 1)))
+    for k in range(5):
+        a, b = py.step(x, ref), cc.step(x, ref)
+        assert np.max(np.abs(a.u - b.u)) <= TOL and a.joint_status == b.joint_status, k
+        x = np.concatenate([x[:n] + T * x[n:] + 0.5 * T * T * a.u, x[n:] + T * a.u])
+    assert cc.python_steps == 5 and py.python_steps == 0
+    assert py.backend.rescaled.sum() > 0  # the scaled solve ran (the kernel did not try)
+
+
 @pytest.mark.parametrize(("name", "mode"), [("exp1", "none"), ("exp1", "box"), ("exp1", "eq8"),
                                             ("exp2", "h3"), ("exp2", "h4")])
 def test_the_papers_experiments_are_the_python_paths(name: str, mode: str) -> None:
@@ -157,6 +171,10 @@ def test_the_compiled_step_takes_lists_and_rejects_what_the_python_path_rejects(
     py, cc = _pair()
     x, ref = [0.1] * (2 * n), np.full((N, n), 0.3).T.copy().T  # a list; a Fortran-order array
     assert _same(py.step(x, ref), cc.step(x, ref), "list") == 0.0
+    frozen = np.full(2 * n, 0.1)
+    frozen.setflags(write=False)
+    for xi in (np.full(2 * n, 0.1, dtype=">f8"), frozen):  # big-endian; read-only: copied
+        assert _same(py.step(xi, ref), cc.step(xi, ref), str(xi.dtype)) == 0.0
     for bad_x, bad_ref in ((np.r_[np.nan, np.zeros(2 * n - 1)], np.zeros((N, n))),
                            (np.zeros(2 * n), np.full((N, n), np.inf)),
                            (np.zeros(2 * n + 1), np.zeros((N, n)))):

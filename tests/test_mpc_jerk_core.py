@@ -145,16 +145,36 @@ def test_a_state_outside_its_set_brakes_as_the_python_path(
     assert worst <= 1e-12
 
 
+@pytest.mark.parametrize("mode", ["polytope", "box"])
+def test_a_far_reference_takes_the_python_path_for_that_step(
+        polytopes: list[JerkPolytope], mode: str) -> None:
+    """A target 1e9 spans away: the Python path's scaled, certified solve, on both paths."""
+    py, cc = _pair(polytopes, mode=mode)
+    x = np.zeros((n, 3))
+    x[:, 0] = [0.5 * (li.q_min + li.q_max) for li in LIMS]
+    far = np.array([li.q_max + 1e9 * (li.q_max - li.q_min) for li in LIMS])
+    for k in range(5):
+        ref = np.ascontiguousarray(np.tile(far, (N, 1)))
+        a, b = cc.step(x, ref), py.step(x, ref)
+        assert _same(a, b, f"far {k}", iterations=False) <= 1e-12
+        x = _advance(x, b.j)
+    assert cc.python_steps == 5 and py.python_steps == 0
+    assert sum(py.backend.rescaled) > 0  # the scaled solve ran (the kernel did not try)
+
+
+@pytest.mark.parametrize("mode", ["polytope", "box"])
 def test_a_solver_failure_takes_the_python_path_for_that_step(
-        polytopes: list[JerkPolytope]) -> None:
-    py, cc = _pair(polytopes, solver_settings={"max_iter": 1})  # DAQP stops at 1 iteration
+        polytopes: list[JerkPolytope], mode: str) -> None:
+    py, cc = _pair(polytopes, mode=mode, solver_settings={"max_iter": 1})  # 1 iteration
     ref = np.ascontiguousarray(np.tile([li.q_max for li in LIMS], (N, 1)))
     x = np.zeros((n, 3))
     x[:, 0] = [li.q_min + 0.2 * (li.q_max - li.q_min) for li in LIMS]
     a, b = cc.step(x, ref), py.step(x, ref)
     assert "iteration_limit" in b.joint_status and b.status == "fallback"
     assert _same(a, b, "iteration cap") == 0.0  # the same step, from the Python path
-    assert cc.python_steps == 1 and py.python_steps == 0
+    # polytope mode hands the step to the Python path; box mode keeps DAQP's verdict
+    assert cc.python_steps == (1 if mode == "polytope" else 0) and py.python_steps == 0
+    assert not cc.braking and not py.braking  # an iteration cap latches nothing, in any mode
 
 
 def test_inputs_are_checked_as_on_the_python_path(polytopes: list[JerkPolytope]) -> None:
@@ -162,15 +182,29 @@ def test_inputs_are_checked_as_on_the_python_path(polytopes: list[JerkPolytope])
     x = np.zeros((n, 3))
     x[:, 0] = [0.5 * (li.q_min + li.q_max) for li in LIMS]
     ref = np.tile(x[:, 0], (N, 1))
-    a = cc.step(x.tolist(), ref.tolist())  # lists, and a transposed (non-contiguous) state
-    b = cc.step(np.asfortranarray(x), ref)
-    assert a.status == b.status == "solved" and np.array_equal(a.j, b.j)
+    want = py.step(x, ref)
+    frozen = x.copy()
+    frozen.setflags(write=False)
+    for xi, ri in ((x.tolist(), ref.tolist()),  # lists
+                   (np.asfortranarray(x), ref),  # not C-contiguous
+                   (x.astype(">f8"), ref.astype(">f8")),  # big-endian float64
+                   (frozen, ref)):  # read-only
+        got = cc.step(xi, ri)
+        assert got.status == "solved" and np.array_equal(got.j, want.j), type(xi)
     for bad_x, bad_ref, what in ((np.full((n, 3), np.nan), ref, "x0"),
                                  (x, np.full((N, n), np.inf), "q_ref"),
                                  (np.zeros((n, 2)), ref, "x0")):
         for mpc in (py, cc):
             with pytest.raises(LimitsError, match=what):
                 mpc.step(bad_x, bad_ref)
+
+
+def test_polytopes_of_other_limits_or_periods_are_refused(polytopes: list[JerkPolytope]) -> None:
+    with pytest.raises(SetError, match=r"polytopes\[1\] was built for other limits"):
+        JerkMPC(LIMS, JerkMPCConfig(period=T, horizon=N,
+                                    polytopes=[polytopes[0], polytopes[0], *polytopes[2:]]))
+    with pytest.raises(SetError, match=r"polytopes\[0\] was built for period 0.01"):
+        JerkMPC(LIMS, JerkMPCConfig(period=0.02, horizon=N, polytopes=polytopes))
 
 
 def test_the_core_is_chosen_by_the_config_and_the_environment(

@@ -10,9 +10,11 @@ same (only the sign of a zero end could differ). No fastmath: IEEE arithmetic th
 :func:`braking` is the braking law's jerk at that interval (:func:`braking_jerk_one`, the
 numpy :func:`~viability.jerk.braking_jerk` of one joint, its operations in its order).
 
-Imported only by :class:`~viability.jerk.JerkStepBounds` at construction, when
-:func:`viability._compiled.compiled_core` says the compiled core runs (this module imports
-numba; ``import viability`` does not); the kernels are cached on disk.
+Imported by :class:`~viability.jerk.JerkStepBounds` at construction, when
+:func:`viability._compiled.compiled_core` says the compiled core runs, and by the jerk MPC's
+compiled step (:mod:`viability.mpc.jerk_core`), which calls :func:`interval_into` and
+:func:`braking_jerk_one` inside its own kernel (this module imports numba; ``import viability``
+does not); the kernels are cached on disk.
 
 Internal: the kernel takes a float64 state array of shape (n, 3), C-contiguous, and raises a
 ``ValueError`` on a non-finite entry (the caller then takes the Python path).
@@ -174,7 +176,8 @@ class JerkCore:
     Args:
         bounds: The jerk step bounds whose precomputed arrays to pack (read, never changed).
 
-    Attribute ``interval``: the kernel bound to the tables, called with the states alone.
+    Attributes ``interval`` and ``braking``: the kernels bound to the tables, called with the
+    states alone.
     """
 
     def __init__(self, bounds: JerkStepBounds) -> None:

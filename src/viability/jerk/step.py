@@ -191,7 +191,7 @@ def braking_jerk(limits: Sequence[JerkLimits], x: ArrayLike, period: float, lo: 
     a_ref = np.clip(a_ref, amin, amax)
     j_stop = np.clip((a_ref - a) / period, jmin, jmax)
     # near rest: the two-step dead-beat jerk, when both of its jerks are within limits
-    j0 = -(v + 1.5 * period * a) / period**2
+    j0 = -(v + 1.5 * period * a) / (period * period)  # as the compiled law: T·T, not pow
     j1 = -a / period - j0
     near = (j0 >= jmin) & (j0 <= jmax) & (j1 >= jmin) & (j1 <= jmax)
     j_stop = np.where(near, j0, j_stop)

@@ -12,7 +12,10 @@
   through the C interface declared and checked in :mod:`viability.mpc.daqp_c`
   (``MPCConfig(core=...)``, ``VIABILITY_CORE``; loaded at construction, never at import).
 * :mod:`viability.mpc.jerk` — :class:`JerkMPC`, the jerk-input MPC of jerk-limited joints
-  (:mod:`viability.jerk`), on the same backends.
+  (:mod:`viability.jerk`), on the same backends; :mod:`viability.mpc.jerk_core` its step
+  compiled (``JerkMPCConfig(core=...)``).
+* :mod:`viability.mpc.kernel` — what both compiled steps share: DAQP's C calls, the per-joint
+  vectors, solve, plan check and clip, the workspaces.
 
 Examples:
     >>> import numpy as np

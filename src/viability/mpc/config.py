@@ -15,8 +15,8 @@ from viability.certify.tolerance import REL_TOL, check_period, check_tol
 from viability.errors import LimitsError, SetError
 from viability.sets.geometry import ConvexPolygon
 
-__all__ = ["CORES", "CORE_STATUSES", "POLYGON_KINDS", "POSITION_MODES", "SOLVER_FAILURES",
-           "MPCConfig", "kernel_inputs", "python_retry"]
+__all__ = ["CORES", "CORE_STATUSES", "POLYGON_KINDS", "POSITION_MODES", "MPCConfig",
+           "kernel_inputs"]
 
 #: Position modes: no position bound, the box of Eq. 35, Eq. 8 (Eq. 36), a viable polygon.
 POSITION_MODES: tuple[str, ...] = ("none", "box", "eq8", "polygon")
@@ -33,25 +33,6 @@ CORES: tuple[str, ...] = ("auto", "python", "compiled")
 #: step reads them without importing the kernels).
 CORE_STATUSES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed",
                                   "plan_check", "outside", "guard", "braking", "far")
-#: Joint statuses of a compiled step that the Python path retries in a viable mode (its DAQP
-#: adapter solves far references exactly, :mod:`viability.mpc.rescale`); a ``"far"`` joint
-#: (a reference beyond :data:`~viability.mpc.rescale.FAR_RATIO` input boxes, not solved by
-#: the compiled step) is retried in every mode.
-SOLVER_FAILURES = frozenset(("infeasible", "iteration_limit", "failed", "plan_check", "far"))
-
-
-def python_retry(joint_status: tuple[str, ...], viable: bool) -> bool:
-    """Whether a compiled step's joint statuses send the step to the Python path.
-
-    Args:
-        joint_status: The compiled step's statuses.
-        viable: Whether the controller's position mode is a certified set.
-
-    Returns:
-        True for a ``"far"`` joint, or a solver failure (:data:`SOLVER_FAILURES`) in a viable
-        mode.
-    """
-    return "far" in joint_status or (viable and not SOLVER_FAILURES.isdisjoint(joint_status))
 
 
 def _check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
@@ -94,7 +75,9 @@ class MPCConfig:
             (:mod:`viability.mpc.core`: one numba call per step, DAQP through its C
             functions) where it can run, for the configurations it covers (``solver="daqp"``,
             no ``screen``, no ``shift``); ``python`` the Python path; ``compiled`` requires the
-            core. Both give the same first inputs (to 1e-12) and statuses.
+            core. Both give the same first inputs (to 1e-12) and statuses (in ``box`` and
+            ``none`` modes a failed solve stands as DAQP reported it, where the Python path
+            first tries a scaled solve).
     """
 
     period: float = 0.008
@@ -176,25 +159,30 @@ def check_step_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
     return _real_array("x0", x0, x_shape), _real_array("q_ref", q_ref, ref_shape)
 
 
+_F8 = np.dtype(np.float64)  # native byte order
+
+
 def kernel_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
                   ref_shape: tuple[int, ...]
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A step's state and reference as a compiled step takes them: float64, C-contiguous.
 
-    Arrays that are so already are returned as they are after a few type tests (their
-    finiteness is the kernel's to check); anything else goes through
-    :func:`check_step_inputs` and is copied where it is not contiguous.
+    Native float64 arrays, C-contiguous and writeable, are returned as they are after a few
+    type tests (their finiteness is the kernel's to check); anything else (another dtype or
+    byte order, a view, a read-only array) goes through :func:`check_step_inputs` and is
+    copied into such an array, so that the kernels never meet a type they were not compiled
+    for.
 
     Raises:
         LimitsError: As :func:`check_step_inputs`.
     """
-    if (type(x0) is np.ndarray and x0.dtype.char == "d" and x0.shape == x_shape
-            and type(q_ref) is np.ndarray and q_ref.dtype.char == "d"
-            and q_ref.shape == ref_shape and x0.flags.c_contiguous
-            and q_ref.flags.c_contiguous):
-        return x0, q_ref
+    if (type(x0) is np.ndarray and x0.dtype == _F8 and x0.shape == x_shape
+            and type(q_ref) is np.ndarray and q_ref.dtype == _F8
+            and q_ref.shape == ref_shape and x0.flags.c_contiguous and x0.flags.writeable
+            and q_ref.flags.c_contiguous and q_ref.flags.writeable):
+        return x0, q_ref  # the kernels' own type: no other specialisation compiled
     x, ref = check_step_inputs(x0, q_ref, x_shape, ref_shape)
-    return np.ascontiguousarray(x), np.ascontiguousarray(ref)
+    return np.array(x, dtype=_F8, order="C"), np.array(ref, dtype=_F8, order="C")
 
 
 def _real_array(name: str, value: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:

@@ -60,7 +60,6 @@ from viability.mpc.config import (
     MPCConfig,
     check_step_inputs,
     kernel_inputs,
-    python_retry,
 )
 from viability.sets.geometry import ConvexPolygon
 
@@ -313,12 +312,12 @@ class JointSpaceMPC:
         t0 = time.perf_counter()
         if self._core is not None and self.backend is self._core_backend:
             res = self._compiled_step(t0, x0, q_ref)
-            if not (res.fallback and python_retry(res.joint_status, self.config.viable)):
+            if res is not None:
                 return res
             self.python_steps += 1
-            # A far reference, or a solver failure in a viable mode: the Python path, whose
-            # DAQP adapter solves far references exactly (viability.mpc.rescale), takes this
-            # step from the start.
+            # A far reference or a failed solve: the Python path, whose DAQP adapter retries
+            # such QPs with a scaled cost and certifies the answer (viability.mpc.rescale),
+            # takes this step from the start.
         x, ref = self._check(x0, q_ref)
         first = first_bounds(self.bounds, self.limits, x)
         vec = self.qp.vectors(x, ref, first)                          # 1. build
@@ -326,8 +325,12 @@ class JointSpaceMPC:
         u, joint_status, viol = self._check_plans(sol, first, vec)    # 3. check
         return self._finish(t0, x, u, joint_status, viol, sol, error, first)  # 4. fall back
 
-    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult:
-        """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`."""
+    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult | None:
+        """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`.
+
+        None where the step goes to the Python path (a far reference or a failed solve on some
+        joint: ``meta[8]``), the braking latch left as it was.
+        """
         core = self._core
         n = core.n
         x, ref = kernel_inputs(x0, q_ref, (2 * n,), (core.horizon, n))
@@ -336,6 +339,8 @@ class JointSpaceMPC:
         _step_kernel(x, ref, *core.args)
         if meta[3]:
             self._check(x, ref)  # not finite: raises, naming what
+        if meta[8]:
+            return None
         out, codes, flags = core.out.copy(), core.codes.copy(), core.flags.copy()
         ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf, _ = meta.tolist()
         self.braking = bool(latch)

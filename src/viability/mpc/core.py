@@ -118,7 +118,8 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
         flags: Rows: fell back, DAQP said infeasible, (2, n) (written).
         meta: C time [ns], the braking latch (read and written), a joint needs Python's
             braking, the input is not finite (nothing else is done then), joints outside,
-            joints that fell back, the largest iteration count, joints DAQP called infeasible.
+            joints that fell back, the largest iteration count, joints DAQP called infeasible,
+            joints to retry on the Python path (:func:`~viability.mpc.kernel.settle`).
         clock: Two int64 words for ``clock_gettime``.
     """
     n = x.shape[0] // 2
@@ -132,7 +133,8 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
     interval_kernel(x, par, SF, SK, glob, lo, hi)
     ns, any_infeasible = solve_joints(x.reshape((2, n)), ref, W, F, Hinv, FG, rowc, par, idx, glob,
                                       vb, vn, ib, out, codes, flags, clock)
-    settle(out, codes, flags, meta, ns, meta[_LATCH] != 0 or (any_infeasible and not viable))
+    settle(out, codes, flags, meta, ns, meta[_LATCH] != 0 or (any_infeasible and not viable),
+           viable)
     for i in range(n):  # the fallback: maximum deceleration towards rest
         if codes[0, i] == _SOLVED:
             continue

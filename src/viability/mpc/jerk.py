@@ -60,7 +60,6 @@ from viability.mpc.config import (
     CORES,
     check_step_inputs,
     kernel_inputs,
-    python_retry,
 )
 from viability.mpc.qp import FREE, BatchQP, QPVectors, Row, stack_rows
 
@@ -105,7 +104,8 @@ class JerkMPCConfig:
             runs: DAQP without ``shift``, numba and the checked daqp installed,
             ``VIABILITY_CORE`` not ``python``), ``"python"`` or ``"compiled"`` (required: a
             :class:`~viability.errors.SolverError` naming why where it cannot run). Both give
-            the same jerks and statuses.
+            the same jerks and statuses (in ``box`` mode a failed solve stands as DAQP
+            reported it, where the Python path first tries a scaled solve).
     """
 
     horizon: int = 20
@@ -130,6 +130,12 @@ class JerkMPCConfig:
             raise SetError(f"mode must be one of {', '.join(JERK_MODES)}, got {self.mode!r}")
         if self.core not in CORES:
             raise SetError(f"core must be one of {', '.join(CORES)}, got {self.core!r}")
+
+
+def _numbers(lim: JerkLimits) -> tuple[float, ...]:
+    """A joint's eight limits (its name aside)."""
+    return (lim.q_min, lim.q_max, lim.v_min, lim.v_max, lim.a_min, lim.a_max, lim.j_min,
+            lim.j_max)
 
 
 def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
@@ -307,10 +313,12 @@ class JerkMPC:
     Raises:
         SetError: A polytope cannot be certified for these limits and period.
 
-    The constructor ends with :meth:`warm_up` (one step at rest, its working sets then
-    forgotten), so that the first real step costs what the others do; where numba loads, the
-    first jerk's exact interval is the compiled one (:mod:`viability.jerk.compiled`, the same
-    numbers bit for bit). ``setup_time_s`` holds the construction's parts [s].
+    Where it runs (``config.core``), :meth:`step` is one compiled call
+    (:mod:`viability.mpc.jerk_core`: the same jerks and statuses as the Python path); a step
+    with a far reference or a failed solve is taken on the Python path (counted in
+    ``python_steps``). The constructor ends with :meth:`warm_up` (one step at rest, its working
+    sets then forgotten), so that the first real step costs what the others do.
+    ``setup_time_s`` holds the construction's parts [s].
 
     Examples:
         >>> import numpy as np
@@ -335,6 +343,13 @@ class JerkMPC:
             if len(polys) != len(self.limits):
                 raise SetError(f"polytopes must hold one polytope per joint ({len(self.limits)}),"
                                f" got {len(polys)}")
+            for i, (P, li) in enumerate(zip(polys, self.limits, strict=True)):
+                if _numbers(P.limits) != _numbers(li):  # the braking law reads these limits
+                    raise SetError(f"polytopes[{i}] was built for other limits ({P.limits}) "
+                                   f"than joint {i}'s ({li})")
+                if P.period is not None and P.period != cfg.period:
+                    raise SetError(f"polytopes[{i}] was built for period {P.period} s, the MPC "
+                                   f"runs at period={cfg.period} s")
             self.polytopes: tuple[JerkPolytope | None, ...] = tuple(polys)
             self.bounds: JerkStepBounds | None = JerkStepBounds(polys, cfg.period, cfg.tol)
         else:
@@ -406,8 +421,8 @@ class JerkMPC:
         """One step's work without its effects, so that the first real step is not slower.
 
         The first call of every code path pays for what later calls find ready: the compiled
-        jerk interval (:mod:`viability.jerk.compiled`, loaded from its cache or compiled),
-        the solver's and numpy's first-call costs. The constructor calls this once without
+        step (:mod:`viability.mpc.jerk_core`, loaded from numba's cache or compiled), the
+        solver's and numpy's first-call costs. The constructor calls this once without
         arguments; call it again with the state and reference of the first step to come to
         start that step hot.
 
@@ -467,12 +482,12 @@ class JerkMPC:
         t0 = time.perf_counter()
         if self._core is not None and self.backend is self._core_backend:
             res = self._compiled_step(t0, x0, q_ref)
-            if not python_retry(res.joint_status, self.bounds is not None):
+            if res is not None:
                 return res
             self.python_steps += 1
-            # A far reference, or a solver failure in polytope mode: the Python path, whose
-            # DAQP adapter solves far references exactly (viability.mpc.rescale), takes this
-            # step from the start.
+            # A far reference or a failed solve: the Python path, whose DAQP adapter retries
+            # such QPs with a scaled cost and certifies the answer (viability.mpc.rescale),
+            # takes this step from the start.
         x, ref = self._check(x0, q_ref)
         first = self._first(x)
         vec = self.qp.vectors(x, ref, first)
@@ -496,13 +511,19 @@ class JerkMPC:
                         solver_time_s=t_solve, iterations=iters,
                         predicted=self.qp.predict(x, zz))
 
-    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> JerkStep:
-        """:meth:`step` on the compiled core: one call, then the same :class:`JerkStep`."""
+    def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> JerkStep | None:
+        """:meth:`step` on the compiled core: one call, then the same :class:`JerkStep`.
+
+        None where the step goes to the Python path (a far reference or a failed solve on some
+        joint), the braking latch left as it was.
+        """
         core = self._core
         x, ref = kernel_inputs(x0, q_ref, (core.n, 3), (core.horizon, core.n))
         if not core.run(x, ref, self.braking):
             self._check(x, ref)  # not finite: raises, naming what
-        ns, latch, _, _, n_out, n_fb, max_it, n_inf, _ = core.meta.tolist()
+        ns, latch, _, _, n_out, n_fb, max_it, n_inf, retry = core.meta.tolist()
+        if retry:
+            return None
         self.braking = bool(latch)
         status = ("braking" if self.braking else "outside" if n_out
                   else "fallback" if n_fb else "solved")

@@ -127,7 +127,8 @@ def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArra
         for k in range(N):
             z = out[_PLANS + k, i]
             out[_PLANS + k, i] = z if usable and np.isfinite(z) else 0.0
-    settle(out, codes, flags, meta, ns, meta[_LATCH] != 0 or (any_infeasible and not viable))
+    settle(out, codes, flags, meta, ns, meta[_LATCH] != 0 or (any_infeasible and not viable),
+           viable)
     for i in range(n):
         if codes[0, i] != _SOLVED:  # the braking law's jerk
             out[_U, i] = braking_jerk_one(x[i, 1], x[i, 2], par[i, _ULO], par[i, _UHI],

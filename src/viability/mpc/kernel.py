@@ -72,8 +72,9 @@ _WORK, _PROB, _RES, _ROWS, _CLEAR = range(5)
 _T, _TOL, _VIABLE, _CLOCK = range(4)
 #: Entries of ``meta`` (int64): C time [ns], braking latch in/out, a joint needs Python braking,
 #: the input was not finite, joints outside, joints that fell back, largest iteration count,
-#: joints DAQP called infeasible, joints whose reference is far (not solved here).
-_NS, _LATCH, _PYBRAKE, _NAN, _NOUT, _NFB, _MAXIT, _NINF, _NFAR = range(9)
+#: joints DAQP called infeasible, joints to retry on the Python path (a failed solve or a far
+#: reference, :func:`settle`).
+_NS, _LATCH, _PYBRAKE, _NAN, _NOUT, _NFB, _MAXIT, _NINF, _NRETRY = range(9)
 #: Rows of ``out`` before the plans: the applied input, the plan's violation, the interval.
 _U, _VIOL, _LO, _HI, _PLANS = range(5)
 _HUGE = 1e150
@@ -326,31 +327,37 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
 
 @njit(cache=True, nogil=True)
 def settle(out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
-           meta: NDArray[np.int64], ns: int, latch: bool) -> None:
+           meta: NDArray[np.int64], ns: int, latch: bool, viable: bool) -> None:
     """The last guard, the braking latch and the counts, after :func:`solve_joints`.
 
     A solved joint whose ``u`` is not inside its interval (a fault between the clip and here)
     becomes ``"guard"``; with the latch on, every joint is ``"braking"``. ``flags[0]``: which
     joints fall back (not solved, or the latch); the caller puts its braking law there (every
-    joint whose code is not ``"solved"``).
+    joint whose code is not ``"solved"``). ``meta[_NRETRY]``: joints whose reference is far,
+    and in a viable mode (``viable``) joints whose solve failed, counted before the latch
+    renames them: the caller hands such a step to the Python path, whose DAQP adapter solves
+    them with a scaled cost and certifies the answer. (In ``box``/``none`` modes a failed
+    solve stands as DAQP reported it; the Python path would first try that scaled solve.)
     """
     n = out.shape[1]
     lo, hi = out[_LO], out[_HI]
     meta[_LATCH] = 1 if latch else 0
     meta[_NS] = ns
     meta[_PYBRAKE], meta[_NOUT], meta[_NFB], meta[_MAXIT], meta[_NINF] = 0, 0, 0, 0, 0
-    meta[_NFAR] = 0
+    meta[_NRETRY] = 0
     for i in range(n):
-        meta[_NFAR] += codes[0, i] == _FAR
+        c = codes[0, i]
+        meta[_NRETRY] += c == _FAR or (viable and (c == _INFEASIBLE or c == _ITER
+                                                   or c == _FAILED or c == _PLAN))
         meta[_NINF] += flags[1, i]
         meta[_MAXIT] = max(meta[_MAXIT], codes[1, i])
         if not lo[i] <= hi[i]:
             meta[_NOUT] += 1
+        u = out[_U, i]
+        if c == _SOLVED and not (u >= lo[i] and u <= hi[i]):
+            codes[0, i] = _GUARD
         flags[0, i] = codes[0, i] != _SOLVED or latch
         meta[_NFB] += flags[0, i]
-        u = out[_U, i]
-        if codes[0, i] == _SOLVED and not (u >= lo[i] and u <= hi[i]):
-            codes[0, i] = _GUARD
         if latch:
             codes[0, i] = _BRAKING
 

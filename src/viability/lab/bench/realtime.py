@@ -102,7 +102,7 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
     q_all = stress_reference(lim, steps, N, T)
     keys = ("c", "p", "f", "cc", "cp")  # compiled, python, floor, their CPU times
     per: dict[str, list[tuple[float, float, float]]] = {k: [] for k in keys}
-    worst_du, same, fb_c, fb_p = 0.0, True, 0, 0
+    worst_du, same, fb_c, fb_p, handed = 0.0, True, 0, 0, 0
     clock, cpu = time.perf_counter, time.thread_time
     states: list[Any] = []
     for r in range(reps):
@@ -131,6 +131,7 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
             fb_c += int(b.fallback)
             fb_p += int(a.fallback)
             x = np.concatenate([x[:n] + T * x[n:] + 0.5 * T * T * a.u, x[n:] + T * a.u])
+        handed += cc.python_steps
         for key in keys:
             per[key].append(_stats(t[key]))
 
@@ -144,7 +145,7 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
               "python_max_s": med("p", 2), "floor_median_s": med("f", 0),
               "floor_p99_s": med("f", 1), "floor_max_s": med("f", 2),
               "cpu_p99_s": med("cc", 1), "python_cpu_p99_s": med("cp", 1),
-              "fallback_steps": fb_c, "python_fallback_steps": fb_p,
+              "fallback_steps": fb_c, "python_fallback_steps": fb_p, "python_steps": handed,
               "max_abs_du": worst_du, "same_status": bool(same), "steps": steps,
               "repeats": reps, "first_step_s": first, "first_step_again_s": again,
               "alone_median_s": alone["compiled"][0], "alone_p99_s": alone["compiled"][1],
@@ -231,6 +232,7 @@ def format_realtime(d: dict[str, Any]) -> list[str]:
              f"   first step after construction {us(s['first_step_s'])}, the same step again "
              f"(after reset) {us(s['first_step_again_s'])}: {s['first_step_ratio']:.2f}x",
              f"   fallbacks {s['fallback_steps']} (python {s['python_fallback_steps']}); "
+             f"steps handed to the Python path {s.get('python_steps', 0)}; "
              f"max |u_compiled - u_python| {s['max_abs_du']:.3g}; same statuses "
              f"{s['same_status']}"]
     fresh = d.get("fresh_process", {})

@@ -169,7 +169,8 @@ def _jerk_run(scenario: str, steps: int, polys: Any, fast_cfg: Any) -> dict[str,
             "first_iterations": int(iters[0]), "iterations_p99": float(np.percentile(iters, 99)),
             "iterations_max": int(iters.max()), "not_solved_steps": not_solved,
             "same_jerks_steps": same, "construct_given_polytopes_s": construct_given,
-            "control": _stats(tc),
+            "control": _stats(tc), "python_steps": fast.python_steps,
+            "core": fast.core,
             "compiled": bool(fast.bounds is not None and fast.bounds.compiled),
             "python_compiled": bool(slow.bounds is not None and slow.bounds.compiled)}
 

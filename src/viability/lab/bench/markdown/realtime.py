@@ -301,6 +301,17 @@ def _jerk_mpc_losses(j: dict[str, Any], targets_s: dict[str, float]) -> list[str
             out.append(f"The compiled jerk MPC is slower than the Python path on the "
                        f"{r['scenario']}: median {_t(r['median_s'])} against "
                        f"{_t(r['python_median_s'])}.")
+        mx = targets_s.get("jerk_max")
+        if mx is not None and r.get("first_s", 0.0) > mx:
+            out.append(f"The compiled jerk MPC's first step after construction on the "
+                       f"{r['scenario']} took {_t(r['first_s'])} ({r['first_iterations']} DAQP "
+                       f"iterations: a jump of the reference met by an empty working set), "
+                       f"over the worst-step target of {_t(mx)}; after `warm_up` at that "
+                       f"state and reference it took {_t(r.get('first_hot_s'))}.")
+        if r.get("python_steps"):
+            out.append(f"The compiled jerk MPC handed {r['python_steps']} of {r['steps']:,} "
+                       f"steps of the {r['scenario']} to the Python path (a far reference or "
+                       f"a solver failure).")
         if r["not_solved_steps"]:
             out.append(f"The compiled jerk MPC did not solve {r['not_solved_steps']} of "
                        f"{r['steps']:,} steps of the {r['scenario']}.")
