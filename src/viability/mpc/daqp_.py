@@ -35,7 +35,7 @@ from viability.errors import SolverError
 from viability.mpc.backend import BatchSolution
 from viability.mpc.kkt import face_optimum
 from viability.mpc.qp import BatchQP, QPVectors
-from viability.mpc.rescale import FAR_RATIO, LADDER, far_ratio
+from viability.mpc.rescale import FAR_RATIO, LADDER, far_ratio, far_test
 
 __all__ = ["BACKEND", "ITER_LIMIT", "ITER_PER_STAGE", "DAQPBackend"]
 
@@ -105,9 +105,7 @@ class DAQPBackend:
             self._models.append(model)
         self._hot = [False] * qp.n
         self._clear = [False] * qp.n
-        self._hinv = np.linalg.inv(np.asarray(qp.H, dtype=float))
-        self._box = np.maximum(np.abs(qp.z_lo), np.abs(qp.z_hi)).astype(float)
-        self._hinv_norm = np.abs(self._hinv).sum(axis=2).max(axis=1) / self._box
+        self._hinv, self._box, self._hinv_norm = far_test(qp.H, qp.z_lo, qp.z_hi)
         #: Steps on which each joint's answer came from a scaled, certified solve.
         self.rescaled = np.zeros(qp.n, dtype=int)
 

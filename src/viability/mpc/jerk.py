@@ -132,12 +132,6 @@ class JerkMPCConfig:
             raise SetError(f"core must be one of {', '.join(CORES)}, got {self.core!r}")
 
 
-def _numbers(lim: JerkLimits) -> tuple[float, ...]:
-    """A joint's eight limits (its name aside)."""
-    return (lim.q_min, lim.q_max, lim.v_min, lim.v_max, lim.a_min, lim.a_max, lim.j_min,
-            lim.j_max)
-
-
 def jerk_maps(period: float, horizon: int) -> tuple[Array, Array, Array, Array]:
     """``(G_q, G_v, G_a, t)`` of the module docstring: shapes (N, N) ×3, (N,).
 
@@ -344,7 +338,7 @@ class JerkMPC:
                 raise SetError(f"polytopes must hold one polytope per joint ({len(self.limits)}),"
                                f" got {len(polys)}")
             for i, (P, li) in enumerate(zip(polys, self.limits, strict=True)):
-                if _numbers(P.limits) != _numbers(li):  # the braking law reads these limits
+                if not np.array_equal(P.limits.as_array(), li.as_array()):  # braking reads them
                     raise SetError(f"polytopes[{i}] was built for other limits ({P.limits}) "
                                    f"than joint {i}'s ({li})")
                 if P.period is not None and P.period != cfg.period:

@@ -52,7 +52,7 @@ from viability.errors import SolverError
 from viability.mpc import daqp_c
 from viability.mpc.config import CORE_STATUSES
 from viability.mpc.qp import BatchQP
-from viability.mpc.rescale import FAR_RATIO
+from viability.mpc.rescale import FAR_RATIO, far_test
 
 __all__ = ["CODES", "DAQPCore", "settle", "solve_joints"]
 
@@ -405,10 +405,9 @@ class DAQPCore:
         self.par = np.zeros((n, SHARED + extra))
         self.par[:, _ZLO], self.par[:, _ZHI], self.par[:, _S] = qp.z_lo, qp.z_hi, qp.input_scale
         self.par[:, _ULO], self.par[:, _UHI] = u_lo, u_hi
-        self.Hinv = np.linalg.inv(np.asarray(qp.H, dtype=float))  # as DAQPBackend's test
-        box = np.maximum(np.abs(qp.z_lo), np.abs(qp.z_hi)).astype(float)
-        self.par[:, _HN] = np.abs(self.Hinv).sum(axis=2).max(axis=1) / box
-        self.par[:, _BOX] = box
+        far = far_test(qp.H, qp.z_lo, qp.z_hi)  # DAQPBackend's own test
+        self.Hinv = far.hinv
+        self.par[:, _HN], self.par[:, _BOX] = far.hinv_norm, far.box
         self.idx = np.zeros((n, 5), np.int64)
         self.idx[:, _ROWS] = qp.rows
         self.glob = np.array([period, plan_tol, 1.0 if viable else 0.0,

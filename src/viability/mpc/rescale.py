@@ -22,10 +22,12 @@ certificate is not used; where none does, the ordinary solve runs and its status
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FAR_RATIO", "LADDER", "far_ratio"]
+__all__ = ["FAR_RATIO", "LADDER", "FarTest", "far_ratio", "far_test"]
 
 #: Solve with the linear term scaled down where the unconstrained minimiser is more than this
 #: many input boxes away: far beyond what any reachable target gives.
@@ -52,3 +54,31 @@ def far_ratio(hinv: NDArray[np.float64], f: NDArray[np.float64],
     """
     z = np.einsum("kab,kb->ka", hinv, f)
     return np.asarray(np.abs(z).max(axis=1) / box, dtype=float)
+
+
+class FarTest(NamedTuple):
+    """What the far-target test needs of a batch of QPs, computed once (:func:`far_test`).
+
+    Attributes:
+        hinv: Inverse cost Hessians, shape (n, N, N).
+        box: Largest magnitude of each joint's input bounds in ``z``, shape (n,).
+        hinv_norm: ``‖H⁻¹‖∞ / box`` per joint, shape (n,): ``hinv_norm · ‖f‖∞`` bounds
+            :func:`far_ratio` from above (the cheap test; the exact ratio only where it says
+            the minimiser may be far).
+    """
+
+    hinv: NDArray[np.float64]
+    box: NDArray[np.float64]
+    hinv_norm: NDArray[np.float64]
+
+
+def far_test(H: NDArray[np.float64], z_lo: NDArray[np.float64],
+             z_hi: NDArray[np.float64]) -> FarTest:
+    """The :class:`FarTest` of QPs with Hessians ``H`` (n, N, N) and input bounds (n,) in ``z``.
+
+    Both the DAQP backend and the compiled steps take their far test from here, so that a
+    joint is far on one path exactly where it is far on the other.
+    """
+    hinv = np.linalg.inv(np.asarray(H, dtype=float))
+    box = np.maximum(np.abs(z_lo), np.abs(z_hi)).astype(float)
+    return FarTest(hinv, box, np.abs(hinv).sum(axis=2).max(axis=1) / box)
