@@ -167,14 +167,56 @@ def test_the_compiled_result_reads_pickles_and_resets_as_the_python_one() -> Non
     assert np.array_equal(c.u, d.u) and np.array_equal(c.joint_iterations, d.joint_iterations)
 
 
+@pytest.mark.parametrize("dense", [[0, 1, 2, 3, 4, 5], [1, 4]])
+def test_the_dense_plan_check_gives_the_same_steps(dense: list[int]) -> None:
+    """Joints whose rows are checked by ``G z`` itself, not their stage fits: the same steps."""
+    py, cc = _pair()
+    assert cc._core.idx[:, 5].all()  # every row of the paper's MPC fits
+    cc._core.idx[dense, 5] = 0
+    worst, statuses = _stress(py, cc, 300)
+    assert worst <= TOL and statuses.count("solved") == 300
+
+
+def test_a_compiled_result_is_a_record_of_its_own_step() -> None:
+    """Its arrays are made once from its own copy of the record: later steps, a caller's
+    change of ``u``, ``replace`` and pickling before any field was read leave it whole."""
+    import copy
+    import dataclasses
+
+    py, cc = _pair()
+    x = np.r_[np.full(n, 0.2), np.full(n, -0.3)]
+    ref = np.full((N, n), 1.5)
+    a, b = py.step(x, ref), cc.step(x, ref)
+    assert isinstance(b, StepResult)
+    fresh = pickle.loads(pickle.dumps(b))  # nothing read yet: every field is made for it
+    assert "_rec" not in fresh.__dict__ and _same(a, fresh, "unpickled") == 0.0
+    assert np.array_equal(fresh.plan, a.plan)
+    applied = b.u.copy()
+    for _ in range(3):  # later steps write the kernel's buffers, not this result's record
+        cc.step(x, 0.5 * ref)
+    assert _same(a, b, "after later steps") == 0.0
+    assert b.joint_iterations is b.joint_iterations  # made once, then kept
+    b.u[:] = 0.0  # a caller's change of u is not the prediction's input
+    assert np.array_equal(b.plan[0], applied) and np.array_equal(b.plan, a.plan)
+    c = dataclasses.replace(b, status="replaced")
+    assert c.status == "replaced" and np.array_equal(c.predicted_q, a.predicted_q)
+    assert np.array_equal(copy.copy(b).joint_fallback, a.joint_fallback)
+    assert "joint_infeasible=array" in repr(b)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        b.nothing  # noqa: B018 - the lookup is the test
+
+
 def test_the_compiled_step_takes_lists_and_rejects_what_the_python_path_rejects() -> None:
     py, cc = _pair()
     x, ref = [0.1] * (2 * n), np.full((N, n), 0.3).T.copy().T  # a list; a Fortran-order array
     assert _same(py.step(x, ref), cc.step(x, ref), "list") == 0.0
     frozen = np.full(2 * n, 0.1)
     frozen.setflags(write=False)
-    for xi in (np.full(2 * n, 0.1, dtype=">f8"), frozen):  # big-endian; read-only: copied
-        assert _same(py.step(xi, ref), cc.step(xi, ref), str(xi.dtype)) == 0.0
+    skew = np.frombuffer(bytearray(8 * 2 * n + 1), dtype=np.float64, count=2 * n, offset=1)
+    skew[:] = 0.1
+    assert not skew.flags.aligned and skew.flags.writeable
+    for xi in (np.full(2 * n, 0.1, dtype=">f8"), frozen, skew):  # big-endian; read-only;
+        assert _same(py.step(xi, ref), cc.step(xi, ref), str(xi.dtype)) == 0.0  # unaligned
     for bad_x, bad_ref in ((np.r_[np.nan, np.zeros(2 * n - 1)], np.zeros((N, n))),
                            (np.zeros(2 * n), np.full((N, n), np.inf)),
                            (np.zeros(2 * n + 1), np.zeros((N, n)))):

@@ -124,6 +124,15 @@ def test_closed_loops_give_the_python_paths_jerks_and_statuses(
     assert seen == {"solved"}
 
 
+def test_the_dense_plan_check_gives_the_same_jerks(polytopes: list[JerkPolytope]) -> None:
+    """Joints whose rows are checked by ``G z`` itself, not their stage fits: the same steps."""
+    py, cc = _pair(polytopes)
+    assert cc._core.idx[:, 5].all()  # every row of the jerk MPC fits
+    cc._core.idx[[0, 3], 5] = 0
+    worst, seen = _loop(py, cc, 200, seed=5)
+    assert worst <= 1e-12 and seen == {"solved"}
+
+
 def test_box_mode_latches_the_same_braking(polytopes: list[JerkPolytope]) -> None:
     py, cc = _pair(polytopes, mode="box")
     worst, seen = _loop(py, cc, 300, seed=3)

@@ -15,8 +15,8 @@ from viability.certify.tolerance import REL_TOL, check_period, check_tol
 from viability.errors import LimitsError, SetError
 from viability.sets.geometry import ConvexPolygon
 
-__all__ = ["CORES", "CORE_STATUSES", "POLYGON_KINDS", "POSITION_MODES", "MPCConfig",
-           "kernel_inputs"]
+__all__ = ["CORES", "CORE_STATUSES", "POLYGON_KINDS", "POSITION_MODES", "RECORD_TAIL",
+           "MPCConfig", "kernel_inputs"]
 
 #: Position modes: no position bound, the box of Eq. 35, Eq. 8 (Eq. 36), a viable polygon.
 POSITION_MODES: tuple[str, ...] = ("none", "box", "eq8", "polygon")
@@ -33,6 +33,11 @@ CORES: tuple[str, ...] = ("auto", "python", "compiled")
 #: step reads them without importing the kernels).
 CORE_STATUSES: tuple[str, ...] = ("solved", "infeasible", "iteration_limit", "failed",
                                   "plan_check", "outside", "guard", "braking", "far")
+#: The last rows of a compiled acceleration step's record (:mod:`viability.mpc.core`), after
+#: ``u``, the plan violation, the interval and the plans: iterations, fell back, DAQP said
+#: infeasible (0/1), the applied input again (the prediction's own copy), the state ``q``,
+#: ``q̇``.
+RECORD_TAIL: tuple[str, ...] = ("iterations", "fell_back", "infeasible", "applied", "q", "qd")
 
 
 def _check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
@@ -167,19 +172,19 @@ def kernel_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A step's state and reference as a compiled step takes them: float64, C-contiguous.
 
-    Native float64 arrays, C-contiguous and writeable, are returned as they are after a few
-    type tests (their finiteness is the kernel's to check); anything else (another dtype or
-    byte order, a view, a read-only array) goes through :func:`check_step_inputs` and is
+    Native float64 arrays (numpy's own float64 dtype), C-contiguous, aligned and writeable, are
+    returned as they are after a few type tests (their finiteness is the kernel's to check);
+    anything else (another dtype or byte order, a view, a read-only array) goes through
+    :func:`check_step_inputs` and is
     copied into such an array, so that the kernels never meet a type they were not compiled
     for.
 
     Raises:
         LimitsError: As :func:`check_step_inputs`.
     """
-    if (type(x0) is np.ndarray and x0.dtype == _F8 and x0.shape == x_shape
-            and type(q_ref) is np.ndarray and q_ref.dtype == _F8
-            and q_ref.shape == ref_shape and x0.flags.c_contiguous and x0.flags.writeable
-            and q_ref.flags.c_contiguous and q_ref.flags.writeable):
+    if (type(x0) is np.ndarray and type(q_ref) is np.ndarray and x0.dtype is _F8
+            and q_ref.dtype is _F8 and x0.shape == x_shape and q_ref.shape == ref_shape
+            and x0.flags.carray and q_ref.flags.carray):  # C-contiguous, aligned, writeable
         return x0, q_ref  # the kernels' own type: no other specialisation compiled
     x, ref = check_step_inputs(x0, q_ref, x_shape, ref_shape)
     return np.array(x, dtype=_F8, order="C"), np.array(ref, dtype=_F8, order="C")

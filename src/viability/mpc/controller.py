@@ -57,6 +57,7 @@ from viability.mpc.backend import (
 from viability.mpc.build import CondensedQP, QPVectors, build_qp, first_bounds, joint_sets
 from viability.mpc.config import (
     CORE_STATUSES,
+    RECORD_TAIL,
     MPCConfig,
     check_step_inputs,
     kernel_inputs,
@@ -172,6 +173,44 @@ class StepResult:
     def predicted_qd(self) -> NDArray[np.float64]:
         """Predicted velocities at steps ``1..N`` [rad/s], shape (N, n)."""
         return self._prediction[2]
+
+
+#: Rows of a compiled step's record (:mod:`viability.mpc.core`), counted from its end.
+_ITERS, _FELL, _INFEAS, _APPLIED, _XQ, _XV = range(-len(RECORD_TAIL), 0)
+#: The fields a compiled step's result reads from its record when first read.
+_RECORDED: dict[str, Callable[[NDArray[np.float64]], NDArray[Any]]] = {
+    "joint_iterations": lambda rec: rec[_ITERS].astype(np.int_),
+    "joint_fallback": lambda rec: rec[_FELL] != 0.0,
+    "joint_infeasible": lambda rec: rec[_INFEAS] != 0.0,
+    "plan_violation": lambda rec: rec[1],
+}
+
+
+class _CompiledResult(StepResult):
+    """A compiled step's :class:`StepResult`: the same fields, some read when first read.
+
+    The step keeps one copy of the kernel's record (every joint's input, violation, interval,
+    plan, iterations and flags in one array); ``joint_iterations``, ``joint_fallback``,
+    ``joint_infeasible`` and ``plan_violation`` are made from it on first access (then kept),
+    which spares a step that only applies ``u`` their arrays. Pickled, every field is made.
+    """
+
+    def __getattr__(self, name: str) -> Any:  # only for a name not set: a recorded field
+        make = _RECORDED.get(name)
+        rec = self.__dict__.get("_rec")
+        if make is None or rec is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        value = make(rec)
+        self.__dict__[name] = value
+        return value
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle every field made (the record stays behind)."""
+        for name in _RECORDED:
+            getattr(self, name)
+        state = super().__getstate__()
+        state.pop("_rec", None)
+        return state
 
 
 def stop_braking(limits: RobotLimits, qd: ArrayLike, period: float) -> NDArray[np.float64]:
@@ -328,41 +367,49 @@ class JointSpaceMPC:
     def _compiled_step(self, t0: float, x0: ArrayLike, q_ref: ArrayLike) -> StepResult | None:
         """:meth:`step` on the compiled core: one call, then the same :class:`StepResult`.
 
-        None where the step goes to the Python path (a far reference or a failed solve on some
-        joint: ``meta[8]``), the braking latch left as it was.
+        The kernel writes the step's whole record into one array (:mod:`viability.mpc.core`);
+        the result holds one copy of it, and its per-joint arrays are read from that copy when
+        first read (:class:`_CompiledResult`). None where the step goes to the Python path (a
+        far reference or a failed solve on some joint: ``meta[8]``), the braking latch left as
+        it was.
         """
         core = self._core
         n = core.n
-        x, ref = kernel_inputs(x0, q_ref, (2 * n,), (core.horizon, n))
+        x, ref = kernel_inputs(x0, q_ref, core.x_shape, core.ref_shape)
         meta = core.meta
         meta[1] = self.braking
-        _step_kernel(x, ref, *core.args)
+        _step_kernel(x, ref, core.table)
         if meta[3]:
             self._check(x, ref)  # not finite: raises, naming what
         if meta[8]:
             return None
-        out, codes, flags = core.out.copy(), core.codes.copy(), core.flags.copy()
         ns, latch, py_brake, _, n_out, n_fb, max_it, n_inf, _ = meta.tolist()
         self.braking = bool(latch)
-        u = out[0]
+        rec = core.out.copy()
+        u = rec[0]
         if py_brake:  # a joint outside its set: the least-violation braking input (Python)
-            outside = ~(out[2] <= out[3])
+            outside = ~(rec[2] <= rec[3])
             u[outside] = self.braking_law(x)[outside]
-        fb, infeasible = flags[0], flags[1]
-        status = ("braking" if self.braking else "outside" if n_out
-                  else "fallback" if n_fb else "solved")
-        res = object.__new__(StepResult)  # the fields, without the frozen __init__ (4 µs)
-        res.__dict__.update(
-            u=u, status=status, joint_status=tuple([CORE_STATUSES[c] for c in codes[0].tolist()])
+            rec[_APPLIED] = u
+        res = object.__new__(_CompiledResult)  # the fields, without the frozen __init__ (4 µs)
+        fields = {
+            "u": u, "status": ("braking" if self.braking else "outside" if n_out
+                               else "fallback" if n_fb else "solved"),
+            "joint_status": tuple([CORE_STATUSES[c] for c in core.codes[0].tolist()])
             if n_fb else self._all_solved,
-            iterations=max_it, joint_iterations=codes[1], step_time_s=0.0,
-            solver_time_s=ns * 1e-9, n_solved=n - n_out, fallback=n_fb > 0, joint_fallback=fb,
-            infeasible=n_inf > 0, joint_infeasible=infeasible, outside=n_out > 0,
-            plan_violation=out[1], error=None,
-            _predict=partial(self._prediction, x.copy(), out[4:].T, u.copy(),
-                             fb.copy() if n_fb else None))
-        res.__dict__["step_time_s"] = time.perf_counter() - t0
+            "iterations": max_it, "step_time_s": 0.0, "solver_time_s": ns * 1e-9,
+            "n_solved": n - n_out, "fallback": n_fb > 0, "infeasible": n_inf > 0,
+            "outside": n_out > 0, "_rec": rec, "_predict": partial(self._recorded_prediction, rec)}
+        object.__setattr__(res, "__dict__", fields)
+        fields["step_time_s"] = time.perf_counter() - t0
         return res
+
+    def _recorded_prediction(self, rec: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """``(plan, q, q̇)`` of a compiled step from its record (:meth:`_compiled_step`)."""
+        N = self.config.horizon
+        fb = rec[_FELL] != 0.0
+        return self._prediction(np.concatenate([rec[_XQ], rec[_XV]]), rec[4:4 + N].T,
+                                rec[_APPLIED], fb if fb.any() else None)
 
     def _check(self, x0: ArrayLike, q_ref: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         n = self.n

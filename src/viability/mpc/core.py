@@ -32,7 +32,9 @@ from numpy.typing import NDArray
 from viability.certify.compiled import _XHI_Q, _XHI_V, _XLO_Q, _XLO_V, StepCore, joint_box
 from viability.certify.step import StepBounds
 from viability.limits import RobotLimits
+from viability.mpc.buffers import f1, i1
 from viability.mpc.build import CondensedQP
+from viability.mpc.config import RECORD_TAIL
 from viability.mpc.kernel import (
     _HI,
     _LATCH,
@@ -51,10 +53,16 @@ from viability.mpc.kernel import (
     _fmin,
     finite_inputs,
     settle,
+    shared_buffers,
     solve_joints,
 )
 
-__all__ = ["CODES", "CompiledCore", "step_kernel"]
+__all__ = ["CODES", "OWN", "CompiledCore", "step_body", "step_kernel"]
+
+#: Rows of ``out`` after the plans (:data:`~viability.mpc.config.RECORD_TAIL`): with them
+#: ``out`` is the step's whole record, which the controller copies once.
+_ITERS, _FELL, _INFEAS, _APPLIED, _XQ, _XV = range(len(RECORD_TAIL))
+_TAIL = len(RECORD_TAIL)
 
 @njit(cache=True, nogil=True)
 def interval_kernel(x: NDArray[np.float64], par: NDArray[np.float64],
@@ -86,16 +94,37 @@ def _stand_in(x: NDArray[np.float64], SF: NDArray[np.float64], n: int,
     return q, v
 
 
+#: The step's own buffers, after :data:`~viability.mpc.kernel.TABLE`'s in its address table:
+#: the tables of its ``StepBounds``.
+OWN: tuple[tuple[str, type, int], ...] = (("SF", np.float64, 1), ("SK", np.int64, 1))
+
+
 @njit(cache=True, nogil=True)
-def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
-                F: NDArray[np.float64], Hinv: NDArray[np.float64], FG: NDArray[np.float64],
-                rowc: NDArray[np.float64],
-                par: NDArray[np.float64], SF: NDArray[np.float64], SK: NDArray[np.intp],
-                idx: NDArray[np.int64], glob: NDArray[np.float64], vb: NDArray[np.float64],
-                vn: NDArray[np.float64], ib: NDArray[np.int32], out: NDArray[np.float64],
-                codes: NDArray[np.int64], flags: NDArray[np.bool_], meta: NDArray[np.int64],
-                clock: NDArray[np.int64]) -> None:
+def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64],
+                tab: NDArray[np.int64]) -> None:
+    """One step of every joint: :func:`step_body` on the buffers of the address table ``tab``.
+
+    Args:
+        x: Stacked state (2 n,).
+        ref: Reference positions (N, n).
+        tab: :attr:`CompiledCore.table` (:data:`~viability.mpc.kernel.TABLE`, then :data:`OWN`;
+            :mod:`viability.mpc.buffers`).
+    """
+    step_body(x, ref, *shared_buffers(tab), f1(tab, 18), i1(tab, 19))  # type: ignore[call-arg]
+
+
+@njit(cache=True, nogil=True)
+def step_body(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
+              F: NDArray[np.float64], Hinv: NDArray[np.float64], G: NDArray[np.float64],
+                fit: NDArray[np.float64], basis: NDArray[np.float64], rowc: NDArray[np.float64],
+                par: NDArray[np.float64], idx: NDArray[np.int64], glob: NDArray[np.float64],
+                vb: NDArray[np.float64], vn: NDArray[np.float64], ib: NDArray[np.int32],
+                out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
+                meta: NDArray[np.int64], clock: NDArray[np.int64], SF: NDArray[np.float64],
+                SK: NDArray[np.intp]) -> None:
     """One step of every joint (module docstring); results in ``out``, ``codes``, ``meta``.
+
+    :func:`step_kernel` calls it on the buffers of a :class:`CompiledCore`.
 
     Args:
         x: Stacked state (2 n,).
@@ -103,17 +132,19 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
         W: The prediction times ``t`` as (1, N).
         F: The cost maps, (n, N, N).
         Hinv: The inverse Hessians, (n, N, N) (the far-reference test).
-        FG: Per joint ``[F; G]``, (n, N + m, N).
+        G: The rows, (n, m, N).
+        fit: Their stage combinations (:mod:`viability.mpc.stages`), (n, m, 5).
+        basis: The position and velocity maps, scaled, (2, N, N).
         rowc: Per joint ``cl, cu, cq, cv``, (n, 4, m).
         par: Per-joint scalars (columns of :mod:`viability.mpc.kernel`), (n, 7).
-        SF: The float table of the controller's ``StepBounds`` (``StepCore.F``).
-        SK: Its integer table (``StepCore.K``).
-        idx: Per-joint integers, (n, 5).
-        glob: ``T, tol, viable, clock id``.
+        idx: Per-joint integers, (n, 6).
+        glob: ``T, tol, viable, clock id, F transposed``.
         vb: DAQP's bound buffers (:func:`~viability.mpc.kernel.solve_joints`).
         vn: DAQP's vector buffers.
         ib: DAQP's ``sense`` and result words.
-        out: Rows ``u, violation, lo, hi``, then the plans ``z`` (N rows), (4 + N, n) (written).
+        out: Rows ``u, violation, lo, hi``, then the plans ``z`` (N rows), then the rows of
+            :data:`~viability.mpc.config.RECORD_TAIL`, (4 + N + 6, n) (written): the step's
+            whole record, in one array.
         codes: Rows: status code (``CODES``), iterations, (2, n) (written).
         flags: Rows: fell back, DAQP said infeasible, (2, n) (written).
         meta: C time [ns], the braking latch (read and written), a joint needs Python's
@@ -121,6 +152,8 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
             joints that fell back, the largest iteration count, joints DAQP called infeasible,
             joints to retry on the Python path (:func:`~viability.mpc.kernel.settle`).
         clock: Two int64 words for ``clock_gettime``.
+        SF: The float table of the controller's ``StepBounds`` (``StepCore.F``).
+        SK: Its integer table (``StepCore.K``).
     """
     n = x.shape[0] // 2
     if not finite_inputs(x, ref):
@@ -131,8 +164,8 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
     viable = glob[_VIABLE] != 0.0
     lo, hi = out[_LO], out[_HI]
     interval_kernel(x, par, SF, SK, glob, lo, hi)
-    ns, any_infeasible = solve_joints(x.reshape((2, n)), ref, W, F, Hinv, FG, rowc, par, idx, glob,
-                                      vb, vn, ib, out, codes, flags, clock)
+    ns, any_infeasible = solve_joints(x.reshape((2, n)), ref, W, F, Hinv, G, fit, basis, rowc,
+                                      par, idx, glob, vb, vn, ib, out, codes, flags, clock)
     settle(out, codes, flags, meta, ns, meta[_LATCH] != 0 or (any_infeasible and not viable),
            viable)
     for i in range(n):  # the fallback: maximum deceleration towards rest
@@ -146,6 +179,14 @@ def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.
         else:
             vb_ = x[n + i]
         out[_U, i] = _fmin(_fmax(-vb_ / T, lo[i]), hi[i])
+    tail = out.shape[0] - _TAIL
+    for i in range(n):  # the rest of the record
+        out[tail + _ITERS, i] = codes[1, i]
+        out[tail + _FELL, i] = flags[0, i]
+        out[tail + _INFEAS, i] = flags[1, i]
+        out[tail + _APPLIED, i] = out[_U, i]
+        out[tail + _XQ, i] = x[i]
+        out[tail + _XV, i] = x[n + i]
 
 
 class CompiledCore(DAQPCore):
@@ -168,17 +209,16 @@ class CompiledCore(DAQPCore):
     def __init__(self, qp: CondensedQP, limits: RobotLimits,
                  bounds: StepBounds | None, period: float, plan_tol: float,
                  settings: Mapping[str, Any]) -> None:
-        super().__init__(qp, np.stack([qp.cq, qp.cv], axis=2), qp.t[None, :], limits.a_min,
-                         limits.a_max, bounds is not None, period, plan_tol, settings)
+        super().__init__(qp, np.stack([qp.cq, qp.cv], axis=2), qp.t[None, :],
+                         np.stack([qp.Gq, qp.Gv]), limits.a_min, limits.a_max,
+                         bounds is not None, period, plan_tol, settings, tail=_TAIL)
         if bounds is not None:  # StepBounds' own tables, compiled or not
             step = bounds._core if bounds._core is not None else StepCore(bounds)
             self.SF, self.SK = step.F, step.K
         else:
             self.SF, self.SK = np.zeros(1), np.zeros(1, np.intp)
-        #: The kernel's arguments after ``x`` and ``ref``, in order.
-        self.args = (self.W, self.F, self.Hinv, self.FG, self.rowc, self.par, self.SF, self.SK,
-                     self.idx, self.glob, self.vb, self.vn, self.ib, self.out, self.codes,
-                     self.flags, self.meta, self.clock)
+        #: The kernel's one argument after ``x`` and ``ref``: its buffers' address table.
+        self.table = self.table_of(OWN)
         self.warm_up(limits)
 
     def warm_up(self, limits: RobotLimits) -> None:
@@ -208,7 +248,7 @@ class CompiledCore(DAQPCore):
             False where ``x`` or ``ref`` is not finite (nothing was done).
         """
         self.meta[_LATCH] = 1 if latch else 0
-        step_kernel(x, ref, *self.args)
+        step_kernel(x, ref, self.table)
         return not self.meta[_NAN]
 
     def interval(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64],

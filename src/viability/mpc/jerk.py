@@ -512,7 +512,7 @@ class JerkMPC:
         joint), the braking latch left as it was.
         """
         core = self._core
-        x, ref = kernel_inputs(x0, q_ref, (core.n, 3), (core.horizon, core.n))
+        x, ref = kernel_inputs(x0, q_ref, core.x_shape, core.ref_shape)
         if not core.run(x, ref, self.braking):
             self._check(x, ref)  # not finite: raises, naming what
         ns, latch, _, _, n_out, n_fb, max_it, n_inf, retry = core.meta.tolist()

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from viability.jerk.compiled import JerkCore, braking_jerk_one, interval_into
 from viability.jerk.step import JerkStepBounds
 from viability.limits import JerkLimits
+from viability.mpc.buffers import f1, f2, f3, i1
 from viability.mpc.kernel import (
     _HI,
     _LATCH,
@@ -54,27 +55,54 @@ from viability.mpc.kernel import (
     _matvec,
     finite_inputs,
     settle,
+    shared_buffers,
     solve_joints,
 )
 
-__all__ = ["JerkCompiledCore", "jerk_step_kernel"]
+__all__ = ["OWN", "JerkCompiledCore", "jerk_step_body", "jerk_step_kernel"]
 
 #: Columns of ``par`` after the shared ones: the acceleration limits (the braking law's).
 _AMIN, _AMAX = SHARED, SHARED + 1
 
 
+#: The step's own buffers, after :data:`~viability.mpc.kernel.TABLE`'s in its address table:
+#: the tables of its ``JerkStepBounds``, the prediction maps, scratch, the predicted states.
+OWN: tuple[tuple[str, type, int], ...] = (
+    ("JF", np.float64, 1), ("JK", np.int64, 1), ("maps", np.float64, 3), ("xs", np.float64, 2),
+    ("plan", np.float64, 1), ("pred", np.float64, 3))
+
+
 @njit(cache=True, nogil=True)
-def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
-                     F: NDArray[np.float64], Hinv: NDArray[np.float64],
-                     FG: NDArray[np.float64], rowc: NDArray[np.float64], par: NDArray[np.float64],
-                     JF: NDArray[np.float64], JK: NDArray[np.intp], idx: NDArray[np.int64],
-                     glob: NDArray[np.float64], vb: NDArray[np.float64],
-                     vn: NDArray[np.float64], ib: NDArray[np.int32], out: NDArray[np.float64],
-                     codes: NDArray[np.int64], flags: NDArray[np.bool_],
-                     meta: NDArray[np.int64], clock: NDArray[np.int64],
-                     maps: NDArray[np.float64], xs: NDArray[np.float64],
-                     plan: NDArray[np.float64], pred: NDArray[np.float64]) -> None:
+def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64],
+                     tab: NDArray[np.int64]) -> None:
+    """One step of every joint: :func:`jerk_step_body` on the buffers of the table ``tab``.
+
+    Args:
+        x: States (n, 3).
+        ref: Reference positions (N, n).
+        tab: :attr:`JerkCompiledCore.table` (:data:`~viability.mpc.kernel.TABLE`, then
+            :data:`OWN`; :mod:`viability.mpc.buffers`).
+    """
+    jerk_step_body(x, ref, *shared_buffers(tab), f1(tab, 18), i1(tab, 19), f3(tab, 20),  # type: ignore[call-arg]
+                   f2(tab, 21), f1(tab, 22), f3(tab, 23))
+
+
+@njit(cache=True, nogil=True)
+def jerk_step_body(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
+                   F: NDArray[np.float64], Hinv: NDArray[np.float64],
+                   G: NDArray[np.float64], fit: NDArray[np.float64],
+                   basis: NDArray[np.float64], rowc: NDArray[np.float64],
+                   par: NDArray[np.float64], idx: NDArray[np.int64],
+                   glob: NDArray[np.float64], vb: NDArray[np.float64],
+                   vn: NDArray[np.float64], ib: NDArray[np.int32], out: NDArray[np.float64],
+                   codes: NDArray[np.int64], flags: NDArray[np.bool_],
+                   meta: NDArray[np.int64], clock: NDArray[np.int64],
+                   JF: NDArray[np.float64], JK: NDArray[np.intp],
+                   maps: NDArray[np.float64], xs: NDArray[np.float64],
+                   plan: NDArray[np.float64], pred: NDArray[np.float64]) -> None:
     """One step of every joint (module docstring); results in ``out``, ``codes``, ``pred``.
+
+    :func:`jerk_step_kernel` calls it on the buffers of a :class:`JerkCompiledCore`.
 
     Args:
         x: States (n, 3): ``(q, q̇, q̈)`` per joint.
@@ -82,14 +110,14 @@ def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArra
         W: ``t`` and ``t²/2`` (2, N).
         F: The cost maps, (n, N, N).
         Hinv: The inverse Hessians, (n, N, N) (the far-reference test).
-        FG: Per joint ``[F; G]``, (n, N + m, N).
+        G: The rows, (n, m, N).
+        fit: Their stage combinations (:mod:`viability.mpc.stages`), (n, m, 5).
+        basis: The position, velocity and acceleration maps, scaled, (3, N, N).
         rowc: Per joint ``cl, cu, C_q, C_q̇, C_q̈``, (n, 5, m).
         par: Per-joint scalars (columns of :mod:`viability.mpc.kernel`, then ``_AMIN``,
             ``_AMAX``), (n, 9).
-        JF: The float table of the controller's ``JerkStepBounds`` (``JerkCore.F``).
-        JK: Its integer table (``JerkCore.K``).
-        idx: Per-joint integers, (n, 5).
-        glob: ``T, tol, viable, clock id``.
+        idx: Per-joint integers, (n, 6).
+        glob: ``T, tol, viable, clock id, F transposed``.
         vb: DAQP's bound buffers (:func:`~viability.mpc.kernel.solve_joints`).
         vn: DAQP's vector buffers.
         ib: DAQP's ``sense`` and result words.
@@ -99,6 +127,8 @@ def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArra
         meta: As :func:`~viability.mpc.kernel.settle` writes it; ``meta[_NAN]`` where the input
             is not finite (nothing else is done then).
         clock: Two int64 words for ``clock_gettime``.
+        JF: The float table of the controller's ``JerkStepBounds`` (``JerkCore.F``).
+        JK: Its integer table (``JerkCore.K``).
         maps: The prediction maps ``G_q, G_v, G_a``, (3, N, N).
         xs: Scratch (3, n): the state by component.
         plan: Scratch (N,): one joint's planned jerks.
@@ -119,8 +149,8 @@ def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArra
             lo[i], hi[i] = par[i, _ULO], par[i, _UHI]
     for i in range(n):
         xs[0, i], xs[1, i], xs[2, i] = x[i, 0], x[i, 1], x[i, 2]
-    ns, any_infeasible = solve_joints(xs, ref, W, F, Hinv, FG, rowc, par, idx, glob, vb, vn,
-                                      ib, out, codes, flags, clock)
+    ns, any_infeasible = solve_joints(xs, ref, W, F, Hinv, G, fit, basis, rowc, par, idx, glob,
+                                      vb, vn, ib, out, codes, flags, clock)
     N = plan.shape[0]
     for i in range(n):  # the plans of the joints solved (before the latch renames them)
         usable = codes[0, i] == _SOLVED
@@ -174,8 +204,8 @@ class JerkCompiledCore(DAQPCore):
         jlo = np.array([li.j_min for li in limits])
         jhi = np.array([li.j_max for li in limits])
         W = np.stack([qp.t, 0.5 * qp.t ** 2])  # the Python path's error(): t, then t²/2
-        super().__init__(qp, qp.C, W, jlo, jhi, bounds is not None, period, plan_tol, settings,
-                         extra=2)
+        super().__init__(qp, qp.C, W, np.stack([qp.Gq, qp.Gv, qp.Ga]), jlo, jhi,
+                         bounds is not None, period, plan_tol, settings, extra=2)
         self.par[:, _AMIN] = [li.a_min for li in limits]
         self.par[:, _AMAX] = [li.a_max for li in limits]
         if bounds is not None:
@@ -185,14 +215,12 @@ class JerkCompiledCore(DAQPCore):
             self.JF, self.JK = np.zeros(1), np.zeros(2, np.intp)
         n, N = self.n, self.horizon
         self.maps = np.ascontiguousarray(np.stack([qp.Gq, qp.Gv, qp.Ga]))
+        self.x_shape: tuple[int, ...] = (n, 3)  # the jerk MPC's states: a row per joint
         self.xs = np.zeros((3, n))
         self.plan = np.zeros(N)
         self.pred = np.zeros((N, n, 3))
-        #: The kernel's arguments after ``x`` and ``ref``, in order.
-        self.args = (self.W, self.F, self.Hinv, self.FG, self.rowc, self.par, self.JF, self.JK,
-                     self.idx, self.glob, self.vb, self.vn, self.ib, self.out, self.codes,
-                     self.flags, self.meta, self.clock, self.maps, self.xs, self.plan,
-                     self.pred)
+        #: The kernel's one argument after ``x`` and ``ref``: its buffers' address table.
+        self.table = self.table_of(OWN)
 
     def run(self, x: NDArray[np.float64], ref: NDArray[np.float64], latch: bool = False
             ) -> bool:
@@ -207,5 +235,5 @@ class JerkCompiledCore(DAQPCore):
             False where ``x`` or ``ref`` is not finite (nothing was done).
         """
         self.meta[_LATCH] = 1 if latch else 0
-        jerk_step_kernel(x, ref, *self.args)
+        jerk_step_kernel(x, ref, self.table)
         return not self.meta[_NAN]

@@ -11,7 +11,9 @@ between, for every joint, is here, written once:
   own ``daqp_update_ldp`` and ``daqp_solve`` on each joint's workspace, hot-started from its own
   working set (reset after a failed solve, as :class:`~viability.mpc.daqp_.DAQPBackend` does);
   the plan check (the plan's largest violation of ``[I; G] z`` against its bounds, absolute, then
-  relative to ``1 + max |[I; G] z|``); the first input clipped to its interval;
+  relative to ``1 + max |[I; G] z|``; ``G z`` from each row's stage combination,
+  :mod:`viability.mpc.stages`: a few numbers per row instead of its ``N`` entries, or ``G``
+  itself for a joint whose rows do not all fit); the first input clipped to its interval;
 * :func:`settle` — the last guard, the braking latch and the step's counts;
 * :class:`DAQPCore` — one DAQP workspace per joint on buffers packed for the kernels, their
   reset, the settings (:class:`~viability.mpc.daqp_.DAQPBackend`'s, so that both paths take the
@@ -29,6 +31,10 @@ imported only once :func:`viability.mpc.daqp_c.load` has checked the installed d
 **Time.** :func:`solve_joints` reads ``clock_gettime(CLOCK_MONOTONIC)`` around each joint's
 update and solve; their sum is the step's ``solver_time_s``: DAQP's own C time, the floor of a
 step.
+
+**One argument.** The step kernels take the state, the reference and one table of their
+buffers' addresses (:mod:`viability.mpc.buffers`), not the buffers themselves: numba's
+dispatcher types every argument of every call.
 
 Numba's disk cache keys a kernel on its own file: after editing this module, clear the
 ``__pycache__`` of the modules whose kernels call it (an installed release rewrites them all).
@@ -50,11 +56,13 @@ from numpy.typing import NDArray
 from viability._numeric import FREE
 from viability.errors import SolverError
 from viability.mpc import daqp_c
+from viability.mpc.buffers import address_table, b2, f1, f2, f3, i1, i2, w2
 from viability.mpc.config import CORE_STATUSES
 from viability.mpc.qp import BatchQP
 from viability.mpc.rescale import FAR_RATIO, far_test
+from viability.mpc.stages import stage_rows
 
-__all__ = ["CODES", "DAQPCore", "settle", "solve_joints"]
+__all__ = ["CODES", "TABLE", "DAQPCore", "settle", "shared_buffers", "solve_joints"]
 
 #: Joint status codes of the kernels, in the order of their names (``CODES[code]``).
 CODES = CORE_STATUSES
@@ -66,10 +74,12 @@ _SOLVED, _INFEASIBLE, _ITER, _FAILED, _PLAN, _OUTSIDE, _GUARD, _BRAKING, _FAR = 
 _ZLO, _ZHI, _S, _ULO, _UHI, _HN, _BOX = range(7)
 SHARED = 7
 #: Columns of the per-joint integers ``idx``: the DAQP workspace, problem and result
-#: addresses, the real row count, the hot-start flag.
-_WORK, _PROB, _RES, _ROWS, _CLEAR = range(5)
-#: Entries of ``glob``: T, the plan tolerance, viable (1.0/0.0), clock id.
-_T, _TOL, _VIABLE, _CLOCK = range(4)
+#: addresses, the real row count, the hot-start flag, whether the rows are stage combinations
+#: (:mod:`viability.mpc.stages`).
+_WORK, _PROB, _RES, _ROWS, _CLEAR, _FIT = range(6)
+#: Entries of ``glob``: T, the plan tolerance, viable (1.0/0.0), clock id, whether ``F`` holds
+#: each cost map's transpose (1.0: the map is column-major, as the Python path's array is).
+_T, _TOL, _VIABLE, _CLOCK, _FCOLS = range(5)
 #: Entries of ``meta`` (int64): C time [ns], braking latch in/out, a joint needs Python braking,
 #: the input was not finite, joints outside, joints that fell back, largest iteration count,
 #: joints DAQP called infeasible, joints to retry on the Python path (a failed solve or a far
@@ -172,9 +182,51 @@ def finite_inputs(x: NDArray[np.float64], ref: NDArray[np.float64]) -> bool:
 
 
 @njit(cache=True, nogil=True)
+def _stage_values(fit: NDArray[np.float64], basis: NDArray[np.float64], rows: int,
+                  z: NDArray[np.float64], resp: NDArray[np.float64],
+                  gz: NDArray[np.float64]) -> None:
+    """``gz[:rows] = G z`` of one joint from its stage combinations.
+
+    Args:
+        fit: Per row ``[s, c_1, c_2, c_3, c_next]``, (m, 5) (``DAQPCore.fit``).
+        basis: The maps ``B_b``, (nb, N, N), nb ≤ 3, lower triangular.
+        rows: The joint's real rows.
+        z: The plan (N,).
+        resp: Scratch (4, N): the responses ``B_b z`` (zero past ``nb``), then ``z[s + 1]``.
+        gz: ``G z`` (written).
+    """
+    nb, N = basis.shape[0], z.shape[0]
+    for b in range(3):
+        for k in range(N):
+            acc = 0.0
+            if b < nb:
+                for j in range(k + 1):
+                    acc += basis[b, k, j] * z[j]
+            resp[b, k] = acc
+    for k in range(N - 1):
+        resp[3, k] = z[k + 1]
+    resp[3, N - 1] = 0.0
+    for r in range(rows):
+        s = int(fit[r, 0])
+        gz[r] = (fit[r, 1] * resp[0, s] + fit[r, 2] * resp[1, s] + fit[r, 3] * resp[2, s]
+                 + fit[r, 4] * resp[3, s])
+
+
+@njit(cache=True, nogil=True)
+def _row_violation(worst: float, gz: NDArray[np.float64], bl: NDArray[np.float64],
+                   bu: NDArray[np.float64], N: int, rows: int) -> float:
+    """``max(worst, max_r max(gz_r - ru_r, rl_r - gz_r))`` (``bl``, ``bu``: ``[lb, rl]``, ...)."""
+    for r in range(rows):
+        w = max(gz[r] - bu[N + r], bl[N + r] - gz[r])
+        if w > worst:
+            worst = w
+    return worst
+
+
+@njit(cache=True, nogil=True)
 def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
-                 F: NDArray[np.float64], Hinv: NDArray[np.float64], FG: NDArray[np.float64],
-                 rowc: NDArray[np.float64],
+                 F: NDArray[np.float64], Hinv: NDArray[np.float64], G: NDArray[np.float64],
+                 fit: NDArray[np.float64], basis: NDArray[np.float64], rowc: NDArray[np.float64],
                  par: NDArray[np.float64], idx: NDArray[np.int64], glob: NDArray[np.float64],
                  vb: NDArray[np.float64], vn: NDArray[np.float64], ib: NDArray[np.int32],
                  out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
@@ -186,20 +238,27 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
         ref: Reference positions (N, n).
         W: Free-response weights of the components after ``q``, (d - 1, N): the position
             error is ``e_k = ((q + W[0, k] q̇) + W[1, k] q̈) - ref[k]``, in that order.
-        F: The cost maps ``f = F[i] e``, (n, N, N) (the Python path's own array).
+        F: The cost maps ``f = F[i] e``, (n, N, N) (the Python path's own array), or their
+            transposes where ``glob`` says so.
         Hinv: The inverse Hessians, (n, N, N): a joint whose unconstrained minimiser lies more
             than :data:`~viability.mpc.rescale.FAR_RATIO` input boxes away is ``"far"``, not
             solved here (the caller hands the step to the Python path, which solves it
             exactly; the test is :class:`~viability.mpc.daqp_.DAQPBackend`'s).
-        FG: Per joint ``[F; G]``: the cost map (N rows) then the padded rows (m), (n, N + m, N).
+        G: The padded rows, (n, m, N) (the Python path's own array): the plan check of a
+            joint whose rows are not stage combinations (``idx[i, _FIT]`` 0).
+        fit: Per joint and row ``[s, c_1, c_2, c_3, c_next]``
+            (:class:`~viability.mpc.stages.StageRows`), (n, m, 5): the plan check of the
+            other joints, ``g_r z = Σ_b c_b (B_b z)[s] + c_next z[s + 1]``.
+        basis: The maps ``B_b``, (nb, N, N), nb ≤ 3, lower triangular.
         rowc: Per joint ``cl, cu`` then the state coefficients ``C`` of each component,
             (n, 2 + d, m): rows read ``cl - C x₀ ≤ G z ≤ cu - C x₀``, ``C x₀`` summed in
             component order.
         par: Per-joint scalars (columns ``_ZLO`` ...).
         idx: Per-joint integers (columns ``_WORK`` ...).
-        glob: ``T, tol, viable, clock id``.
+        glob: ``T, tol, viable, clock id, F transposed``.
         vb: Per joint DAQP's ``bupper``, ``blower``, ``lam``, then ``G z``, (n, 4, N + m).
-        vn: Per joint DAQP's ``f``, its solution ``x``, then ``e`` (the plan after), (n, 3, N).
+        vn: Per joint DAQP's ``f``, its solution ``x``, then ``e`` (the plan after), then
+            scratch for the plan check (4 rows), (n, 7, N).
         ib: Per joint DAQP's ``sense`` then its ``DAQPResult`` (int32 words), (n, w).
         out: Rows ``u, violation, lo, hi``, then the plans ``z`` (N rows), (4 + N, n): ``lo``
             and ``hi`` (the first input's interval, in the input's units) are read, the rest
@@ -225,7 +284,7 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
         if not lo[i] <= hi[i]:  # outside its set: not solved
             codes[0, i], codes[1, i], flags[1, i] = _OUTSIDE, 0, False
             out[_VIOL, i] = np.inf  # its plan is NaN
-            out[_PLANS:, i] = np.nan
+            out[_PLANS:_PLANS + N, i] = np.nan
             out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
             continue
         # vectors, into the buffers DAQP reads
@@ -236,7 +295,10 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
             for c in range(1, d):
                 s = s + W[c - 1, k] * xs[c, i]
             e[k] = s - ref[k, i]
-        _matvec(F[i], N, e, f)
+        if glob[_FCOLS] != 0.0:  # column-major maps: the dgemv numpy's matmul calls on them
+            _matvec(F[i].T, N, e, f)
+        else:
+            _matvec(F[i], N, e, f)
         top = 0.0
         for k in range(N):
             top = max(top, abs(f[k]))
@@ -249,7 +311,7 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
             if top / par[i, _BOX] > FAR_RATIO:
                 codes[0, i], codes[1, i], flags[1, i] = _FAR, 0, False
                 out[_VIOL, i] = np.inf
-                out[_PLANS:, i] = np.nan
+                out[_PLANS:_PLANS + N, i] = np.nan
                 out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
                 continue
         scale = par[i, _S]
@@ -297,17 +359,16 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
         worst, size = np.inf, 1.0
         if not bad:  # every term finite: plain comparisons
             gz = vb[i, 3]
-            if r_i:
-                _matvec(FG[i, N:], r_i, z, gz)
             worst = -np.inf
             for j in range(N):
                 w = max(z[j] - bu[j], bl[j] - z[j])
                 if w > worst:
                     worst = w
-            for r in range(r_i):
-                w = max(gz[r] - bu[N + r], bl[N + r] - gz[r])
-                if w > worst:
-                    worst = w
+            if idx[i, _FIT]:  # G z from the stage combinations
+                _stage_values(fit[i], basis, r_i, z, vn[i, 3:], gz)
+            elif r_i:
+                _matvec(G[i], r_i, z, gz)
+            worst = _row_violation(worst, gz, bl, bu, N, r_i)
             if worst > tol:  # the relative test, ``1 + max |[I; G] z|``
                 top = 0.0
                 for j in range(N):
@@ -323,6 +384,26 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
         out[_U, i] = _fmin(_fmax(u0, lo[i]), _fmax(lo[i], hi[i]))
         codes[0, i] = code
     return ns, any_infeasible
+
+
+#: The buffers every step kernel's address table starts with (:class:`DAQPCore`'s), in the
+#: order its body takes them after ``x`` and ``ref``: ``(name, dtype, ndim)``
+#: (:mod:`viability.mpc.buffers`); a step's own tables follow.
+TABLE: tuple[tuple[str, type, int], ...] = (
+    ("W", np.float64, 2), ("F", np.float64, 3), ("Hinv", np.float64, 3), ("G", np.float64, 3),
+    ("fit", np.float64, 3), ("basis", np.float64, 3), ("rowc", np.float64, 3),
+    ("par", np.float64, 2), ("idx", np.int64, 2), ("glob", np.float64, 1),
+    ("vb", np.float64, 3), ("vn", np.float64, 3), ("ib", np.int32, 2), ("out", np.float64, 2),
+    ("codes", np.int64, 2), ("flags", np.bool_, 2), ("meta", np.int64, 1),
+    ("clock", np.int64, 1))
+
+
+@njit(cache=True, nogil=True)
+def shared_buffers(tab: NDArray[np.int64]) -> tuple[Any, ...]:
+    """The arrays of the first rows of an address table (:data:`TABLE`), in its order."""
+    return (f2(tab, 0), f3(tab, 1), f3(tab, 2), f3(tab, 3), f3(tab, 4), f3(tab, 5), f3(tab, 6),
+            f2(tab, 7), i2(tab, 8), f1(tab, 9), f3(tab, 10), f3(tab, 11), w2(tab, 12),
+            f2(tab, 13), i2(tab, 14), b2(tab, 15), i1(tab, 16), i1(tab, 17))
 
 
 @njit(cache=True, nogil=True)
@@ -370,6 +451,9 @@ class DAQPCore:
         C: Per joint and row the coefficients of each state component, (n, m, d).
         W: Free-response weights of the components after ``q``, (d - 1, N)
             (:func:`solve_joints`).
+        maps: The horizon's maps of the predicted states from the inputs (position,
+            velocity ...), (nb, N, N): the plan check evaluates each row from them
+            (:mod:`viability.mpc.stages`), each scaled to a largest entry of 1.
         u_lo: Input limits per joint, lower (n,) [rad/s² or rad/s³].
         u_hi: Upper.
         viable: Whether the first input's interval is a set's (else the input limits).
@@ -377,6 +461,7 @@ class DAQPCore:
         plan_tol: The plan check's tolerance.
         settings: DAQP settings (the controller's, as :class:`~viability.mpc.daqp_.DAQPBackend`
             takes them).
+        tail: Rows of ``out`` after the plans (a step's own record).
         extra: Columns of ``par`` after the shared ones (``SHARED`` on: a step's own
             per-joint scalars).
 
@@ -385,9 +470,9 @@ class DAQPCore:
     """
 
     def __init__(self, qp: BatchQP, C: NDArray[np.float64], W: NDArray[np.float64],
-                 u_lo: NDArray[np.float64], u_hi: NDArray[np.float64], viable: bool,
-                 period: float, plan_tol: float, settings: Mapping[str, Any],
-                 extra: int = 0) -> None:
+                 maps: NDArray[np.float64], u_lo: NDArray[np.float64],
+                 u_hi: NDArray[np.float64], viable: bool, period: float, plan_tol: float,
+                 settings: Mapping[str, Any], tail: int = 0, extra: int = 0) -> None:
         lib = daqp_c.load()
         if isinstance(lib, str):
             raise SolverError(f"the compiled MPC core cannot run: {lib}")
@@ -396,9 +481,23 @@ class DAQPCore:
         self._lib = lib
         n, N, m = qp.n, qp.horizon, qp.m
         self.n, self.horizon = n, N
+        #: The shapes of a step's state (stacked components, ``(d n,)``) and reference.
+        self.x_shape: tuple[int, ...] = (C.shape[2] * n,)
+        self.ref_shape: tuple[int, ...] = (N, n)
         L = N + m
-        self.F = qp.F  # the Python path's own array: the same memory, the same BLAS path
-        self.FG = np.ascontiguousarray(np.concatenate([qp.F, qp.G], axis=1))
+        # The Python path's own cost maps, the same memory and the same BLAS call: each map
+        # column-major (both builders') is handed to the kernel as its C-contiguous transpose.
+        cols = not qp.F.flags.c_contiguous and qp.F.transpose(0, 2, 1).flags.c_contiguous
+        self.F = qp.F.transpose(0, 2, 1) if cols else np.ascontiguousarray(qp.F)
+        self.G = qp.G  # the Python path's own rows (a joint the stage fit does not cover)
+        self.basis = np.ascontiguousarray([b / np.abs(b).max() for b in maps], dtype=np.float64)
+        stages = stage_rows(qp.G, qp.rows, self.basis)
+        nb = len(self.basis)
+        #: Per joint and row ``[s, c_1, c_2, c_3, c_next]`` (:func:`_stage_values`), (n, m, 5).
+        self.fit = np.zeros((n, m, 5))
+        self.fit[:, :, 0] = stages.stage
+        self.fit[:, :, 1:1 + nb] = stages.coef[:, :, :nb]
+        self.fit[:, :, 4] = stages.coef[:, :, nb]
         self.rowc = np.ascontiguousarray(np.concatenate(
             [qp.cl[:, None, :], qp.cu[:, None, :], np.moveaxis(C, 2, 1)], axis=1))
         self.W = np.ascontiguousarray(W, dtype=np.float64)
@@ -408,10 +507,12 @@ class DAQPCore:
         far = far_test(qp.H, qp.z_lo, qp.z_hi)  # DAQPBackend's own test
         self.Hinv = far.hinv
         self.par[:, _HN], self.par[:, _BOX] = far.hinv_norm, far.box
-        self.idx = np.zeros((n, 5), np.int64)
+        self.idx = np.zeros((n, 6), np.int64)
         self.idx[:, _ROWS] = qp.rows
+        self.idx[:, _FIT] = stages.ok
         self.glob = np.array([period, plan_tol, 1.0 if viable else 0.0,
-                              float(time.CLOCK_MONOTONIC)], dtype=np.float64)
+                              float(time.CLOCK_MONOTONIC), 1.0 if cols else 0.0],
+                             dtype=np.float64)
         opts: dict[str, Any] = {"primal_tol": 1e-10}
         opts.update({k: v for k, v in settings.items() if k not in ("shift", "max_iter")})
         if "max_iter" in settings:
@@ -421,9 +522,9 @@ class DAQPCore:
         self._qp = qp
         words = (L + 1) // 2 * 2 + daqp_c.RESULT_WORDS  # the result 8-byte aligned
         self.vb = np.zeros((n, 4, L))
-        self.vn = np.zeros((n, 3, N))
+        self.vn = np.zeros((n, 7, N))
         self.ib = np.zeros((n, words), np.int32)
-        self.out = np.zeros((_PLANS + N, n))
+        self.out = np.zeros((_PLANS + N + tail, n))
         self.codes = np.zeros((2, n), np.int64)
         self.flags = np.zeros((2, n), np.bool_)
         self.meta = np.zeros(9, np.int64)
@@ -460,6 +561,11 @@ class DAQPCore:
             self.idx[i, _RES] = ws.result_address
         self.idx[:, _CLEAR] = 0
         self.meta[:] = 0
+
+    def table_of(self, own: tuple[tuple[str, type, int], ...]) -> NDArray[np.int64]:
+        """The kernel's one argument: :data:`TABLE`'s buffers, then the step's ``own``."""
+        return address_table([(name, getattr(self, name), dtype, ndim)
+                              for name, dtype, ndim in TABLE + own])
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the hot starts of ``joints`` (default all): their next solve starts empty."""

@@ -116,9 +116,11 @@ def run_realtime(sizes: Any = False, repeats: int | None = None) -> dict[str, An
             states.append(x)
             ref = q_all[k + 1:k + 1 + N]
             for who in ("pc" if k % 2 else "cp"):  # the order alternates
-                s0, c0 = clock(), cpu()
+                c0 = cpu()  # the CPU clock outside the wall window: only the step in it
+                s0 = clock()
                 res = (py if who == "p" else cc).step(x, ref)
-                s1, c1 = clock(), cpu()
+                s1 = clock()
+                c1 = cpu()
                 t[who].append(s1 - s0)
                 t["c" + who].append(c1 - c0)
                 if who == "p":
