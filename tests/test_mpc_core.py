@@ -189,7 +189,8 @@ def test_a_compiled_result_is_a_record_of_its_own_step() -> None:
     a, b = py.step(x, ref), cc.step(x, ref)
     assert isinstance(b, StepResult)
     fresh = pickle.loads(pickle.dumps(b))  # nothing read yet: every field is made for it
-    assert "_rec" not in fresh.__dict__ and _same(a, fresh, "unpickled") == 0.0
+    assert type(fresh) is StepResult and "_rec" not in fresh.__dict__
+    assert _same(a, fresh, "unpickled") == 0.0
     assert np.array_equal(fresh.plan, a.plan)
     applied = b.u.copy()
     for _ in range(3):  # later steps write the kernel's buffers, not this result's record
@@ -200,10 +201,23 @@ def test_a_compiled_result_is_a_record_of_its_own_step() -> None:
     assert np.array_equal(b.plan[0], applied) and np.array_equal(b.plan, a.plan)
     c = dataclasses.replace(b, status="replaced")
     assert c.status == "replaced" and np.array_equal(c.predicted_q, a.predicted_q)
-    assert np.array_equal(copy.copy(b).joint_fallback, a.joint_fallback)
-    assert "joint_infeasible=array" in repr(b)
+    twin = copy.copy(b)
+    assert type(twin) is StepResult and np.array_equal(twin.joint_fallback, a.joint_fallback)
+    assert repr(b).startswith("StepResult(u=array(") and "joint_infeasible=array" in repr(b)
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         b.nothing  # noqa: B018 - the lookup is the test
+
+
+def test_a_closed_core_solves_nothing_and_hands_its_steps_to_the_python_path() -> None:
+    """After its DAQP workspaces are freed no C call reads them: every joint fails, and in a
+    viable mode the step is the Python path's."""
+    py, cc = _pair()
+    x = np.r_[np.full(n, 0.2), np.full(n, -0.3)]
+    ref = np.full((N, n), 1.5)
+    cc._core.close()
+    assert not cc._core.idx[:, :3].any()  # no address of freed memory left
+    a, b = py.step(x, ref), cc.step(x, ref)
+    assert cc.python_steps == 1 and np.array_equal(a.u, b.u) and b.status == "solved"
 
 
 def test_the_compiled_step_takes_lists_and_rejects_what_the_python_path_rejects() -> None:

@@ -108,3 +108,18 @@ def test_maps_that_look_ahead_fit_no_joint() -> None:
     ahead = np.stack([Gq.T, Gv])  # not lower triangular: a stage would read later inputs
     fit = stage_rows(G, np.array([3]), ahead)
     assert not fit.ok.any() and np.isinf(fit.error).all()
+
+
+def test_a_fit_whose_terms_cancel_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Maps nearly parallel: the row is their combination only with coefficients of 1e6 that
+    cancel, whose round-off would swamp FIT_TOL; such a joint keeps the dense product."""
+    from viability.mpc import stages
+
+    Gq, Gv, _ = horizon_maps(1.0, 5)
+    near = np.stack([Gv, Gv + 1e-6 * Gq])  # lower triangular, nearly the same map
+    G = (Gq[3] / np.abs(Gq[3]).sum())[None, None, :]
+    assert not stage_rows(G, np.array([1]), near).ok[0]
+    monkeypatch.setattr(stages, "CANCEL_MAX", 1e30)  # the same fit, cancellation allowed:
+    exact = stage_rows(G, np.array([1]), near)      # it reproduces the row (to 1e-10 here)
+    assert exact.error[0] < 1e-9
+    assert np.abs(exact.coef[0, 0, :2]).max() > 1e5  # ... by terms of 1e5 and more

@@ -11,12 +11,20 @@ copy) and runs on the same memory the Python objects hold.
 
 The table is only as good as the buffers it names: their owner (a compiled core) keeps every
 one alive and never replaces it, and :func:`address_table` checks each against the dtype and
-number of dimensions the kernel reads it as.
+number of dimensions the kernel reads it as, C-contiguous and aligned. Its last row carries a
+checksum of the sources the kernel is compiled from (:func:`source_stamp`); the kernel holds
+the one it was compiled with as a constant and touches nothing where the two differ. Numba's
+disk cache keys a kernel on its own file only, so a kernel cached before a module it calls was
+edited would otherwise run the old layout on the new buffers; the compiled cores recompile it
+then (:meth:`viability.mpc.kernel.DAQPCore.load_kernel`).
 """
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Sequence
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -25,7 +33,7 @@ from numba.extending import intrinsic
 from numba.np.numpy_support import carray
 from numpy.typing import DTypeLike, NDArray
 
-__all__ = ["address_table", "b2", "f1", "f2", "f3", "i1", "i2", "w2"]
+__all__ = ["address_table", "b2", "f1", "f2", "f3", "i1", "i2", "source_stamp", "w2"]
 
 
 def _pointer(kind: Any) -> Any:
@@ -104,27 +112,39 @@ def b2(tab: NDArray[np.int64], k: int) -> NDArray[np.bool_]:
     return carray(_b1p(tab[k, 0]), (tab[k, 1], tab[k, 2]))
 
 
-def address_table(buffers: Sequence[tuple[str, NDArray[Any], DTypeLike, int]]
+def source_stamp(*modules: ModuleType) -> int:
+    """A checksum (CRC-32) of the source files of ``modules``: what a kernel is compiled from."""
+    crc = 0
+    for module in modules:
+        crc = zlib.crc32(Path(str(module.__file__)).read_bytes(), crc)
+    return crc
+
+
+def address_table(buffers: Sequence[tuple[str, NDArray[Any], DTypeLike, int]], stamp: int
                   ) -> NDArray[np.int64]:
     """The table of ``buffers``, one row each, in order: ``[address, d0, d1, d2]``.
 
     Args:
         buffers: ``(name, array, dtype, ndim)`` per buffer: the array and how the kernel reads
             it (the helper of that dtype and dimension).
+        stamp: The kernel's :func:`source_stamp`, written in a last row ``[stamp, 0, 0, 0]``.
 
     Returns:
-        The table, int64 (len(buffers), 4).
+        The table, int64 (len(buffers) + 1, 4).
 
     Raises:
-        ValueError: A buffer is not C-contiguous, or not of the dtype or dimension the kernel
-            reads it as (naming it).
+        ValueError: A buffer is not C-contiguous and aligned, or not of the dtype or dimension
+            the kernel reads it as (naming it).
     """
-    tab = np.zeros((len(buffers), 4), np.int64)
+    tab = np.zeros((len(buffers) + 1, 4), np.int64)
     for k, (name, a, dtype, ndim) in enumerate(buffers):
-        if a.dtype != np.dtype(dtype) or a.ndim != ndim or not a.flags.c_contiguous:
-            raise ValueError(f"buffer {name} must be a C-contiguous {np.dtype(dtype)} array of "
-                             f"{ndim} dimensions, got {a.dtype} {a.shape} "
-                             f"(C-contiguous: {a.flags.c_contiguous})")
+        if (a.dtype != np.dtype(dtype) or a.ndim != ndim or not a.flags.c_contiguous
+                or not a.flags.aligned):
+            raise ValueError(f"buffer {name} must be a C-contiguous, aligned {np.dtype(dtype)} "
+                             f"array of {ndim} dimensions, got {a.dtype} {a.shape} "
+                             f"(C-contiguous: {a.flags.c_contiguous}, aligned: "
+                             f"{a.flags.aligned})")
         tab[k, 0] = a.ctypes.data
         tab[k, 1:1 + ndim] = a.shape
+    tab[-1, 0] = stamp
     return tab

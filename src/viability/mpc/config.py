@@ -172,18 +172,19 @@ def kernel_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A step's state and reference as a compiled step takes them: float64, C-contiguous.
 
-    Native float64 arrays (numpy's own float64 dtype), C-contiguous, aligned and writeable, are
-    returned as they are after a few type tests (their finiteness is the kernel's to check);
-    anything else (another dtype or byte order, a view, a read-only array) goes through
-    :func:`check_step_inputs` and is
-    copied into such an array, so that the kernels never meet a type they were not compiled
+    Native float64 arrays, C-contiguous, aligned and writeable, are returned as they are after
+    a few type tests (their finiteness is the kernel's to check); anything else (another dtype
+    or byte order, a view, a read-only or unaligned array) goes through
+    :func:`check_step_inputs` and is copied into such an array, so that the kernels never
+    meet a type they were not compiled
     for.
 
     Raises:
         LimitsError: As :func:`check_step_inputs`.
     """
-    if (type(x0) is np.ndarray and type(q_ref) is np.ndarray and x0.dtype is _F8
-            and q_ref.dtype is _F8 and x0.shape == x_shape and q_ref.shape == ref_shape
+    if (type(x0) is np.ndarray and type(q_ref) is np.ndarray
+            and (x0.dtype is _F8 or x0.dtype == _F8) and (q_ref.dtype is _F8 or q_ref.dtype == _F8)
+            and x0.shape == x_shape and q_ref.shape == ref_shape
             and x0.flags.carray and q_ref.flags.carray):  # C-contiguous, aligned, writeable
         return x0, q_ref  # the kernels' own type: no other specialisation compiled
     x, ref = check_step_inputs(x0, q_ref, x_shape, ref_shape)

@@ -192,25 +192,41 @@ class _CompiledResult(StepResult):
     The step keeps one copy of the kernel's record (every joint's input, violation, interval,
     plan, iterations and flags in one array); ``joint_iterations``, ``joint_fallback``,
     ``joint_infeasible`` and ``plan_violation`` are made from it on first access (then kept),
-    which spares a step that only applies ``u`` their arrays. Pickled, every field is made.
+    which spares a step that only applies ``u`` their arrays. Pickled or copied, it is a plain
+    :class:`StepResult` with every field made.
     """
 
     def __getattr__(self, name: str) -> Any:  # only for a name not set: a recorded field
         make = _RECORDED.get(name)
         rec = self.__dict__.get("_rec")
         if make is None or rec is None:
-            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+            raise AttributeError(f"'StepResult' object has no attribute {name!r}")
         value = make(rec)
         self.__dict__[name] = value
         return value
 
+    def __repr__(self) -> str:
+        """As a :class:`StepResult`'s (every field made)."""
+        return "StepResult" + super().__repr__()[len(type(self).__qualname__):]
+
     def __getstate__(self) -> dict[str, Any]:
-        """Pickle every field made (the record stays behind)."""
+        """Every field made (the record stays behind)."""
         for name in _RECORDED:
             getattr(self, name)
         state = super().__getstate__()
         state.pop("_rec", None)
         return state
+
+    def __reduce_ex__(self, protocol: Any) -> tuple[Any, ...]:
+        """Pickled and copied as a plain :class:`StepResult` with every field made."""
+        return _plain_result, (self.__getstate__(),)
+
+
+def _plain_result(state: dict[str, Any]) -> StepResult:
+    """A :class:`StepResult` of ``state`` (a compiled step's, unpickled or copied)."""
+    res = object.__new__(StepResult)
+    res.__setstate__(state)
+    return res
 
 
 def stop_braking(limits: RobotLimits, qd: ArrayLike, period: float) -> NDArray[np.float64]:

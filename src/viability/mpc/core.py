@@ -22,6 +22,7 @@ How DAQP's C functions are called and timed: :mod:`viability.mpc.kernel`.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -29,10 +30,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from viability.certify import compiled
 from viability.certify.compiled import _XHI_Q, _XHI_V, _XLO_Q, _XLO_V, StepCore, joint_box
 from viability.certify.step import StepBounds
 from viability.limits import RobotLimits
-from viability.mpc.buffers import f1, i1
+from viability.mpc import buffers, config, daqp_c, kernel
+from viability.mpc.buffers import f1, i1, source_stamp
 from viability.mpc.build import CondensedQP
 from viability.mpc.config import RECORD_TAIL
 from viability.mpc.kernel import (
@@ -63,6 +66,7 @@ __all__ = ["CODES", "OWN", "CompiledCore", "step_body", "step_kernel"]
 #: ``out`` is the step's whole record, which the controller copies once.
 _ITERS, _FELL, _INFEAS, _APPLIED, _XQ, _XV = range(len(RECORD_TAIL))
 _TAIL = len(RECORD_TAIL)
+
 
 @njit(cache=True, nogil=True)
 def interval_kernel(x: NDArray[np.float64], par: NDArray[np.float64],
@@ -97,31 +101,41 @@ def _stand_in(x: NDArray[np.float64], SF: NDArray[np.float64], n: int,
 #: The step's own buffers, after :data:`~viability.mpc.kernel.TABLE`'s in its address table:
 #: the tables of its ``StepBounds``.
 OWN: tuple[tuple[str, type, int], ...] = (("SF", np.float64, 1), ("SK", np.int64, 1))
+#: The sources :func:`step_kernel` is compiled from (:func:`~viability.mpc.buffers.source_stamp`):
+#: a constant in the compiled code, compared with its table's at every call.
+_STAMP = source_stamp(sys.modules[__name__], kernel, buffers, compiled, daqp_c, config)
 
 
 @njit(cache=True, nogil=True)
 def step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64],
-                tab: NDArray[np.int64]) -> None:
+                tab: NDArray[np.int64]) -> bool:
     """One step of every joint: :func:`step_body` on the buffers of the address table ``tab``.
 
     Args:
         x: Stacked state (2 n,).
         ref: Reference positions (N, n).
-        tab: :attr:`CompiledCore.table` (:data:`~viability.mpc.kernel.TABLE`, then :data:`OWN`;
-            :mod:`viability.mpc.buffers`).
+        tab: :attr:`CompiledCore.table` (:data:`~viability.mpc.kernel.TABLE`, then :data:`OWN`,
+            then the stamp; :mod:`viability.mpc.buffers`).
+
+    Returns:
+        False, having touched nothing, where the table's stamp is not the one this kernel was
+        compiled with (:meth:`~viability.mpc.kernel.DAQPCore.load_kernel`); else True.
     """
+    if tab[tab.shape[0] - 1, 0] != _STAMP:  # compiled from other sources: touch nothing
+        return False
     step_body(x, ref, *shared_buffers(tab), f1(tab, 18), i1(tab, 19))  # type: ignore[call-arg]
+    return True
 
 
 @njit(cache=True, nogil=True)
 def step_body(x: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
               F: NDArray[np.float64], Hinv: NDArray[np.float64], G: NDArray[np.float64],
-                fit: NDArray[np.float64], basis: NDArray[np.float64], rowc: NDArray[np.float64],
-                par: NDArray[np.float64], idx: NDArray[np.int64], glob: NDArray[np.float64],
-                vb: NDArray[np.float64], vn: NDArray[np.float64], ib: NDArray[np.int32],
-                out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
-                meta: NDArray[np.int64], clock: NDArray[np.int64], SF: NDArray[np.float64],
-                SK: NDArray[np.intp]) -> None:
+              fit: NDArray[np.float64], basis: NDArray[np.float64], rowc: NDArray[np.float64],
+              par: NDArray[np.float64], idx: NDArray[np.int64], glob: NDArray[np.float64],
+              vb: NDArray[np.float64], vn: NDArray[np.float64], ib: NDArray[np.int32],
+              out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
+              meta: NDArray[np.int64], clock: NDArray[np.int64], SF: NDArray[np.float64],
+              SK: NDArray[np.intp]) -> None:
     """One step of every joint (module docstring); results in ``out``, ``codes``, ``meta``.
 
     :func:`step_kernel` calls it on the buffers of a :class:`CompiledCore`.
@@ -218,7 +232,7 @@ class CompiledCore(DAQPCore):
         else:
             self.SF, self.SK = np.zeros(1), np.zeros(1, np.intp)
         #: The kernel's one argument after ``x`` and ``ref``: its buffers' address table.
-        self.table = self.table_of(OWN)
+        self.table = self.table_of(OWN, _STAMP)
         self.warm_up(limits)
 
     def warm_up(self, limits: RobotLimits) -> None:
@@ -231,7 +245,8 @@ class CompiledCore(DAQPCore):
         """
         x = np.concatenate([0.5 * (limits.q_min + limits.q_max), np.zeros(self.n)])
         ref = np.ascontiguousarray(np.broadcast_to(limits.q_max, (self.horizon, self.n)))
-        self.run(x, ref)
+        self.meta[_LATCH] = 0
+        self.load_kernel(step_kernel, x, ref)
         self.reset()
         self.meta[:] = 0
 

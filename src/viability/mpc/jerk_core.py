@@ -26,6 +26,7 @@ order). How DAQP's C functions are called and timed: :mod:`viability.mpc.kernel`
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -33,10 +34,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from viability.jerk import compiled
 from viability.jerk.compiled import JerkCore, braking_jerk_one, interval_into
 from viability.jerk.step import JerkStepBounds
 from viability.limits import JerkLimits
-from viability.mpc.buffers import f1, f2, f3, i1
+from viability.mpc import buffers, daqp_c, kernel
+from viability.mpc.buffers import f1, f2, f3, i1, source_stamp
 from viability.mpc.kernel import (
     _HI,
     _LATCH,
@@ -70,21 +73,32 @@ _AMIN, _AMAX = SHARED, SHARED + 1
 OWN: tuple[tuple[str, type, int], ...] = (
     ("JF", np.float64, 1), ("JK", np.int64, 1), ("maps", np.float64, 3), ("xs", np.float64, 2),
     ("plan", np.float64, 1), ("pred", np.float64, 3))
+#: The sources :func:`jerk_step_kernel` is compiled from
+#: (:func:`~viability.mpc.buffers.source_stamp`): a constant in the compiled code, compared
+#: with its table's at every call.
+_STAMP = source_stamp(sys.modules[__name__], kernel, buffers, compiled, daqp_c)
 
 
 @njit(cache=True, nogil=True)
 def jerk_step_kernel(x: NDArray[np.float64], ref: NDArray[np.float64],
-                     tab: NDArray[np.int64]) -> None:
+                     tab: NDArray[np.int64]) -> bool:
     """One step of every joint: :func:`jerk_step_body` on the buffers of the table ``tab``.
 
     Args:
         x: States (n, 3).
         ref: Reference positions (N, n).
         tab: :attr:`JerkCompiledCore.table` (:data:`~viability.mpc.kernel.TABLE`, then
-            :data:`OWN`; :mod:`viability.mpc.buffers`).
+            :data:`OWN`, then the stamp; :mod:`viability.mpc.buffers`).
+
+    Returns:
+        False, having touched nothing, where the table's stamp is not the one this kernel was
+        compiled with (:meth:`~viability.mpc.kernel.DAQPCore.load_kernel`); else True.
     """
+    if tab[tab.shape[0] - 1, 0] != _STAMP:  # compiled from other sources: touch nothing
+        return False
     jerk_step_body(x, ref, *shared_buffers(tab), f1(tab, 18), i1(tab, 19), f3(tab, 20),  # type: ignore[call-arg]
                    f2(tab, 21), f1(tab, 22), f3(tab, 23))
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -220,7 +234,14 @@ class JerkCompiledCore(DAQPCore):
         self.plan = np.zeros(N)
         self.pred = np.zeros((N, n, 3))
         #: The kernel's one argument after ``x`` and ``ref``: its buffers' address table.
-        self.table = self.table_of(OWN)
+        self.table = self.table_of(OWN, _STAMP)
+        # the kernel loaded (compiled afresh where numba's cache is stale), then forgotten
+        rest = np.zeros((n, 3))
+        rest[:, 0] = [0.5 * (li.q_min + li.q_max) for li in limits]
+        self.load_kernel(jerk_step_kernel, rest,
+                         np.ascontiguousarray(np.broadcast_to(rest[:, 0], (N, n))))
+        self.reset()
+        self.meta[:] = 0
 
     def run(self, x: NDArray[np.float64], ref: NDArray[np.float64], latch: bool = False
             ) -> bool:

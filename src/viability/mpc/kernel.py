@@ -36,8 +36,11 @@ step.
 buffers' addresses (:mod:`viability.mpc.buffers`), not the buffers themselves: numba's
 dispatcher types every argument of every call.
 
-Numba's disk cache keys a kernel on its own file: after editing this module, clear the
-``__pycache__`` of the modules whose kernels call it (an installed release rewrites them all).
+Numba's disk cache keys a kernel on its own file only. The step kernels compare a checksum of
+the sources they were compiled from (this module among them) with their table's and are
+compiled afresh at construction where the two differ (:meth:`DAQPCore.load_kernel`); other
+kernels that call into an edited module run the old code until its callers' ``__pycache__`` is
+cleared (an installed release rewrites every file).
 """
 
 from __future__ import annotations
@@ -196,6 +199,8 @@ def _stage_values(fit: NDArray[np.float64], basis: NDArray[np.float64], rows: in
         gz: ``G z`` (written).
     """
     nb, N = basis.shape[0], z.shape[0]
+    if rows == 0:
+        return
     for b in range(3):
         for k in range(N):
             acc = 0.0
@@ -260,8 +265,9 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
         vn: Per joint DAQP's ``f``, its solution ``x``, then ``e`` (the plan after), then
             scratch for the plan check (4 rows), (n, 7, N).
         ib: Per joint DAQP's ``sense`` then its ``DAQPResult`` (int32 words), (n, w).
-        out: Rows ``u, violation, lo, hi``, then the plans ``z`` (N rows), (4 + N, n): ``lo``
-            and ``hi`` (the first input's interval, in the input's units) are read, the rest
+        out: Rows ``u, violation, lo, hi``, then the plans ``z`` (N rows), then a step's own
+            rows (left alone), (4 + N + tail, n): ``lo`` and ``hi`` (the first input's
+            interval, in the input's units) are read, ``u``, the violation and the plans
             written. A joint with an empty interval is ``"outside"``: plan NaN, violation inf,
             ``u`` the Python path's clip of 0 (its braking law replaces it).
         codes: Rows: status code (:data:`CODES`), iterations, (2, n) (written).
@@ -325,6 +331,12 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
                 off += rowc[i, 2 + c, r] * xs[c, i]
             bl[N + r] = rowc[i, 0, r] - off
             bu[N + r] = rowc[i, 1, r] - off
+        if idx[i, _WORK] == 0:  # its workspace was freed (DAQPCore.close): no solve
+            codes[0, i], codes[1, i], flags[1, i] = _FAILED, 0, False
+            out[_VIOL, i] = np.inf
+            out[_PLANS:_PLANS + N, i] = np.nan
+            out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
+            continue
         # DAQP, hot-started from its own working set (reset after a failure)
         mask = daqp_c.UPDATE_V | daqp_c.UPDATE_D
         if idx[i, _CLEAR]:
@@ -490,6 +502,8 @@ class DAQPCore:
         cols = not qp.F.flags.c_contiguous and qp.F.transpose(0, 2, 1).flags.c_contiguous
         self.F = qp.F.transpose(0, 2, 1) if cols else np.ascontiguousarray(qp.F)
         self.G = qp.G  # the Python path's own rows (a joint the stage fit does not cover)
+        if not 1 <= len(maps) <= 3:
+            raise ValueError(f"maps must hold 1 to 3 maps (the plan check's), got {len(maps)}")
         self.basis = np.ascontiguousarray([b / np.abs(b).max() for b in maps], dtype=np.float64)
         stages = stage_rows(qp.G, qp.rows, self.basis)
         nb = len(self.basis)
@@ -531,6 +545,8 @@ class DAQPCore:
         self.clock = np.zeros(2, np.int64)
         self._workspaces: list[daqp_c.Workspace] = []
         self._setup()
+        #: The step kernel's address table (:meth:`table_of`; made by the step's own core).
+        self.table = np.zeros((0, 4), np.int64)
 
     def _setup(self) -> None:
         """Fresh DAQP workspaces (one per joint) on the buffers; empty working sets."""
@@ -562,10 +578,30 @@ class DAQPCore:
         self.idx[:, _CLEAR] = 0
         self.meta[:] = 0
 
-    def table_of(self, own: tuple[tuple[str, type, int], ...]) -> NDArray[np.int64]:
-        """The kernel's one argument: :data:`TABLE`'s buffers, then the step's ``own``."""
+    def table_of(self, own: tuple[tuple[str, type, int], ...], stamp: int
+                 ) -> NDArray[np.int64]:
+        """The kernel's one argument: :data:`TABLE`'s buffers, the step's ``own``, ``stamp``."""
         return address_table([(name, getattr(self, name), dtype, ndim)
-                              for name, dtype, ndim in TABLE + own])
+                              for name, dtype, ndim in TABLE + own], stamp)
+
+    def load_kernel(self, kernel: Any, x: NDArray[np.float64], ref: NDArray[np.float64]
+                    ) -> None:
+        """Run ``kernel`` once on ``x``, ``ref`` and :attr:`table`, recompiling it if it must.
+
+        A kernel returns False, touching nothing, where it was compiled from other sources than
+        the table's stamp says (:mod:`viability.mpc.buffers`: numba's cache held one built
+        before a module it calls was edited); it is then compiled afresh from the sources
+        loaded (and cached again).
+
+        Raises:
+            SolverError: The kernel still refuses the table.
+        """
+        if kernel(x, ref, self.table):
+            return
+        kernel.recompile()
+        if not kernel(x, ref, self.table):
+            raise SolverError(f"the compiled step {kernel.__name__} refuses its buffers' table "
+                              "even compiled afresh")
 
     def reset(self, joints: NDArray[np.intp] | None = None) -> None:
         """Forget the hot starts of ``joints`` (default all): their next solve starts empty."""
@@ -574,7 +610,8 @@ class DAQPCore:
         self.ib[sel, :self.ib.shape[1] - daqp_c.RESULT_WORDS] = 0
 
     def close(self) -> None:
-        """Free the DAQP workspaces now."""
+        """Free the DAQP workspaces now; a later step solves nothing (every joint ``"failed"``)."""
+        self.idx[:, _WORK:_RES + 1] = 0  # no address of freed memory stays behind
         for ws in self._workspaces:
             ws.close()
         self._workspaces = []

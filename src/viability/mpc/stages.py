@@ -17,8 +17,8 @@ row instead of its ``N`` entries: the whole of ``G`` is 38 KB per joint in the p
 (239 rows, ``N = 20``), these numbers 9.5 KB.
 
 The values differ from ``G z`` in rounding only (each row's reconstruction error is at most
-:data:`FIT_TOL` times its 1-norm, checked); a joint whose rows do not all fit keeps the dense
-product. Pure numpy: no solver.
+:data:`FIT_TOL` times its 1-norm, and its terms cancel by at most :data:`CANCEL_MAX`, both
+checked); a joint whose rows do not all fit keeps the dense product. Pure numpy: no solver.
 """
 
 from __future__ import annotations
@@ -28,12 +28,16 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FIT_TOL", "StageRows", "stage_rows"]
+__all__ = ["CANCEL_MAX", "FIT_TOL", "StageRows", "stage_rows"]
 
 #: A row fits when its reconstruction differs from it by at most this times its 1-norm,
 #: entry by entry summed (so ``|Δ(g z)| ≤ FIT_TOL ‖g‖₁ max |z|``: far below a plan check's
 #: tolerance of ``1e-9`` for every plan within its bounds).
 FIT_TOL = 1e-13
+#: ... and when its terms do not cancel by more than this: ``Σ_b |c_b| ‖B_b[s]‖₁ + |c_next|``
+#: at most this times ``‖g‖₁`` (so that the evaluation's own round-off, which grows with the
+#: terms, stays that small too; every row the builders make has a factor of 1).
+CANCEL_MAX = 1e3
 
 
 class StageRows(NamedTuple):
@@ -89,6 +93,8 @@ def stage_rows(G: NDArray[np.float64], rows: NDArray[np.intp], basis: NDArray[np
             cols[s + 1, nb] = 1.0
         c = G @ np.linalg.pinv(cols).T                           # (n, m, nb + 1)
         err = np.abs(c @ cols.T - G).sum(axis=2) / norm          # (n, m)
+        terms = np.abs(c) @ np.abs(cols).sum(axis=0)             # Σ |c_k| ‖column k‖₁
+        err = np.where(terms <= CANCEL_MAX * norm, err, np.inf)  # cancelling: no fit
         better = err < best
         best[better] = err[better]
         stage[better] = s
