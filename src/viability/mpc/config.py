@@ -176,8 +176,7 @@ def kernel_inputs(x0: ArrayLike, q_ref: ArrayLike, x_shape: tuple[int, ...],
     a few type tests (their finiteness is the kernel's to check); anything else (another dtype
     or byte order, a view, a read-only or unaligned array) goes through
     :func:`check_step_inputs` and is copied into such an array, so that the kernels never
-    meet a type they were not compiled
-    for.
+    meet a type they were not compiled for.
 
     Raises:
         LimitsError: As :func:`check_step_inputs`.
