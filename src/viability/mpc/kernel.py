@@ -229,6 +229,21 @@ def _row_violation(worst: float, gz: NDArray[np.float64], bl: NDArray[np.float64
 
 
 @njit(cache=True, nogil=True)
+def _not_solved(out: NDArray[np.float64], codes: NDArray[np.int64], flags: NDArray[np.bool_],
+                i: int, code: int, N: int) -> None:
+    """Joint ``i`` left unsolved with status ``code``.
+
+    No iterations, plan NaN, violation inf, ``u`` the Python path's clip of 0 to its interval
+    (the braking law replaces it).
+    """
+    codes[0, i], codes[1, i], flags[1, i] = code, 0, False
+    out[_VIOL, i] = np.inf
+    out[_PLANS:_PLANS + N, i] = np.nan
+    lo, hi = out[_LO, i], out[_HI, i]
+    out[_U, i] = _fmin(_fmax(0.0, lo), _fmax(lo, hi))
+
+
+@njit(cache=True, nogil=True)
 def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[np.float64],
                  F: NDArray[np.float64], Hinv: NDArray[np.float64], G: NDArray[np.float64],
                  fit: NDArray[np.float64], basis: NDArray[np.float64], rowc: NDArray[np.float64],
@@ -288,10 +303,7 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
     for i in range(n):
         q = xs[0, i]
         if not lo[i] <= hi[i]:  # outside its set: not solved
-            codes[0, i], codes[1, i], flags[1, i] = _OUTSIDE, 0, False
-            out[_VIOL, i] = np.inf  # its plan is NaN
-            out[_PLANS:_PLANS + N, i] = np.nan
-            out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
+            _not_solved(out, codes, flags, i, _OUTSIDE, N)
             continue
         # vectors, into the buffers DAQP reads
         f, xsol, e = vn[i, 0], vn[i, 1], vn[i, 2]
@@ -315,10 +327,7 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
             for k in range(N):
                 top = max(top, abs(hf[k]))
             if top / par[i, _BOX] > FAR_RATIO:
-                codes[0, i], codes[1, i], flags[1, i] = _FAR, 0, False
-                out[_VIOL, i] = np.inf
-                out[_PLANS:_PLANS + N, i] = np.nan
-                out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
+                _not_solved(out, codes, flags, i, _FAR, N)
                 continue
         scale = par[i, _S]
         bl[0], bu[0] = lo[i] / scale, hi[i] / scale
@@ -332,10 +341,7 @@ def solve_joints(xs: NDArray[np.float64], ref: NDArray[np.float64], W: NDArray[n
             bl[N + r] = rowc[i, 0, r] - off
             bu[N + r] = rowc[i, 1, r] - off
         if idx[i, _WORK] == 0:  # its workspace was freed (DAQPCore.close): no solve
-            codes[0, i], codes[1, i], flags[1, i] = _FAILED, 0, False
-            out[_VIOL, i] = np.inf
-            out[_PLANS:_PLANS + N, i] = np.nan
-            out[_U, i] = _fmin(_fmax(0.0, lo[i]), _fmax(lo[i], hi[i]))
+            _not_solved(out, codes, flags, i, _FAILED, N)
             continue
         # DAQP, hot-started from its own working set (reset after a failure)
         mask = daqp_c.UPDATE_V | daqp_c.UPDATE_D
